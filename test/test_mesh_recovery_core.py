@@ -143,3 +143,34 @@ def test_analytic_ik_reproduces_a_known_pose():
     err = np.linalg.norm(a.apply(model["keypoints"][:17]) - kp[:17], axis=1)
     assert err.max() < 0.05, err
     assert a.scale == pytest.approx(1.0, abs=0.02)
+
+
+def test_limb_outside_the_person_mask_relaxes_to_hanging_down():
+    """A landmark whose pixel is off the person mask (the table, the robot) is unobserved: its segment is
+    measured as hanging down in the body frame with a larger noise; a landmark on the mask keeps its pose."""
+    from rgbd_human_ssm.core.mesh_recovery import SEGMENTS, MeshRecovery, MeshRecoveryConfig
+    from rgbd_human_ssm.core.pose_network import BLAZEPOSE_LANDMARKS, PoseDetection
+
+    mr = MeshRecovery(CAM, np.eye(4), network=None, body=None, config=MeshRecoveryConfig(mode="skeleton"))
+    uv = np.full((33, 2), 20.0)
+    uv[BLAZEPOSE_LANDMARKS.index("left_ankle")] = [50.0, 40.0]  # off the mask
+    uv[BLAZEPOSE_LANDMARKS.index("right_ankle")] = [70.0, 40.0]  # outside the image
+    mask = np.zeros((48, 64), np.float32)
+    mask[10:30, 10:30] = 1.0
+    det = PoseDetection(uv, np.ones(33), np.zeros((33, 3)), mask)
+    obs = mr._observed_landmarks(det)
+    assert not obs[BLAZEPOSE_LANDMARKS.index("left_ankle")] and not obs[BLAZEPOSE_LANDMARKS.index("right_ankle")]
+    assert obs[BLAZEPOSE_LANDMARKS.index("left_knee")]
+    # orientation ZYX = (0, 0, -90 deg): R_x(-90) maps the body's down (0, 0, -1) to the camera's (0, -1, 0)
+    pose = np.zeros(3 + 3 * len(SEGMENTS))
+    pose[:3] = [0.0, 0.0, -math.pi / 2]
+    for k in range(len(SEGMENTS)):
+        pose[3 + 3 * k : 6 + 3 * k] = [0.0, 0.0, 1.0]
+    r = mr._unseen_prior(pose, obs)
+    names = [s[3] for s in SEGMENTS]
+    for k, n in enumerate(names):
+        seg = pose[3 + 3 * k : 6 + 3 * k]
+        if n in ("left_ankle", "right_ankle"):
+            assert seg == pytest.approx([0.0, -1.0, 0.0]) and r[3 + 3 * k] == mr.cfg.r_unseen_scale
+        else:
+            assert seg.tolist() == [0.0, 0.0, 1.0] and r[3 + 3 * k] == 1.0

@@ -76,6 +76,9 @@ class MeshRecoveryConfig:
     measured_limbs: bool = True  # limbs measured at both ends take their direction from depth
     limb_agreement: float = 0.15  # m, measured vs lifted depth agreement for that
     surface_depth_offset: float = 0.04  # m, joint centre behind the measured surface
+    unseen_limb_prior: bool = True  # limbs whose joints lie outside the person mask relax to hanging down
+    r_unseen_scale: float = 30.0  # noise of that prior, relative to r_pose
+    foreign_margin: float = 0.5  # m, depth this far in front of a lifted landmark = hidden by another object
     max_gap: float = 0.5  # predict through gaps up to this long, then drop the person
     max_fit_residual: float = 0.12  # m, an alignment whose inlier RMS exceeds this is not trusted
     q_position: float = 0.5  # m²/s³
@@ -148,6 +151,37 @@ class MeshRecovery:
         up = _unit(up - (up @ left) * left)
         back = np.cross(up, left)
         return np.stack([left, back, up], axis=1)
+
+    def _observed_landmarks(self, det: PoseDetection) -> NDArray[np.bool_]:
+        """(33,) True where a landmark's pixel (or one within 3 px) is inside the image and the person mask.
+
+        A landmark outside the mask is hidden by something else (the table, the robot) or outside the view: its
+        2D position is the network's guess. Self-occluded limbs (behind the torso) fall on the torso's pixels,
+        inside the mask, and keep their network pose."""
+        h, w = self.camera.height, self.camera.width
+        uv = np.rint(det.keypoints_2d).astype(int)
+        inside = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
+        if det.mask is None:
+            return inside
+        m = det.mask > self.cfg.mask_threshold
+        out = np.zeros(len(uv), bool)
+        for i in np.flatnonzero(inside):
+            u, v = uv[i]
+            out[i] = bool(m[max(0, v - 3) : v + 4, max(0, u - 3) : u + 4].any())
+        return out
+
+    def _unseen_prior(self, pose_meas: NDArray[np.float64], observed: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """r scales for the pose measurement: a segment with an unobserved end is measured as hanging down
+        (in the body frame of the measured orientation) with ``r_unseen_scale`` times the pose noise, so an
+        occluded limb relaxes to rest instead of following the network's guess. Edits ``pose_meas``."""
+        r_scale = np.ones(len(pose_meas))
+        R = Rotation.from_euler("ZYX", pose_meas[:3]).as_matrix()
+        down = R @ np.array([0.0, 0.0, -1.0])
+        for k, (_, _, a, b) in enumerate(SEGMENTS):
+            if not (observed[BLAZEPOSE_LANDMARKS.index(a)] and observed[BLAZEPOSE_LANDMARKS.index(b)]):
+                pose_meas[3 + 3 * k : 6 + 3 * k] = down
+                r_scale[3 + 3 * k : 6 + 3 * k] = self.cfg.r_unseen_scale
+        return r_scale
 
     def _lifted_landmarks(
         self, det: PoseDetection, kd_depth: NDArray[np.float64], kd_valid: NDArray[np.bool_]
@@ -293,7 +327,13 @@ class MeshRecovery:
         mask = det.mask > c.mask_threshold if det.mask is not None else None
         uv = det.keypoints_2d[self._bp_fit]
         vis = det.visibility[self._bp_fit] >= c.min_visibility
-        kd = sample_keypoint_depth(depth_m, uv, self.camera, mask, c.window, c.depth_range, keypoint_valid=vis)
+        kd_all = sample_keypoint_depth(depth_m, uv, self.camera, mask, c.window, c.depth_range)
+        kd = replace(
+            kd_all,
+            valid=kd_all.valid & vis,
+            depth=np.where(vis, kd_all.depth, np.nan),
+            points=np.where(vis[:, None], kd_all.points, np.nan),
+        )
         timings["depth"] = (time.perf_counter() - t1) * 1e3
         T = self.T_world_camera
         if c.mode == "skeleton":
@@ -318,10 +358,14 @@ class MeshRecovery:
             )
         t2 = time.perf_counter()
         lifted = self._lifted_landmarks(det, kd.depth, kd.valid) if c.lift_2d else None
+        observed = self._observed_landmarks(det)
         if lifted is not None and c.occlusion_margin > 0:
             # a keypoint whose measured depth is well in front of where the body puts it is hidden behind
             # something (the torso for the far-side limbs, the robot): its depth measures the occluder
             hidden = kd.valid & (kd.depth < lifted[self._bp_fit, 2] - c.occlusion_margin)
+            # landmarks too faint to fit still say where an occluder is
+            foreign = kd_all.valid & (kd_all.depth < lifted[self._bp_fit, 2] - c.foreign_margin)
+            observed[np.asarray(self._bp_fit)[foreign]] = False
             if hidden.any():
                 kd = replace(
                     kd,
@@ -331,7 +375,13 @@ class MeshRecovery:
                 )
                 lifted = self._lifted_landmarks(det, kd.depth, kd.valid)
         pose_meas = self._pose_vector(det, lifted)
-        self.kf_pose.update(pose_meas)
+        r_scale = None
+        if c.unseen_limb_prior:
+            r_scale = self._unseen_prior(pose_meas, observed)
+            if self.kf_pose.x is not None:  # an unseen limb does not keep swinging
+                unseen = np.flatnonzero(r_scale > 1.0)
+                self.kf_pose.x[self.kf_pose.n + unseen] = 0.0
+        self.kf_pose.update(pose_meas, r_scale=r_scale)
         pose_vec = self.kf_pose.position
         model = self._posed_model(pose_vec)
         timings["fit"] = (time.perf_counter() - t2) * 1e3
