@@ -208,6 +208,41 @@ def _detect_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evaluate_mesh(args: argparse.Namespace) -> int:
+    from .tools.bag_io import BagError
+    from .tools.evaluate_mesh import evaluate_bag
+    from .tools.mesh_report import format_summary, write_mesh_report
+
+    try:
+        ev = evaluate_bag(args.bag, max_frames=args.max_frames)
+    except BagError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if ev.frames == 0:
+        print(f"error: {args.bag}: no frame with colour, depth and ground-truth keypoints", file=sys.stderr)
+        return 1
+    metrics = write_mesh_report(ev, args.out)
+    print(format_summary(metrics))
+    print(
+        f"report: {Path(args.out).resolve()} "
+        "(metrics.json, pelvis_trajectory.png, right_hand_depth.png, joint_errors.png)"
+    )
+    return 0
+
+
+def _mesh_sweep(args: argparse.Namespace) -> int:
+    from .tools.mesh_sweep import HEADER, run_sweep
+
+    print(HEADER)
+    try:
+        run_sweep(args.out, args.only, args.fps, args.duration)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"results: {Path(args.out).resolve() / 'sweep.json'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rgbd-ssm", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -268,6 +303,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--min-visible", type=float, default=0.5, help="least visible fraction of the body counted")
     p.add_argument("--min-in-view", type=float, default=0.5, help="least fraction of the body inside the image")
     p.set_defaults(func=_detect_check)
+    p = sub.add_parser("evaluate-mesh", help="mesh recovery vs skeleton baseline on a bag with ground truth")
+    p.add_argument("bag")
+    p.add_argument("-o", "--out", default="mesh_report", help="folder for metrics.json and the figures")
+    p.add_argument("--max-frames", type=int, default=None)
+    p.set_defaults(func=_evaluate_mesh)
+    p = sub.add_parser("mesh-sweep", help="mesh-recovery accuracy over distance, height, tilt and depth quality")
+    p.add_argument("-o", "--out", default="mesh_sweep", help="folder for sweep.json")
+    p.add_argument("--only", choices=["distance", "height", "tilt", "depth"], default=None)
+    p.add_argument("--fps", type=float, default=15.0)
+    p.add_argument("--duration", type=float, default=5.0, help="s per clip")
+    p.set_defaults(func=_mesh_sweep)
     p = sub.add_parser("info", help="describe a bag")
     p.add_argument("bag")
     p.set_defaults(func=_info)

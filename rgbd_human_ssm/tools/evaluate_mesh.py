@@ -4,7 +4,8 @@
 
 Both methods see the same BlazePose result per frame. Errors are in world, metres:
 MPJPE over the 17 COCO body keypoints (Anny's regressor on the true mesh is the truth); hands = the two wrists;
-V2V = per-vertex distance to the true mesh (same topology); pelvis = the root joint. Frames count when the person
+V2V = per-vertex distance to the true mesh (same topology); pelvis = the root joint (the skeleton's: the
+mean of its depth-lifted hips, which lie on the surface, one if the other has no depth). Frames count when the person
 is in view (half of the body inside the image, :meth:`Evaluation.rows`) and are split by the truth's
 ``visible_fraction`` (occluded: below 0.9).
 """
@@ -52,15 +53,12 @@ class MethodErrors:
             "hands_p95": _pct(hands, 95),
             "joint_coverage": float(np.isfinite(J).mean()) if J.size else 0.0,
         }
+        if self.pelvis:
+            p = np.array(self.pelvis) if rows is None else np.array(self.pelvis)[rows]
+            out |= {"pelvis_median": _pct(p[np.isfinite(p)], 50), "pelvis_p95": _pct(p[np.isfinite(p)], 95)}
         if self.v2v:
             v = np.array(self.v2v) if rows is None else np.array(self.v2v)[rows]
-            p = np.array(self.pelvis) if rows is None else np.array(self.pelvis)[rows]
-            out |= {
-                "v2v_median": _pct(v[np.isfinite(v)], 50),
-                "v2v_p95": _pct(v[np.isfinite(v)], 95),
-                "pelvis_median": _pct(p[np.isfinite(p)], 50),
-                "pelvis_p95": _pct(p[np.isfinite(p)], 95),
-            }
+            out |= {"v2v_median": _pct(v[np.isfinite(v)], 50), "v2v_p95": _pct(v[np.isfinite(v)], 95)}
         return out
 
 
@@ -135,14 +133,12 @@ def evaluate_bag(
                     if est.vertices is not None and "mesh" in d
                     else float("nan")
                 )
-                errs.pelvis.append(
-                    float(np.linalg.norm(est.pelvis - d["pelvis"]))
-                    if est.pelvis is not None and "pelvis" in d
-                    else float("nan")
-                )
-                errs.pelvis_xyz.append(est.pelvis if est.pelvis is not None else np.full(3, np.nan))
-            else:
-                errs.pelvis_xyz.append(est.pelvis if est.pelvis is not None else np.full(3, np.nan))
+            errs.pelvis.append(
+                float(np.linalg.norm(est.pelvis - d["pelvis"]))
+                if est.pelvis is not None and "pelvis" in d
+                else float("nan")
+            )
+            errs.pelvis_xyz.append(est.pelvis if est.pelvis is not None else np.full(3, np.nan))
         ev.truth_pelvis.append(d.get("pelvis", np.full(3, np.nan)))
         ev.truth_right_wrist_depth.append(
             float(((d["keypoints"][COCO_KEYPOINTS.index("right_wrist")] - T[:3, 3]) @ R_cw.T)[2])
