@@ -40,3 +40,21 @@ def test_twin_demo_short_run(tmp_path, capsys):
     assert data["twin_exit_code"] == 0
     assert data["latency_ms"]["p50"] < 1000.0  # sanity: stamps and clocks agree (both ends read one clock)
     assert "latency joint_states -> poses" in text
+
+
+def test_evaluate_mesh_writes_the_report(tmp_path, capsys):
+    from rgbd_human_ssm.tools.synth import SynthConfig, generate
+
+    bag = tmp_path / "bag"
+    generate(SynthConfig(scenario="walk_poses", duration=0.6, fps=5, seed=1), bag)
+    assert main(["evaluate-mesh", str(bag), "-o", str(tmp_path / "rep")]) == 0
+    out = capsys.readouterr().out
+    assert "mpjpe_median" in out and "report:" in out
+    data = json.loads((tmp_path / "rep" / "metrics.json").read_text())
+    assert data["frames"] == 3
+
+
+def test_evaluate_mesh_on_a_bag_without_calibration_exits_1(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    assert main(["evaluate-mesh", str(tmp_path / "empty")]) == 1
+    assert "error:" in capsys.readouterr().err

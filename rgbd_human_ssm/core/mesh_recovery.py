@@ -290,14 +290,26 @@ class MeshRecovery:
         t: NDArray[np.float64],
         uv: NDArray[np.float64],
     ) -> NDArray[np.float64]:
-        """Per keypoint: the model's depth from its front surface to the keypoint, along the keypoint's pixel."""
+        """Per keypoint: the model's depth from its front surface to the keypoint, along the keypoint's pixel.
+
+        The model's vertices are splatted into a z-buffer (nearest depth per pixel); the front surface at a
+        keypoint is the nearest depth within 2 px of its pixel (0 where no vertex projects there)."""
+        cam = self.camera
         Vc = s * verts + t
-        pv = self.camera.project(Vc)
-        kp_c = s * model_kp + t
-        radius2 = 3.0**2  # px²: the model's vertices seen within 3 px of the keypoint's pixel
-        near = ((pv[None, :, :] - uv[:, None, :]) ** 2).sum(axis=2) < radius2  # (K, V)
-        front = np.where(near, Vc[None, :, 2], np.inf).min(axis=1)
-        return np.where(np.isfinite(front), np.maximum(0.0, kp_c[:, 2] - front), 0.0)
+        pv = np.rint(cam.project(Vc)).astype(np.int64)
+        ok = (pv[:, 0] >= 0) & (pv[:, 0] < cam.width) & (pv[:, 1] >= 0) & (pv[:, 1] < cam.height) & (Vc[:, 2] > 0)
+        zbuf = np.full(cam.width * cam.height, np.inf)
+        np.minimum.at(zbuf, pv[ok, 1] * cam.width + pv[ok, 0], Vc[ok, 2])
+        zbuf = zbuf.reshape(cam.height, cam.width)
+        kp_z = s * model_kp[:, 2] + t[2]
+        out = np.zeros(len(uv))
+        r = 2
+        for i, (u, v) in enumerate(np.rint(uv).astype(np.int64)):
+            if 0 <= u < cam.width and 0 <= v < cam.height:
+                front = zbuf[max(0, v - r) : v + r + 1, max(0, u - r) : u + r + 1].min()
+                if np.isfinite(front):
+                    out[i] = max(0.0, kp_z[i] - front)
+        return out
 
     # -------------------------------------------------------------------------------------- the frame
     def process(
