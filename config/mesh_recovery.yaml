@@ -1,4 +1,4 @@
-# Parameters of the mesh_recovery node (rgbd_human_ssm). WORK IN PROGRESS: its accuracy does not yet meet the
+# Parameters of the mesh_recovery node (rgbd_human_ssm). Its accuracy does not meet the
 # project's targets (see the README); do not use it for safety yet.
 mesh_recovery:
   ros__parameters:
