@@ -137,62 +137,164 @@ class RobotGeometry:
         self._req = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=False)
 
     def distance(
-        self, vertices: NDArray[np.float64], faces: NDArray[np.int64], T_world_shapes: NDArray[np.float64]
+        self,
+        vertices: NDArray[np.float64],
+        faces: NDArray[np.int64],
+        T_world_shapes: NDArray[np.float64],
+        shape_padding: NDArray[np.float64] | None = None,
+        face_padding: NDArray[np.float64] | None = None,
     ) -> DistanceResult:
-        """Exact minimum distance between the mesh (vertices (V, 3) world, faces (F, 3)) and the shapes."""
+        """Exact minimum distance between the mesh (vertices (V, 3) world, faces (F, 3)) and the shapes.
+
+        ``shape_padding`` (S,) and ``face_padding`` (F,) (m, >= 0) inflate shapes and triangles: the result is
+        the smallest ``d(triangle, shape) - pad_shape - pad_triangle`` (clamped at 0), with its points on the
+        unpadded geometry. Pruning is lossless with paddings too (each padded distance is 1-Lipschitz)."""
         V = np.asarray(vertices, dtype=np.float64)
         F = np.asarray(faces, dtype=np.int64)
         T = np.asarray(T_world_shapes, dtype=np.float64)
-        if T.shape != (len(self.shapes), 4, 4):
-            raise ValueError(f"expected {len(self.shapes)} shape poses, got {T.shape}")
-        # 1. broad phase: every vertex against every shape, in the shape's frame
-        vd = np.empty((len(V), len(self.shapes)))
+        S = len(self.shapes)
+        if T.shape != (S, 4, 4):
+            raise ValueError(f"expected {S} shape poses, got {T.shape}")
+        pad_s = np.zeros(S) if shape_padding is None else np.asarray(shape_padding, dtype=np.float64)
+        pad_f = None if face_padding is None else np.asarray(face_padding, dtype=np.float64)
+        # a vertex's padding: the largest of its triangles' (an upper bound for the triangles around it)
+        if pad_f is not None and pad_f.any():
+            pad_v = np.zeros(len(V))
+            np.maximum.at(pad_v, F.ravel(), np.repeat(pad_f, 3))
+        else:
+            pad_v, pad_f = None, None
+        # 1. broad phase, hierarchical: bounding spheres of vertex clusters (fixed membership, radii measured
+        # on this mesh, so the bounds hold for any pose) against every shape; exact vertex distances only in
+        # clusters that can still hold the minimum
+        E = self._edges(F)
+        V32 = V.astype(np.float32)
+        L = float(np.sqrt(np.max(np.sum((V32[E[:, 0]] - V32[E[:, 1]]) ** 2, axis=1)))) * (1 + 1e-6) if len(E) else 0.0
+        spread = 0.0 if pad_f is None else float(pad_f.max() - pad_f.min())
+        perm, starts, cid = self._clusters(V, F)
+        Vp = V[perm]
+        counts = np.diff(np.append(starts, len(V)))
+        centers = np.add.reduceat(Vp, starts, axis=0) / counts[:, None]
+        radii = np.maximum.reduceat(np.linalg.norm(Vp - centers[cid], axis=1), starts)
+        pad_vp = None if pad_v is None else pad_v[perm]
+        cpad = np.zeros(len(starts)) if pad_vp is None else np.maximum.reduceat(pad_vp, starts)
+        lb = np.empty((len(starts), S))
         for k, shape in enumerate(self.shapes):
             R, t = T[k, :3, :3], T[k, :3, 3]
-            vd[:, k] = point_shape_distance(shape, (V - t) @ R)
+            lb[:, k] = point_shape_distance(shape, (centers - t) @ R) - radii - pad_s[k] - cpad
+        vd = np.full((len(V), S), np.inf)  # exact padded vertex distances where evaluated (perm order)
+        upper = np.inf
+        for _ in range(2):  # pass 1: the most promising cluster per shape gives a bound; pass 2: all that can beat it
+            for k, shape in enumerate(self.shapes):
+                sel = (
+                    np.flatnonzero(lb[:, k] < upper + L + spread) if np.isfinite(upper) else [int(np.argmin(lb[:, k]))]
+                )
+                for c in sel:
+                    a, b = starts[c], starts[c] + counts[c]
+                    if np.isfinite(vd[a, k]):
+                        continue
+                    R, t = T[k, :3, :3], T[k, :3, 3]
+                    d = point_shape_distance(shape, (Vp[a:b] - t) @ R) - pad_s[k]
+                    vd[a:b, k] = d if pad_vp is None else d - pad_vp[a:b]
+            upper = float(vd.min())
+        # back to vertex order
+        vd_full = np.full((len(V), S), np.inf)
+        vd_full[perm] = vd
+        vd = vd_full
         best_v, best_k = np.unravel_index(int(np.argmin(vd)), vd.shape)
         upper = float(vd[best_v, best_k])
-        if upper <= 0.0:  # a vertex inside a shape: contact
-            face = int(np.flatnonzero((F == best_v).any(axis=1))[0]) if len(F) else -1
+        if upper <= 0.0:  # a vertex inside a (padded) shape: contact
+            face = int(self._vertex_faces(F, len(V))[best_v][0]) if len(F) else -1
             return DistanceResult(0.0, V[best_v].copy(), V[best_v].copy(), int(best_k), face, 0)
-        # 2. prune triangles that cannot beat the upper bound, per shape
-        tri = V[F]  # (F, 3, 3)
-        edge = np.max(np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2), axis=1)  # longest edge (F,)
-        tri_lower = vd[F].min(axis=1) - edge[:, None]  # (F, S) lower bounds
+        # 2. prune: every point of a triangle is within the longest edge L of each of its vertices, so only
+        # triangles with a vertex closer than (best + L + the padding spread) can beat the best so far (vertices
+        # not evaluated above are in clusters bounded farther than that)
+        vf = self._vertex_faces(F, len(V))
         best = (upper, V[best_v].copy(), None, int(best_k), -1)
         candidates = 0
-        order = np.argsort(tri_lower.min(axis=0))
-        for k in order:
-            cand = np.flatnonzero(tri_lower[:, k] < best[0])
+        col_min = vd.min(axis=0)
+        for k in np.argsort(col_min):
+            if col_min[k] - L - spread >= best[0]:
+                break  # sorted: no later shape can do better
+            near = np.flatnonzero(vd[:, k] < best[0] + L + spread)
+            cand = np.unique(np.concatenate([vf[i] for i in near])) if len(near) else near
             if len(cand) == 0:
                 continue
-            candidates += len(cand)
-            sub_v, inverse = np.unique(F[cand].ravel(), return_inverse=True)
-            model = fcl.BVHModel()
-            model.beginModel(len(sub_v), len(cand))
-            model.addSubModel(V[sub_v], inverse.reshape(-1, 3))
-            model.endModel()
-            human = fcl.CollisionObject(model, fcl.Transform())
-            self._objects[k].setTransform(_fcl_transform(T[k]))
-            res = fcl.DistanceResult()
-            d = fcl.distance(human, self._objects[k], self._req, res)
-            if d <= 0.0:
-                d = 0.0
-            if d < best[0]:
-                p0, p1 = (np.asarray(p, dtype=np.float64) for p in res.nearest_points)
-                # fcl may return the pair in either order: the human point lies on the candidate triangles
-                face_local = res.b1 if res.b1 >= 0 else res.b2
-                best = (float(d), p0, p1, int(k), int(cand[face_local]) if 0 <= face_local < len(cand) else -1)
+            # the same bound per triangle with its own longest edge (unevaluated vertices count as infinitely
+            # far: they lie in clusters bounded beyond best + L)
+            tri = V[F[cand]]
+            own = np.sqrt(np.max(np.sum((tri - np.roll(tri, 1, axis=1)) ** 2, axis=2), axis=1))
+            # (vd holds each vertex's largest padding; the triangle's own padding replaces it)
+            vt = vd[F[cand], k] if pad_f is None else vd[F[cand], k] + pad_v[F[cand]] - pad_f[cand][:, None]
+            cand = cand[vt.min(axis=1) - own < best[0]]
+            if len(cand) == 0:
+                continue
+            groups = [cand] if pad_f is None else [cand[pad_f[cand] == g] for g in np.unique(pad_f[cand])]
+            for grp in groups:
+                candidates += len(grp)
+                g_pad = 0.0 if pad_f is None else float(pad_f[grp[0]])
+                sub_v, inverse = np.unique(F[grp].ravel(), return_inverse=True)
+                model = fcl.BVHModel()
+                model.beginModel(len(sub_v), len(grp))
+                model.addSubModel(V[sub_v], inverse.reshape(-1, 3))
+                model.endModel()
+                human = fcl.CollisionObject(model, fcl.Transform())
+                self._objects[k].setTransform(_fcl_transform(T[k]))
+                res = fcl.DistanceResult()
+                d = max(0.0, fcl.distance(human, self._objects[k], self._req, res)) - pad_s[k] - g_pad
+                d = max(d, 0.0)
+                if d < best[0]:
+                    p0, p1 = (np.asarray(p, dtype=np.float64) for p in res.nearest_points)
+                    # fcl may return the pair in either order: the human point lies on the candidate triangles
+                    face_local = res.b1 if res.b1 >= 0 else res.b2
+                    best = (float(d), p0, p1, int(k), int(grp[face_local]) if 0 <= face_local < len(grp) else -1)
         d, ph, pr, k, face = best
         if pr is None:  # the vertex bound was already optimal: the robot point is the vertex's projection
-            face = int(np.flatnonzero((F == best_v).any(axis=1))[0]) if len(F) else -1
+            face = int(vf[best_v][0]) if len(F) else -1
             pr = self._refine(k, T[k], V[F[face]], ph)[1] if face >= 0 else ph
         else:
             ph, pr = self._order_points(ph, pr, V, F, face)
-            if abs(np.linalg.norm(ph - pr) - d) > 1e-6 and face >= 0:
+            raw = d + pad_s[k] + (0.0 if pad_f is None or face < 0 else pad_f[face])
+            if abs(np.linalg.norm(ph - pr) - raw) > 1e-6 and face >= 0 and d > 0:
                 # fcl's nearest points are unreliable for some shape pairs: recover them on the known triangle
                 ph, pr = self._refine(k, T[k], V[F[face]], ph)
         return DistanceResult(d, ph, pr, k, face, candidates)
+
+    def _edges(self, F: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The mesh's unique edges (E, 2), cached per faces array (a body model's faces never change)."""
+        key = (F.shape, F.ctypes.data, int(F[:3].sum()) if len(F) else 0)
+        if getattr(self, "_edge_key", None) != key:
+            e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
+            self._edge_cache = np.unique(e, axis=0)
+            self._edge_key = key
+        return self._edge_cache
+
+    def _clusters(
+        self, V: NDArray[np.float64], F: NDArray[np.int64], cell: float = 0.08
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+        """Vertex clusters (a grid of ``cell`` m on the first mesh seen with these faces; membership fixed):
+        a permutation that groups them, each cluster's start in it, and each permuted vertex's cluster."""
+        key = (F.shape, F.ctypes.data, int(F[:3].sum()) if len(F) else 0, len(V))
+        if getattr(self, "_cl_key", None) != key:
+            g = np.floor((V - V.min(axis=0)) / cell).astype(np.int64)
+            _, label = np.unique(g, axis=0, return_inverse=True)
+            label = label.ravel()
+            perm = np.argsort(label, kind="stable")
+            counts = np.bincount(label)
+            starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+            self._cl_cache = (perm, starts, np.repeat(np.arange(len(counts)), counts))
+            self._cl_key = key
+        return self._cl_cache
+
+    def _vertex_faces(self, F: NDArray[np.int64], n_vertices: int) -> list[NDArray[np.int64]]:
+        """For each vertex, the triangles that use it (cached per faces array)."""
+        key = (F.shape, F.ctypes.data, int(F[:3].sum()) if len(F) else 0, n_vertices)
+        if getattr(self, "_vf_key", None) != key:
+            flat = F.ravel()
+            order = np.argsort(flat, kind="stable")
+            counts = np.bincount(flat, minlength=n_vertices)
+            self._vf_cache = np.split(order // 3, np.cumsum(counts)[:-1])
+            self._vf_key = key
+        return self._vf_cache
 
     def _refine(
         self,
