@@ -126,3 +126,40 @@ def test_mesh_robot_shape():
     res = RobotGeometry([s]).distance(V, F, EYE[None])
     ref = RobotGeometry([shape("box", size=np.array([0.2, 0.2, 0.2]))]).distance(V, F, EYE[None])
     assert res.distance == pytest.approx(ref.distance, abs=1e-7)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_paddings_against_per_triangle_brute_force(seed):
+    """Oracle: every triangle against every shape on its own (no pruning), minus the shape's and the
+    triangle's padding. The pruned, padded search returns the same minimum and the same pair."""
+    import fcl
+
+    rng = np.random.default_rng(seed)
+    V, F = _human(rng.uniform([0.7, -0.3, -0.3], [0.9, 0.3, 0.3]), subdivisions=2)
+    shapes = [
+        shape("sphere", radius=0.15),
+        shape("box", size=np.array([0.3, 0.2, 0.2])),
+        shape("capsule", radius=0.05, length=0.4),
+    ]
+    poses = np.stack([pose_to_matrix(rng.uniform(-0.3, 0.3, 3), _unit(rng)) for _ in shapes])
+    pad_s = rng.uniform(0.0, 0.05, len(shapes))
+    pad_f = np.where(rng.uniform(size=len(F)) < 0.3, 0.08, 0.0)  # some triangles ("hands") padded more
+    res = RobotGeometry(shapes).distance(V, F, poses, pad_s, pad_f)
+    geo = RobotGeometry(shapes)
+    best = (np.inf, -1, -1)
+    req = fcl.DistanceRequest()
+    for f in range(len(F)):
+        m = fcl.BVHModel()
+        m.beginModel(3, 1)
+        m.addSubModel(V[F[f]], np.array([[0, 1, 2]]))
+        m.endModel()
+        tri = fcl.CollisionObject(m, fcl.Transform())
+        for k in range(len(shapes)):
+            geo._objects[k].setTransform(fcl.Transform(poses[k, :3, :3], poses[k, :3, 3]))
+            d = max(0.0, fcl.distance(tri, geo._objects[k], req, fcl.DistanceResult())) - pad_s[k] - pad_f[f]
+            if d < best[0]:
+                best = (d, f, k)
+    assert res.distance == pytest.approx(max(0.0, best[0]), abs=1e-6)
+    if best[0] > 1e-6:
+        assert res.shape_index == best[2]
+        assert pad_f[res.face_index] == pad_f[best[1]]
