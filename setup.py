@@ -31,6 +31,7 @@ setup(
             f"robot_twin = {PACKAGE}.nodes.robot_twin_node:main",
             f"camera_ingest = {PACKAGE}.nodes.camera_ingest_node:main",
             f"mesh_recovery = {PACKAGE}.nodes.mesh_recovery_node:main",
+            f"separation_monitor = {PACKAGE}.nodes.separation_monitor_node:main",
             f"rgbd-ssm = {PACKAGE}.cli:main",
         ],
     },

@@ -12,11 +12,16 @@ import pytest
 import yaml
 from lxml import etree
 
-from rgbd_human_ssm.nodes import camera_ingest_node, mesh_recovery_node, robot_twin_node
+from rgbd_human_ssm.nodes import camera_ingest_node, mesh_recovery_node, robot_twin_node, separation_monitor_node
 
 from conftest import REPO
 
-NODES = {"robot_twin": robot_twin_node, "camera_ingest": camera_ingest_node, "mesh_recovery": mesh_recovery_node}
+NODES = {
+    "robot_twin": robot_twin_node,
+    "camera_ingest": camera_ingest_node,
+    "mesh_recovery": mesh_recovery_node,
+    "separation_monitor": separation_monitor_node,
+}
 
 
 def test_package_xml_format3_with_dependencies():

@@ -52,7 +52,7 @@ class SSMParams:
     a_max: float = 3.0  # robot deceleration limit along the closest direction
     v_max: float = 1.0  # robot's top speed toward the person at scale 1
     C: float = 0.1  # intrusion distance
-    Z_d: float = 0.1  # perception uncertainty (measured: see the README)
+    Z_d: float = 0.3  # perception uncertainty (the measured mesh joint error p95: see the README)
     Z_r: float = 0.02  # robot position uncertainty
     a_h: float = 2.0  # the person's largest acceleration, for the uncertainty of a predicted mesh
     v_h_floor: float = 0.3  # least human speed toward the robot used when it is measured

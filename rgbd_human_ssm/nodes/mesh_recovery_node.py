@@ -5,7 +5,8 @@
 Subscribes (sensor-data QoS): ``camera/color/image_raw``, ``camera/aligned_depth_to_color/image_raw``,
 ``camera/color/camera_info``, and (latched) ``camera/pose`` unless ``camera_pose_topic`` is empty.
 Publishes, stamped with the image stamp, in ``world_frame``:
-    ``human/mesh`` (sensor_msgs/PointCloud2): the 13,718 body vertices (x, y, z float32), Anny's vertex order.
+    ``human/mesh`` (sensor_msgs/PointCloud2): the 13,718 body vertices (x, y, z float32), Anny's vertex order,
+        and ``part`` (float32 index into ``core.body_model.BODY_PARTS``: head, torso, ..., hand_left, ...).
     ``human/faces`` (shape_msgs/Mesh, latched): the triangles over those vertices (published once).
     ``human/joints`` (sensor_msgs/PointCloud2): the 23 keypoints in COCO(+feet) order (README) with fields
         x, y, z and ``valid`` (1.0 / 0.0).
@@ -126,6 +127,7 @@ class MeshRecoveryNode(Node):
             self.pub_faces.publish(
                 Mesh(triangles=[MeshTriangle(vertex_indices=[int(a), int(b), int(c)]) for a, b, c in self.body.faces])
             )
+        self._parts = self.body.part_of_vertex.astype(np.float64) if self.body is not None else np.zeros(0)
         self.processed = 0
         self.dropped = 0
         self.last_error = ""
@@ -203,8 +205,10 @@ class MeshRecoveryNode(Node):
     # ------------------------------------------------------------------ outputs
     def _publish(self, est: HumanEstimate) -> None:
         header = Header(stamp=ns_to_stamp(est.stamp_ns), frame_id=self.p["world_frame"])
-        verts = est.vertices if est.vertices is not None else np.zeros((0, 3))
-        self.pub_mesh.publish(point_cloud(verts, header))
+        if est.vertices is not None and self.body is not None:
+            self.pub_mesh.publish(point_cloud(est.vertices, header, {"part": self._parts}))
+        else:
+            self.pub_mesh.publish(point_cloud(np.zeros((0, 3)), header, {"part": np.zeros(0)}))
         if est.keypoints is not None and est.keypoint_valid is not None:
             self.pub_joints.publish(
                 point_cloud(

@@ -210,12 +210,21 @@ def point_cloud(
 
 def points_from_cloud(msg: PointCloud2) -> NDArray[np.float32]:
     """(N, 3) float32 x, y, z from a PointCloud2 with float32 x, y, z fields (raises ImageError otherwise)."""
+    return cloud_fields(msg, ("x", "y", "z"))
+
+
+def cloud_fields(msg: PointCloud2, names: tuple[str, ...]) -> NDArray[np.float32]:
+    """(N, len(names)) float32 columns of the named float32 fields (raises ImageError if one is missing or
+    the data is short)."""
     offsets = {f.name: f.offset for f in msg.fields if f.datatype == PointField.FLOAT32}
-    if not {"x", "y", "z"} <= set(offsets):
-        raise ImageError("the point cloud has no float32 x, y, z fields")
+    missing = [c for c in names if c not in offsets]
+    if missing:
+        raise ImageError(f"the point cloud has no float32 field(s) {', '.join(missing)}")
+    if any(offsets[c] + 4 > msg.point_step for c in names):
+        raise ImageError(f"a field lies beyond the point step {msg.point_step}")
     n = msg.width * msg.height
     if msg.point_step < 12 or len(msg.data) < n * msg.point_step:
         raise ImageError(f"the point cloud's data holds {len(msg.data)} bytes, need {n * msg.point_step}")
     raw = np.frombuffer(bytes(msg.data), dtype=np.uint8)[: n * msg.point_step].reshape(n, msg.point_step)
-    cols = [raw[:, offsets[c] : offsets[c] + 4].copy().view("<f4")[:, 0] for c in "xyz"]
-    return np.stack(cols, axis=1)
+    cols = [raw[:, offsets[c] : offsets[c] + 4].copy().view("<f4")[:, 0] for c in names]
+    return np.stack(cols, axis=1) if cols else np.zeros((n, 0), np.float32)

@@ -1,0 +1,53 @@
+# Parameters of the separation_monitor node (rgbd_human_ssm): ISO/TS 15066 speed and separation monitoring.
+# Every term of S_p = S_h + S_r + S_s + C + Z_d + Z_r is documented in the README (units and sources).
+separation_monitor:
+  ros__parameters:
+    # Evaluation and publishing rate (also on every robot state), Hz. Range [10.0, 2000.0].
+    rate: 100.0
+    # Robot reaction time (perception + controller), s. Range [0.0, 5.0].
+    T_r: 0.1
+    # Robot stopping time from full speed (datasheet), s. Range [0.0, 10.0].
+    T_s: 0.3
+    # Robot deceleration limit, m/s^2. Range [0.001, 100.0].
+    a_max: 3.0
+    # Robot top speed toward the person at scale 1, m/s. Range [0.001, 10.0].
+    v_max: 1.0
+    # Intrusion distance (ISO 13855), m. Range [0.0, 2.0].
+    C: 0.1
+    # Perception uncertainty, m: the measured mesh joint error p95 is 0.28 m (README, walk past the robot);
+    # lowering it below the error you measured on your cell trades safety for speed. Range [0.0, 2.0].
+    Z_d: 0.3
+    # Robot position uncertainty, m. Range [0.0, 1.0].
+    Z_r: 0.02
+    # Largest human acceleration, for a predicted mesh's uncertainty, m/s^2. Range [0.0, 50.0].
+    a_h: 2.0
+    # Least human speed toward the robot used, m/s. Range [0.0, 5.0].
+    v_h_floor: 0.3
+    # Human speed used when not measured (ISO 13855), m/s. Range [0.1, 5.0].
+    v_h_unknown: 1.6
+    # Separation at or below which it is a contact, m. Range [0.0, 1.0].
+    contact_distance: 0.0
+    # WARNING within this of S_p at full speed, m. Range [0.0, 5.0].
+    warning_margin: 0.3
+    # A zone is left only this far past its edge, m. Range [0.0, 0.99].
+    hysteresis: 0.05
+    # Largest rise of the speed scale, 1/s. Range [0.001, 1000000.0].
+    ramp_up: 0.5
+    # Largest fall of the speed scale, 1/s (1e9: at once). Range [0.001, 1000000000.0].
+    ramp_down: 1000000000.0
+    # auto (after restart_clear_time clear) or manual (ssm/restart).
+    restart_mode: "auto"
+    # Clear time before an automatic restart, s. Range [0.0, 600.0].
+    restart_clear_time: 1.0
+    # Largest age of human data while the camera is expected, s. Range [0.01, 10.0].
+    human_timeout: 0.5
+    # Largest age of the robot state, s. Range [0.005, 10.0].
+    robot_timeout: 0.1
+    # Human data must keep arriving (else: stop after human_timeout).
+    camera_expected: true
+    # Extra clearance per robot link, 'link=m'.
+    link_padding: []
+    # Extra clearance per body part, 'part=m'.
+    body_part_padding: ["hand_left=0.05", "hand_right=0.05"]
+    # Frame of the inputs and outputs.
+    world_frame: "world"

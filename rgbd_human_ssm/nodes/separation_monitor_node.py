@@ -1,0 +1,443 @@
+# Copyright 2026 The rgbd_human_ssm authors
+# SPDX-License-Identifier: Apache-2.0
+"""``separation_monitor``: minimum human-robot distance and ISO/TS 15066 speed-and-separation monitoring.
+
+Subscribes: ``robot_description`` (std_msgs/String, latched: the shapes' order), ``robot/collision_poses``
+(PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part], reliable; empty = no person),
+``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped).
+Publishes (reliable, depth 10, at ``rate`` Hz and on every new robot state):
+    ``ssm/speed_scale`` (std_msgs/Float64, 0..1), ``ssm/protective_stop`` (std_msgs/Bool),
+    ``ssm/min_distance`` (std_msgs/Float64, m; +inf with no person), ``ssm/status``
+    (diagnostic_msgs/DiagnosticArray, header stamp = the newest input used; keys in the README),
+    ``ssm/closest_points`` (visualization_msgs/Marker LINE_LIST), ``/diagnostics``.
+Service: ``ssm/restart`` (std_srvs/Trigger), the manual restart.
+
+Between camera frames the last mesh is moved by the person's velocity to the evaluation time and its age
+enters Z_d (core/ssm.py). Fail safe: robot state older than ``robot_timeout``, human data older than
+``human_timeout`` while ``camera_expected``, NaN/inf or malformed input, a clock jump, or an exception in the
+evaluation give a protective stop with the reason in ``ssm/status``; only the restart rule clears it. The
+timer never stops publishing.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Point, PoseArray, TwistStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import PointCloud2
+from shape_msgs.msg import Mesh
+from std_msgs.msg import Bool, ColorRGBA, Float64, String
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import Marker
+
+from ..core.body_model import BODY_PARTS
+from ..core.distance import RobotGeometry
+from ..core.robot_model import URDFError, load_robot_model
+from ..core.ssm import SSMMonitor, SSMParams
+from ..core.transforms import QuaternionError, quat_xyzw_to_matrix
+from ..ros.conversions import cloud_fields, stamp_to_ns
+from ..ros.node_main import run_node
+from ..ros.params import ParameterError, ParamSpec, declare_parameters
+from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, ROBOT_STATE_QOS
+
+NODE_NAME = "separation_monitor"
+
+
+def _pairs(kind: str) -> Any:
+    def check(value: list[str]) -> str | None:
+        for item in value:
+            name, sep, num = item.partition("=")
+            try:
+                ok = sep == "=" and bool(name) and math.isfinite(float(num)) and float(num) >= 0
+            except ValueError:
+                ok = False
+            if not ok:
+                return f"expected '<{kind}>=<metres >= 0>', got {item!r}"
+        return None
+
+    return check
+
+
+def _parse_pairs(items: list[str]) -> dict[str, float]:
+    return {k: float(v) for k, _, v in (i.partition("=") for i in items)}
+
+
+PARAMS = (
+    ParamSpec(
+        "rate", 100.0, "Evaluation and publishing rate (also on every robot state), Hz.", minimum=10.0, maximum=2000.0
+    ),
+    ParamSpec("T_r", 0.1, "Robot reaction time (perception + controller), s.", minimum=0.0, maximum=5.0),
+    ParamSpec("T_s", 0.3, "Robot stopping time from full speed (datasheet), s.", minimum=0.0, maximum=10.0),
+    ParamSpec("a_max", 3.0, "Robot deceleration limit, m/s^2.", minimum=1e-3, maximum=100.0),
+    ParamSpec("v_max", 1.0, "Robot top speed toward the person at scale 1, m/s.", minimum=1e-3, maximum=10.0),
+    ParamSpec("C", 0.1, "Intrusion distance (ISO 13855), m.", minimum=0.0, maximum=2.0),
+    ParamSpec("Z_d", 0.3, "Perception uncertainty (the measured mesh error p95, README), m.", minimum=0.0, maximum=2.0),
+    ParamSpec("Z_r", 0.02, "Robot position uncertainty, m.", minimum=0.0, maximum=1.0),
+    ParamSpec(
+        "a_h", 2.0, "Largest human acceleration, for a predicted mesh's uncertainty, m/s^2.", minimum=0.0, maximum=50.0
+    ),
+    ParamSpec("v_h_floor", 0.3, "Least human speed toward the robot used, m/s.", minimum=0.0, maximum=5.0),
+    ParamSpec("v_h_unknown", 1.6, "Human speed used when not measured (ISO 13855), m/s.", minimum=0.1, maximum=5.0),
+    ParamSpec("contact_distance", 0.0, "Separation at or below which it is a contact, m.", minimum=0.0, maximum=1.0),
+    ParamSpec("warning_margin", 0.3, "WARNING within this of S_p at full speed, m.", minimum=0.0, maximum=5.0),
+    ParamSpec("hysteresis", 0.05, "A zone is left only this far past its edge, m.", minimum=0.0, maximum=0.99),
+    ParamSpec("ramp_up", 0.5, "Largest rise of the speed scale, 1/s.", minimum=1e-3, maximum=1e6),
+    ParamSpec("ramp_down", 1e9, "Largest fall of the speed scale, 1/s (1e9: at once).", minimum=1e-3, maximum=1e9),
+    ParamSpec(
+        "restart_mode",
+        "auto",
+        "auto (after restart_clear_time clear) or manual (ssm/restart).",
+        check=lambda v: None if v in ("auto", "manual") else "must be auto or manual",
+    ),
+    ParamSpec("restart_clear_time", 1.0, "Clear time before an automatic restart, s.", minimum=0.0, maximum=600.0),
+    ParamSpec(
+        "human_timeout", 0.5, "Largest age of human data while the camera is expected, s.", minimum=0.01, maximum=10.0
+    ),
+    ParamSpec("robot_timeout", 0.1, "Largest age of the robot state, s.", minimum=0.005, maximum=10.0),
+    ParamSpec("camera_expected", True, "Human data must keep arriving (else: stop after human_timeout)."),
+    ParamSpec(
+        "link_padding",
+        [],
+        "Extra clearance per robot link, 'link=m'.",
+        array_type=Parameter.Type.STRING_ARRAY,
+        check=_pairs("link"),
+    ),
+    ParamSpec(
+        "body_part_padding",
+        ["hand_left=0.05", "hand_right=0.05"],
+        "Extra clearance per body part, 'part=m'.",
+        check=_pairs("part"),
+    ),
+    ParamSpec("world_frame", "world", "Frame of the inputs and outputs."),
+)
+
+
+class SeparationMonitorNode(Node):
+    """Thin ROS wrapper around :mod:`rgbd_human_ssm.core.ssm` and :mod:`rgbd_human_ssm.core.distance`."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        p = declare_parameters(self, PARAMS)
+        self.p = p
+        ssm = SSMParams(
+            T_r=p["T_r"], T_s=p["T_s"], a_max=p["a_max"], v_max=p["v_max"], C=p["C"], Z_d=p["Z_d"], Z_r=p["Z_r"],
+            a_h=p["a_h"], v_h_floor=p["v_h_floor"], v_h_unknown=p["v_h_unknown"],
+            contact_distance=p["contact_distance"], warning_margin=p["warning_margin"], hysteresis=p["hysteresis"],
+            ramp_up=p["ramp_up"], ramp_down=math.inf if p["ramp_down"] >= 1e9 else p["ramp_down"],
+            restart_mode=p["restart_mode"], restart_clear_time=p["restart_clear_time"],
+        )  # fmt: skip
+        try:
+            ssm.validate()
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from exc
+        self.part_padding = _parse_pairs(p["body_part_padding"])
+        unknown = sorted(set(self.part_padding) - set(BODY_PARTS))
+        if unknown:
+            raise ParameterError(f"body_part_padding: unknown body parts {unknown} (known: {', '.join(BODY_PARTS)})")
+        self.link_padding = _parse_pairs(p["link_padding"])
+        self.monitor = SSMMonitor(ssm)
+        self.geometry: RobotGeometry | None = None
+        self.shape_links: list[str] = []
+        self.shape_pad = np.zeros(0)
+        self.poses: tuple[int, np.ndarray] | None = None  # (stamp ns, (S, 4, 4))
+        self.prev_poses: tuple[int, np.ndarray] | None = None
+        self.mesh: tuple[int, np.ndarray, np.ndarray | None] | None = None  # (stamp, (V, 3), parts (V,))
+        self.faces: np.ndarray | None = None
+        self.velocity: tuple[int, np.ndarray] | None = None
+        self.robot_rx: float | None = None  # monotonic receive times
+        self.human_rx: float | None = None
+        self.input_faults: dict[str, str] = {}  # input kind -> why its last message was dropped
+        self.last_eval_ms: list[float] = []
+        self.evaluations = 0
+        self.faults = 0
+        qos = ROBOT_STATE_QOS  # reliable: a lost safety message is a decision not taken
+        self.pub_scale = self.create_publisher(Float64, "ssm/speed_scale", qos)
+        self.pub_stop = self.create_publisher(Bool, "ssm/protective_stop", qos)
+        self.pub_dist = self.create_publisher(Float64, "ssm/min_distance", qos)
+        self.pub_status = self.create_publisher(DiagnosticArray, "ssm/status", qos)
+        self.pub_line = self.create_publisher(Marker, "ssm/closest_points", qos)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
+        self.create_subscription(String, "robot_description", self._on_description, LATCHED_QOS)
+        self.create_subscription(PoseArray, "robot/collision_poses", self._on_poses, ROBOT_STATE_QOS)
+        self.create_subscription(PointCloud2, "human/mesh", self._on_mesh, ROBOT_STATE_QOS)
+        self.create_subscription(Mesh, "human/faces", self._on_faces, LATCHED_QOS)
+        self.create_subscription(TwistStamped, "human/velocity", self._on_velocity, ROBOT_STATE_QOS)
+        self.create_service(Trigger, "ssm/restart", self._on_restart)
+        self.create_timer(1.0 / p["rate"], self.evaluate)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.last_out = None
+
+    # ------------------------------------------------------------------ inputs
+    def _bad(self, kind: str, why: str) -> None:
+        """Malformed input: dropped and logged; the monitor stops (a safety input that cannot be trusted)
+        until a valid message of that input arrives, and then the restart rule applies."""
+        self.faults += 1
+        self.input_faults[kind] = why
+        self.get_logger().error(f"dropped input: {why}", throttle_duration_sec=1.0)
+
+    def _on_description(self, msg: String) -> None:
+        try:
+            model = load_robot_model(robot_description=msg.data)
+            geo = RobotGeometry(model.collision_shapes)
+        except (URDFError, ValueError) as exc:
+            self._bad("description", f"robot_description: {exc}")
+            return
+        self.input_faults.pop("description", None)
+        self.geometry = geo
+        self.shape_links = [s.link for s in model.collision_shapes]
+        unknown = sorted(set(self.link_padding) - set(self.shape_links))
+        if unknown:
+            self.get_logger().warning(f"link_padding names links without collision shapes: {unknown}")
+        self.shape_pad = np.array([self.link_padding.get(link, 0.0) for link in self.shape_links])
+        self.poses = self.prev_poses = None
+
+    def _on_poses(self, msg: PoseArray) -> None:
+        if self.geometry is None:
+            self._bad("poses", "robot/collision_poses before robot_description")
+            return
+        n = len(self.geometry.shapes)
+        if len(msg.poses) != n:
+            self._bad("poses", f"robot/collision_poses has {len(msg.poses)} poses, the robot has {n} shapes")
+            return
+        T = np.tile(np.eye(4), (n, 1, 1))
+        try:
+            for k, ps in enumerate(msg.poses):
+                q = ps.orientation
+                T[k, :3, :3] = quat_xyzw_to_matrix([q.x, q.y, q.z, q.w], strict=True)
+                T[k, :3, 3] = [ps.position.x, ps.position.y, ps.position.z]
+        except QuaternionError as exc:
+            self._bad("poses", f"robot/collision_poses: {exc}")
+            return
+        if not np.isfinite(T).all():
+            self._bad("poses", "robot/collision_poses: NaN/inf position")
+            return
+        st = stamp_to_ns(msg.header.stamp)
+        if self.poses is not None and st < self.poses[0] - 1_000_000_000:
+            self._bad("poses", f"robot state stamp jumped back {(self.poses[0] - st) * 1e-9:.2f} s (clock jump)")
+            self.poses = self.prev_poses = None
+            return
+        if self.poses is not None and st <= self.poses[0]:
+            return  # a duplicate or late message: nothing new
+        self.input_faults.pop("poses", None)
+        self.prev_poses, self.poses = self.poses, (st, T)
+        self.robot_rx = time.monotonic()
+        self.evaluate()
+
+    def _on_mesh(self, msg: PointCloud2) -> None:
+        st = stamp_to_ns(msg.header.stamp)
+        n = msg.width * msg.height
+        try:
+            if n == 0:
+                self.input_faults.pop("mesh", None)
+                self.mesh = (st, np.zeros((0, 3)), None)
+                self.human_rx = time.monotonic()
+                return
+            has_part = any(f.name == "part" for f in msg.fields)
+            cols = cloud_fields(msg, ("x", "y", "z", "part") if has_part else ("x", "y", "z")).astype(np.float64)
+        except Exception as exc:
+            self._bad("mesh", f"human/mesh: {exc}")
+            return
+        V = cols[:, :3]
+        if not np.isfinite(V).all():
+            self._bad("mesh", "human/mesh: NaN/inf vertices")
+            return
+        if self.faces is not None and int(self.faces.max()) >= len(V):
+            self._bad("mesh", f"human/mesh has {len(V)} points, the faces index {int(self.faces.max()) + 1}")
+            return
+        parts = cols[:, 3].astype(np.int64) if cols.shape[1] == 4 else None
+        if parts is not None and ((parts < 0) | (parts >= len(BODY_PARTS))).any():
+            parts = None
+        self.input_faults.pop("mesh", None)
+        self.mesh = (st, V, parts)
+        self.human_rx = time.monotonic()
+
+    def _on_faces(self, msg: Mesh) -> None:
+        F = np.array([t.vertex_indices for t in msg.triangles], dtype=np.int64).reshape(-1, 3)
+        if len(F) == 0 or F.min() < 0:
+            self._bad("faces", "human/faces: empty or negative indices")
+            return
+        self.input_faults.pop("faces", None)
+        self.faces = F
+
+    def _on_velocity(self, msg: TwistStamped) -> None:
+        v = np.array([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])
+        if not np.isfinite(v).all():
+            self._bad("velocity", "human/velocity: NaN/inf")
+            return
+        self.input_faults.pop("velocity", None)
+        self.velocity = (stamp_to_ns(msg.header.stamp), v)
+
+    def _on_restart(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        ok, why = self.monitor.request_restart()
+        response.success, response.message = ok, why
+        self.get_logger().info(f"restart requested: {why}")
+        return response
+
+    # ------------------------------------------------------------------ evaluation
+    def _fault(self, now: float) -> str | None:
+        if self.input_faults:
+            return "; ".join(self.input_faults.values())
+        if self.geometry is None:
+            return "no robot_description"
+        if self.poses is None or self.robot_rx is None:
+            return "no robot state"
+        if now - self.robot_rx > self.p["robot_timeout"]:
+            return f"robot state {now - self.robot_rx:.3f} s old (timeout {self.p['robot_timeout']} s)"
+        if self.p["camera_expected"]:
+            if self.human_rx is None:
+                return "no human data yet"
+            if now - self.human_rx > self.p["human_timeout"]:
+                return f"human data {now - self.human_rx:.3f} s old (timeout {self.p['human_timeout']} s)"
+        if self.mesh is not None and len(self.mesh[1]) and self.faces is None:
+            return "human/mesh without human/faces"
+        return None
+
+    def evaluate(self) -> None:
+        """One evaluation and publication; any exception becomes a protective stop."""
+        t0 = time.perf_counter()
+        now = time.monotonic()
+        res = None
+        try:
+            fault = self._fault(now)
+            if fault is not None:
+                out = self.monitor.step(now, fault=fault)
+            elif self.mesh is None or len(self.mesh[1]) == 0:
+                out = self.monitor.step(now, no_person=True)
+            else:
+                out, res = self._evaluate_person(now)
+        except Exception as exc:
+            self.get_logger().error(f"evaluation failed: {exc}\n{traceback.format_exc()}", throttle_duration_sec=1.0)
+            out = self.monitor.step(now, fault=f"internal error: {exc}")
+        self.last_out = out
+        self.evaluations += 1
+        self._publish(out, res)
+        self.last_eval_ms = (self.last_eval_ms + [(time.perf_counter() - t0) * 1e3])[-500:]
+
+    def _evaluate_person(self, now: float) -> tuple[Any, Any]:
+        assert self.mesh is not None and self.poses is not None and self.geometry is not None
+        st_mesh, V, parts = self.mesh
+        st_robot, T = self.poses
+        age = max(0.0, (st_robot - st_mesh) * 1e-9)
+        vel = None
+        if self.velocity is not None and abs(self.velocity[0] - st_mesh) < 200_000_000:
+            vel = self.velocity[1]
+            V = V + vel * age  # the mesh predicted to the robot state's time
+        face_pad = None
+        if parts is not None and self.part_padding and self.faces is not None:
+            pv = np.array([self.part_padding.get(n, 0.0) for n in BODY_PARTS])[parts]
+            face_pad = pv[self.faces].max(axis=1)
+        assert self.faces is not None
+        res = self.geometry.distance(V, self.faces, T, self.shape_pad, face_pad)
+        n = res.point_human - res.point_robot
+        norm = float(np.linalg.norm(n))
+        n = n / norm if norm > 1e-9 else np.zeros(3)
+        v_h = None if vel is None else float(-(vel @ n)) if norm > 1e-9 else float(np.linalg.norm(vel))
+        v_r = 0.0
+        if self.prev_poses is not None and norm > 1e-9:
+            dt = (st_robot - self.prev_poses[0]) * 1e-9
+            if 0 < dt < 1.0:
+                k = res.shape_index
+                local = np.linalg.inv(T[k]) @ np.append(res.point_robot, 1.0)
+                prev = self.prev_poses[1][k] @ local
+                v_r = max(0.0, float(((res.point_robot - prev[:3]) / dt) @ n))
+        out = self.monitor.step(now, distance=res.distance, v_h_toward=v_h, v_r_toward=v_r, age=age)
+        self._detail = {
+            "closest_link": self.shape_links[res.shape_index],
+            "closest_body_part": BODY_PARTS[int(parts[self.faces[res.face_index, 0]])]
+            if parts is not None and res.face_index >= 0
+            else "unknown",
+            "human_age_s": age,
+        }
+        return out, res
+
+    # ------------------------------------------------------------------ outputs
+    def _publish(self, out: Any, res: Any) -> None:
+        self.pub_scale.publish(Float64(data=float(out.speed_scale)))
+        self.pub_stop.publish(Bool(data=bool(out.protective_stop)))
+        self.pub_dist.publish(
+            Float64(data=float(out.distance) if res is not None or math.isinf(out.distance) else math.nan)
+        )
+        stamps = [s for s in (self.poses[0] if self.poses else None, self.mesh[0] if self.mesh else None) if s]
+        newest = max(stamps) if stamps else self.get_clock().now().nanoseconds
+        now = time.monotonic()
+        values = {
+            "state": out.state,
+            "protective_stop": str(out.protective_stop),
+            "speed_scale": f"{out.speed_scale:.4f}",
+            "raw_speed_scale": f"{out.raw_scale:.4f}",
+            "reason": out.reason,
+            "min_distance_m": f"{out.distance:.4f}",
+        }
+        if out.terms is not None:
+            t = out.terms
+            values |= {
+                "S_p_m": f"{t.S_p:.4f}", "S_h_m": f"{t.S_h:.4f}", "S_r_m": f"{t.S_r:.4f}", "S_s_m": f"{t.S_s:.4f}",
+                "C_m": f"{t.C:.4f}", "Z_d_m": f"{t.Z_d:.4f}", "Z_r_m": f"{t.Z_r:.4f}",
+                "human_speed_mps": f"{t.v_h:.3f}", "robot_speed_mps": f"{t.v_r:.3f}",
+            }  # fmt: skip
+            values |= {k: (f"{v:.3f}" if isinstance(v, float) else v) for k, v in getattr(self, "_detail", {}).items()}
+        values["robot_state_age_s"] = f"{now - self.robot_rx:.3f}" if self.robot_rx else "inf"
+        values["human_data_age_s"] = f"{now - self.human_rx:.3f}" if self.human_rx else "inf"
+        level = (
+            DiagnosticStatus.ERROR
+            if out.protective_stop
+            else DiagnosticStatus.WARN
+            if out.state != "CLEAR"
+            else DiagnosticStatus.OK
+        )
+        st = DiagnosticStatus(
+            level=level, name=f"{self.get_name()}: ssm", message=out.state, hardware_id="ssm",
+            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        )  # fmt: skip
+        msg = DiagnosticArray(status=[st])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(newest), 1_000_000_000)
+        msg.header.frame_id = self.p["world_frame"]
+        self.pub_status.publish(msg)
+        m = Marker(ns="ssm", id=0, type=Marker.LINE_LIST)
+        m.header = msg.header
+        if res is not None:
+            m.action = Marker.ADD
+            m.scale.x = 0.01
+            m.color = ColorRGBA(r=1.0, g=0.1 if out.protective_stop else 0.8, b=0.1, a=1.0)
+            m.points = [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in (res.point_human, res.point_robot)]
+        else:
+            m.action = Marker.DELETE
+        self.pub_line.publish(m)
+
+    def _publish_diagnostics(self) -> None:
+        lat = np.asarray(self.last_eval_ms or [math.nan])
+        out = self.last_out
+        st = DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if out is None or out.protective_stop else DiagnosticStatus.OK,
+            name=f"{self.get_name()}: monitor",
+            message=out.state if out else "starting",
+            hardware_id="ssm",
+            values=[
+                KeyValue(key="evaluations", value=str(self.evaluations)),
+                KeyValue(key="dropped_inputs", value=str(self.faults)),
+                KeyValue(key="eval_median_ms", value=f"{np.nanmedian(lat):.2f}"),
+                KeyValue(key="eval_p95_ms", value=f"{np.nanpercentile(lat, 95):.2f}"),
+                KeyValue(key="reason", value=out.reason if out else ""),
+            ],
+        )
+        msg = DiagnosticArray(status=[st])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(msg)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console entry point: ``separation_monitor --ros-args --params-file config/separation_monitor.yaml``."""
+    return run_node(SeparationMonitorNode, NODE_NAME, args)
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

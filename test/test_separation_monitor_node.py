@@ -1,0 +1,168 @@
+# Copyright 2026 The rgbd_human_ssm authors
+# SPDX-License-Identifier: Apache-2.0
+"""separation_monitor in-process: the distance and scale for a person mesh near the twin, and the fail-safe
+conditions (no inputs, stale robot state, stale human data, NaN mesh) each giving a protective stop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import rclpy
+import trimesh
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import PointCloud2
+from shape_msgs.msg import Mesh, MeshTriangle
+from std_msgs.msg import Bool, Float64, Header, String
+
+from rgbd_human_ssm.core.distance import RobotGeometry
+from rgbd_human_ssm.core.robot_model import load_robot_model
+from rgbd_human_ssm.core.robot_twin import RobotTwin
+from rgbd_human_ssm.nodes.separation_monitor_node import SeparationMonitorNode
+from rgbd_human_ssm.ros.conversions import ns_to_stamp, point_cloud, pose_array
+from rgbd_human_ssm.ros.params import ParameterError
+from rgbd_human_ssm.ros.qos import LATCHED_QOS, ROBOT_STATE_QOS
+
+from conftest import URDF_DIR, spin_until
+
+URDF = (URDF_DIR / "ur5e.urdf").read_text()
+
+
+def _person(x: float) -> tuple[np.ndarray, np.ndarray]:
+    m = trimesh.creation.capsule(height=1.4, radius=0.2, count=[16, 16])
+    m.apply_translation([x, 0.0, 0.9])
+    return np.asarray(m.vertices), np.asarray(m.faces)
+
+
+@pytest.fixture
+def graph(rclpy_context):
+    nodes = []
+
+    def make(**overrides):
+        params = [Parameter(k, value=v) for k, v in {"restart_clear_time": 0.0, "rate": 50.0, **overrides}.items()]
+        mon = SeparationMonitorNode(context=rclpy_context, parameter_overrides=params)
+        peer = rclpy.create_node("ssm_peer", context=rclpy_context)
+        ex = SingleThreadedExecutor(context=rclpy_context)
+        ex.add_node(mon)
+        ex.add_node(peer)
+        nodes.extend([mon, peer])
+        got = {"scale": [], "stop": [], "dist": [], "status": []}
+        peer.create_subscription(Float64, "ssm/speed_scale", lambda m: got["scale"].append(m.data), ROBOT_STATE_QOS)
+        peer.create_subscription(Bool, "ssm/protective_stop", lambda m: got["stop"].append(m.data), ROBOT_STATE_QOS)
+        peer.create_subscription(Float64, "ssm/min_distance", lambda m: got["dist"].append(m.data), ROBOT_STATE_QOS)
+        peer.create_subscription(DiagnosticArray, "ssm/status", lambda m: got["status"].append(m), ROBOT_STATE_QOS)
+        pubs = {
+            "desc": peer.create_publisher(String, "robot_description", LATCHED_QOS),
+            "poses": peer.create_publisher(PoseArray, "robot/collision_poses", ROBOT_STATE_QOS),
+            "mesh": peer.create_publisher(PointCloud2, "human/mesh", ROBOT_STATE_QOS),
+            "faces": peer.create_publisher(Mesh, "human/faces", LATCHED_QOS),
+        }
+        return mon, peer, ex, got, pubs
+
+    yield make
+    for n in nodes:
+        n.destroy_node()
+
+
+def _robot_poses(stamp_ns: int) -> PoseArray:
+    twin = RobotTwin(load_robot_model(robot_description=URDF))
+    st = twin.update([j.name for j in twin.model.actuated_joints], [0.0] * 6, stamp_ns)
+    assert st is not None
+    return pose_array(st.positions, st.quaternions, Header(stamp=ns_to_stamp(stamp_ns), frame_id="world"))
+
+
+def _status(msg: DiagnosticArray) -> dict[str, str]:
+    return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+def test_distance_scale_and_stop(graph, rclpy_context):
+    mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
+    pubs["desc"].publish(String(data=URDF))
+    V, F = _person(1.5)
+    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    # before any robot state or human data: stopped, with the reason
+    assert spin_until(ex, lambda: len(got["status"]) > 0)
+    assert got["stop"][-1] is True and "no robot state" in _status(got["status"][-1])["reason"]
+    t = 1_000_000_000
+    pubs["poses"].publish(_robot_poses(t))
+    pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(t), frame_id="world")))
+    assert spin_until(ex, lambda: mon.mesh is not None and got["status"] and "S_p_m" in _status(got["status"][-1]))
+    s = _status(got["status"][-1])
+    # the exact distance, independently: the same geometry without the node
+    model = load_robot_model(robot_description=URDF)
+    T = np.stack([np.eye(4)] * len(model.collision_shapes))
+    pa = _robot_poses(t)
+    from rgbd_human_ssm.core.transforms import quat_xyzw_to_matrix
+
+    for k, p in enumerate(pa.poses):
+        T[k, :3, :3] = quat_xyzw_to_matrix([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w])
+        T[k, :3, 3] = [p.position.x, p.position.y, p.position.z]
+    d_true = RobotGeometry(model.collision_shapes).distance(V, F, T).distance
+    assert float(s["min_distance_m"]) == pytest.approx(d_true, abs=1e-3)
+    assert got["dist"][-1] == pytest.approx(d_true, abs=1e-6)
+    assert s["human_speed_mps"] == "1.600"  # no velocity: the ISO 13855 value
+    assert s["closest_link"] in [sh.link for sh in model.collision_shapes]
+    # a person touching the robot: stop at once
+    V2, _ = _person(0.25)
+    pubs["poses"].publish(_robot_poses(t + 10_000_000))
+    pubs["mesh"].publish(point_cloud(V2, Header(stamp=ns_to_stamp(t + 10_000_000), frame_id="world")))
+    assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is True and got["scale"][-1] == 0.0)
+    # far away: cleared by the restart rule (restart_clear_time 0) and the scale ramps up
+    V3, _ = _person(4.0)
+    for i in range(2, 40):
+        pubs["poses"].publish(_robot_poses(t + i * 10_000_000))
+        pubs["mesh"].publish(point_cloud(V3, Header(stamp=ns_to_stamp(t + i * 10_000_000), frame_id="world")))
+        ex.spin_once(timeout_sec=0.02)
+    assert spin_until(ex, lambda: got["stop"][-1] is False and got["scale"][-1] > 0.0)
+
+
+def test_fail_safe_timeouts_and_bad_mesh(graph):
+    mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=0.3, robot_timeout=0.2)
+    pubs["desc"].publish(String(data=URDF))
+    V, F = _person(3.0)
+    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    t = 1_000_000_000
+
+    def feed(i: int, mesh: np.ndarray | None = V) -> None:
+        pubs["poses"].publish(_robot_poses(t + i * 10_000_000))
+        if mesh is not None:
+            pubs["mesh"].publish(point_cloud(mesh, Header(stamp=ns_to_stamp(t + i * 10_000_000), frame_id="world")))
+
+    for i in range(10):
+        feed(i)
+        ex.spin_once(timeout_sec=0.02)
+    assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is False)
+    # the robot state stops: stop within robot_timeout (+ one timer period)
+    assert spin_until(
+        ex, lambda: got["stop"][-1] is True and "robot state" in _status(got["status"][-1])["reason"], timeout=2.0
+    )
+    # human data stops while the camera is expected
+    for i in range(10, 60):
+        feed(i, None)
+        ex.spin_once(timeout_sec=0.02)
+    assert spin_until(ex, lambda: got["stop"][-1] is True and "human data" in _status(got["status"][-1])["reason"])
+    # a NaN mesh: dropped, logged, stop with the reason
+    bad = V.copy()
+    bad[3] = np.nan
+    feed(61, bad)
+    assert spin_until(ex, lambda: "NaN" in _status(got["status"][-1])["reason"])
+    assert got["stop"][-1] is True
+    # an empty mesh (no person, camera live) is safe: cleared (restart_clear_time 0)
+    for i in range(62, 80):
+        pubs["poses"].publish(_robot_poses(t + i * 10_000_000))
+        pubs["mesh"].publish(point_cloud(np.zeros((0, 3)), Header(stamp=ns_to_stamp(t + i * 10_000_000))))
+        ex.spin_once(timeout_sec=0.02)
+    assert spin_until(ex, lambda: got["stop"][-1] is False and got["scale"][-1] > 0)
+
+
+def test_parameters_rejected(rclpy_context):
+    with pytest.raises(ParameterError, match="body parts"):
+        SeparationMonitorNode(
+            context=rclpy_context, parameter_overrides=[Parameter("body_part_padding", value=["tail=0.1"])]
+        )
+    with pytest.raises(ParameterError, match="T_r"):
+        SeparationMonitorNode(context=rclpy_context, parameter_overrides=[Parameter("T_r", value=-1.0)])
