@@ -26,8 +26,19 @@ def test_point_cloud_round_trip_with_extra_fields():
 def test_cloud_without_xyz_is_refused():
     msg = point_cloud(np.zeros((1, 3)), Header())
     msg.fields = msg.fields[:2]
-    with pytest.raises(ImageError, match="no float32 x, y, z"):
+    with pytest.raises(ImageError, match=r"no float32 field\(s\) z"):
         points_from_cloud(msg)
+
+
+def test_cloud_fields_reads_named_extra_fields():
+    from rgbd_human_ssm.ros.conversions import cloud_fields
+
+    pts = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    msg = point_cloud(pts, Header(), {"part": np.array([6.0, 7.0])})
+    cols = cloud_fields(msg, ("x", "y", "z", "part"))
+    assert cols.tolist() == [[1, 2, 3, 6], [4, 5, 6, 7]]
+    with pytest.raises(ImageError, match="valid"):
+        cloud_fields(msg, ("x", "valid"))
 
 
 def test_camera_info_round_trip():
