@@ -155,77 +155,94 @@ class RobotGeometry:
         S = len(self.shapes)
         if T.shape != (S, 4, 4):
             raise ValueError(f"expected {S} shape poses, got {T.shape}")
+        if len(V) == 0 or len(F) == 0:
+            raise ValueError("the mesh is empty")
         pad_s = np.zeros(S) if shape_padding is None else np.asarray(shape_padding, dtype=np.float64)
         pad_f = None if face_padding is None else np.asarray(face_padding, dtype=np.float64)
-        # a vertex's padding: the largest of its triangles' (an upper bound for the triangles around it)
-        if pad_f is not None and pad_f.any():
+        if pad_f is not None and not pad_f.any():
+            pad_f = None
+        indptr, vf_faces = self._vertex_faces_csr(F, len(V))
+        # a vertex's padding: the largest of its triangles' (so vertex bounds hold for every triangle around it)
+        pad_v = None
+        if pad_f is not None:
             pad_v = np.zeros(len(V))
-            np.maximum.at(pad_v, F.ravel(), np.repeat(pad_f, 3))
-        else:
-            pad_v, pad_f = None, None
-        # 1. broad phase, hierarchical: bounding spheres of vertex clusters (fixed membership, radii measured
-        # on this mesh, so the bounds hold for any pose) against every shape; exact vertex distances only in
-        # clusters that can still hold the minimum
-        E = self._edges(F)
-        V32 = V.astype(np.float32)
-        L = float(np.sqrt(np.max(np.sum((V32[E[:, 0]] - V32[E[:, 1]]) ** 2, axis=1)))) * (1 + 1e-6) if len(E) else 0.0
+            used = indptr[1:] > indptr[:-1]
+            pad_v[used] = np.maximum.reduceat(pad_f[vf_faces], indptr[:-1][used])
+        # the longest edge: every point of a triangle lies within it of each of the triangle's vertices
+        E0, E1 = self._edges(F)
+        X, Y, Z = (np.ascontiguousarray(V[:, i]) for i in range(3))  # column-wise: 3x faster than (E, 3) rows
+        dx, dy, dz = X[E0] - X[E1], Y[E0] - Y[E1], Z[E0] - Z[E1]
+        L = float(np.sqrt(np.max(dx * dx + dy * dy + dz * dz))) * (1 + 1e-9) + 1e-12
         spread = 0.0 if pad_f is None else float(pad_f.max() - pad_f.min())
+        # 1. broad phase, hierarchical: bounding spheres of vertex clusters (fixed membership; centres and radii
+        # measured on this mesh, so the bounds hold for any pose). For a cluster with centre distance dc and
+        # radius r, every vertex lies within [dc - r, dc + r] of the shape.
         perm, starts, cid = self._clusters(V, F)
-        Vp = V[perm]
         counts = np.diff(np.append(starts, len(V)))
-        centers = np.add.reduceat(Vp, starts, axis=0) / counts[:, None]
-        radii = np.maximum.reduceat(np.linalg.norm(Vp - centers[cid], axis=1), starts)
-        pad_vp = None if pad_v is None else pad_v[perm]
-        cpad = np.zeros(len(starts)) if pad_vp is None else np.maximum.reduceat(pad_vp, starts)
-        lb = np.empty((len(starts), S))
+        cols = [c[perm] for c in (X, Y, Z)]
+        cen = [np.add.reduceat(c, starts) / counts for c in cols]
+        r2 = sum((c - m[cid]) ** 2 for c, m in zip(cols, cen, strict=True))
+        radii = np.sqrt(np.maximum.reduceat(r2, starts)) * (1 + 1e-9) + 1e-12
+        centers = np.stack(cen, axis=1)
+        cpad_max = np.zeros(len(starts)) if pad_v is None else np.maximum.reduceat(pad_v[perm], starts)
+        cpad_min = np.zeros(len(starts)) if pad_v is None else np.minimum.reduceat(pad_v[perm], starts)
+        dc = np.empty((len(starts), S))
         for k, shape in enumerate(self.shapes):
             R, t = T[k, :3, :3], T[k, :3, 3]
-            lb[:, k] = point_shape_distance(shape, (centers - t) @ R) - radii - pad_s[k] - cpad
-        vd = np.full((len(V), S), np.inf)  # exact padded vertex distances where evaluated (perm order)
-        upper = np.inf
-        for _ in range(2):  # pass 1: the most promising cluster per shape gives a bound; pass 2: all that can beat it
-            for k, shape in enumerate(self.shapes):
-                sel = (
-                    np.flatnonzero(lb[:, k] < upper + L + spread) if np.isfinite(upper) else [int(np.argmin(lb[:, k]))]
-                )
-                for c in sel:
-                    a, b = starts[c], starts[c] + counts[c]
-                    if np.isfinite(vd[a, k]):
-                        continue
-                    R, t = T[k, :3, :3], T[k, :3, 3]
-                    d = point_shape_distance(shape, (Vp[a:b] - t) @ R) - pad_s[k]
-                    vd[a:b, k] = d if pad_vp is None else d - pad_vp[a:b]
-            upper = float(vd.min())
-        # back to vertex order
-        vd_full = np.full((len(V), S), np.inf)
-        vd_full[perm] = vd
-        vd = vd_full
-        best_v, best_k = np.unravel_index(int(np.argmin(vd)), vd.shape)
-        upper = float(vd[best_v, best_k])
-        if upper <= 0.0:  # a vertex inside a (padded) shape: contact
-            face = int(self._vertex_faces(F, len(V))[best_v][0]) if len(F) else -1
+            dc[:, k] = point_shape_distance(shape, (centers - t) @ R) - pad_s[k]
+        lower = dc - radii[:, None] - cpad_max[:, None]
+        upper = float((dc + radii[:, None] - cpad_min[:, None]).min())  # some vertex is at most this far
+        # exact (padded) vertex distances in the clusters that can hold a triangle beating ``upper``
+        evald: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = []  # per shape: vertex ids, distances
+        best_vd = np.inf
+        best_vk = (-1, -1)
+        for k, shape in enumerate(self.shapes):
+            sel = lower[:, k] < upper + L + spread
+            if not sel.any():
+                evald.append((np.zeros(0, np.int64), np.zeros(0)))
+                continue
+            vid = perm[sel[cid]]
+            R, t = T[k, :3, :3], T[k, :3, 3]
+            d = point_shape_distance(shape, (V[vid] - t) @ R) - pad_s[k]
+            if pad_v is not None:
+                d = d - pad_v[vid]
+            evald.append((vid, d))
+            i = int(np.argmin(d))
+            if d[i] < best_vd:
+                best_vd, best_vk = float(d[i]), (int(vid[i]), k)
+        best_v, best_k = best_vk
+        if best_vd <= 0.0:  # a vertex inside a (padded) shape: contact
+            face = int(vf_faces[indptr[best_v]]) if indptr[best_v + 1] > indptr[best_v] else -1
             return DistanceResult(0.0, V[best_v].copy(), V[best_v].copy(), int(best_k), face, 0)
-        # 2. prune: every point of a triangle is within the longest edge L of each of its vertices, so only
-        # triangles with a vertex closer than (best + L + the padding spread) can beat the best so far (vertices
-        # not evaluated above are in clusters bounded farther than that)
-        vf = self._vertex_faces(F, len(V))
-        best = (upper, V[best_v].copy(), None, int(best_k), -1)
+        # 2. prune: only triangles with a vertex closer than (best + L + the padding spread) can beat the best
+        # (vertices not evaluated lie in clusters bounded farther than that), then the same bound per triangle
+        # with its own longest edge
+        best = (best_vd, V[best_v].copy(), None, int(best_k), -1)
         candidates = 0
-        col_min = vd.min(axis=0)
-        for k in np.argsort(col_min):
-            if col_min[k] - L - spread >= best[0]:
-                break  # sorted: no later shape can do better
-            near = np.flatnonzero(vd[:, k] < best[0] + L + spread)
-            cand = np.unique(np.concatenate([vf[i] for i in near])) if len(near) else near
+        order = np.argsort([d.min() if len(d) else np.inf for _, d in evald])
+        for k in order:
+            vid, d = evald[k]
+            if len(d) == 0 or d.min() - L - spread >= best[0]:
+                continue
+            near = vid[d < best[0] + L + spread]
+            lens = indptr[near + 1] - indptr[near]
+            pos = np.repeat(indptr[near] - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(lens.sum())
+            cand = np.unique(vf_faces[pos])
             if len(cand) == 0:
                 continue
-            # the same bound per triangle with its own longest edge (unevaluated vertices count as infinitely
-            # far: they lie in clusters bounded beyond best + L)
-            tri = V[F[cand]]
-            own = np.sqrt(np.max(np.sum((tri - np.roll(tri, 1, axis=1)) ** 2, axis=2), axis=1))
-            # (vd holds each vertex's largest padding; the triangle's own padding replaces it)
-            vt = vd[F[cand], k] if pad_f is None else vd[F[cand], k] + pad_v[F[cand]] - pad_f[cand][:, None]
-            cand = cand[vt.min(axis=1) - own < best[0]]
+            # the candidates' corner distances (shape-padded only; where a corner was not evaluated, its
+            # cluster's lower bound), then per triangle: every point p satisfies d(p) >= d(c) - (the longer
+            # of the two edges at corner c) for each corner c
+            vd_k = np.empty(len(V))
+            vd_k[perm] = (dc[:, k] - radii)[cid]
+            vd_k[vid] = d if pad_v is None else d + pad_v[vid]  # back from the vertex's own padding
+            fc = F[cand]
+            dcorner = vd_k[fc]
+            tri = V[fc]
+            e = np.sqrt(np.sum((tri - np.roll(tri, -1, axis=1)) ** 2, axis=2))  # e[:, i]: corner i to i+1
+            reach = np.maximum(e, np.roll(e, 1, axis=1))  # corner i: the longer of its two edges
+            t_pad = 0.0 if pad_f is None else pad_f[cand]
+            cand = cand[np.max(dcorner - reach, axis=1) - t_pad < best[0]]
             if len(cand) == 0:
                 continue
             groups = [cand] if pad_f is None else [cand[pad_f[cand] == g] for g in np.unique(pad_f[cand])]
@@ -240,40 +257,49 @@ class RobotGeometry:
                 human = fcl.CollisionObject(model, fcl.Transform())
                 self._objects[k].setTransform(_fcl_transform(T[k]))
                 res = fcl.DistanceResult()
-                d = max(0.0, fcl.distance(human, self._objects[k], self._req, res)) - pad_s[k] - g_pad
-                d = max(d, 0.0)
-                if d < best[0]:
-                    p0, p1 = (np.asarray(p, dtype=np.float64) for p in res.nearest_points)
+                dd = max(0.0, max(0.0, fcl.distance(human, self._objects[k], self._req, res)) - pad_s[k] - g_pad)
+                if dd < best[0]:
+                    p0, p1 = (np.asarray(q, dtype=np.float64) for q in res.nearest_points)
                     # fcl may return the pair in either order: the human point lies on the candidate triangles
                     face_local = res.b1 if res.b1 >= 0 else res.b2
-                    best = (float(d), p0, p1, int(k), int(grp[face_local]) if 0 <= face_local < len(grp) else -1)
-        d, ph, pr, k, face = best
+                    best = (float(dd), p0, p1, int(k), int(grp[face_local]) if 0 <= face_local < len(grp) else -1)
+        dist, ph, pr, k, face = best
         if pr is None:  # the vertex bound was already optimal: the robot point is the vertex's projection
-            face = int(vf[best_v][0]) if len(F) else -1
-            pr = self._refine(k, T[k], V[F[face]], ph)[1] if face >= 0 else ph
+            face = int(vf_faces[indptr[best_v]])
+            pr = self._refine(k, T[k], V[F[face]], ph)[1]
         else:
             ph, pr = self._order_points(ph, pr, V, F, face)
-            raw = d + pad_s[k] + (0.0 if pad_f is None or face < 0 else pad_f[face])
-            if abs(np.linalg.norm(ph - pr) - raw) > 1e-6 and face >= 0 and d > 0:
+            raw = dist + pad_s[k] + (0.0 if pad_f is None or face < 0 else pad_f[face])
+            if abs(np.linalg.norm(ph - pr) - raw) > 1e-6 and face >= 0 and dist > 0:
                 # fcl's nearest points are unreliable for some shape pairs: recover them on the known triangle
                 ph, pr = self._refine(k, T[k], V[F[face]], ph)
-        return DistanceResult(d, ph, pr, k, face, candidates)
+        return DistanceResult(dist, ph, pr, k, face, candidates)
 
-    def _edges(self, F: NDArray[np.int64]) -> NDArray[np.int64]:
-        """The mesh's unique edges (E, 2), cached per faces array (a body model's faces never change)."""
-        key = (F.shape, F.ctypes.data, int(F[:3].sum()) if len(F) else 0)
+    def _edges(self, F: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """The mesh's unique edges as two (E,) endpoint arrays, cached per faces array."""
+        key = self._faces_key(F)
         if getattr(self, "_edge_key", None) != key:
-            e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-            self._edge_cache = np.unique(e, axis=0)
+            e = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+            self._edge_cache = (np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]))
             self._edge_key = key
         return self._edge_cache
+
+    def _faces_key(self, F: NDArray[np.int64]) -> tuple[object, ...]:
+        """Identity of a faces array for the caches: its shape and a hash of its contents, hashed once per
+        array object (a body model's faces never change; callers pass the same array every time)."""
+        last = getattr(self, "_key_of", None)
+        if last is not None and last[0] is F and last[1] == F.shape:
+            return last[2]
+        key = (F.shape, hash(F.tobytes()))
+        self._key_of = (F, F.shape, key)
+        return key
 
     def _clusters(
         self, V: NDArray[np.float64], F: NDArray[np.int64], cell: float = 0.08
     ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
         """Vertex clusters (a grid of ``cell`` m on the first mesh seen with these faces; membership fixed):
         a permutation that groups them, each cluster's start in it, and each permuted vertex's cluster."""
-        key = (F.shape, F.ctypes.data, int(F[:3].sum()) if len(F) else 0, len(V))
+        key = (self._faces_key(F), len(V))
         if getattr(self, "_cl_key", None) != key:
             g = np.floor((V - V.min(axis=0)) / cell).astype(np.int64)
             _, label = np.unique(g, axis=0, return_inverse=True)
@@ -285,14 +311,14 @@ class RobotGeometry:
             self._cl_key = key
         return self._cl_cache
 
-    def _vertex_faces(self, F: NDArray[np.int64], n_vertices: int) -> list[NDArray[np.int64]]:
-        """For each vertex, the triangles that use it (cached per faces array)."""
-        key = (F.shape, F.ctypes.data, int(F[:3].sum()) if len(F) else 0, n_vertices)
+    def _vertex_faces_csr(self, F: NDArray[np.int64], n_vertices: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """For each vertex, the triangles that use it, as CSR (indptr (V+1,), face ids), cached per faces."""
+        key = (self._faces_key(F), n_vertices)
         if getattr(self, "_vf_key", None) != key:
             flat = F.ravel()
             order = np.argsort(flat, kind="stable")
             counts = np.bincount(flat, minlength=n_vertices)
-            self._vf_cache = np.split(order // 3, np.cumsum(counts)[:-1])
+            self._vf_cache = (np.concatenate([[0], np.cumsum(counts)]), order // 3)
             self._vf_key = key
         return self._vf_cache
 
