@@ -169,11 +169,19 @@ class RobotGeometry:
             used = indptr[1:] > indptr[:-1]
             pad_v[used] = np.maximum.reduceat(pad_f[vf_faces], indptr[:-1][used])
         # the longest edge: every point of a triangle lies within it of each of the triangle's vertices
+        # each vertex's reach: its longest edge. Every point p of a triangle with corner c has
+        # d(p) >= d(c) - reach(c) (a triangle's farthest point from a corner is another corner), and with
+        # paddings the vertex's padding (the largest of its triangles') keeps the bound.
         E0, E1 = self._edges(F)
-        X, Y, Z = (np.ascontiguousarray(V[:, i]) for i in range(3))  # column-wise: 3x faster than (E, 3) rows
+        ve_ptr, ve_idx = self._vertex_edges(F, len(V))
+        # bounds in float32, column-wise (3x faster than (E, 3) rows), widened by far more than float32's
+        # rounding (~3e-7 m at 5 m): exact distances below stay float64
+        X, Y, Z = (np.ascontiguousarray(V[:, i], dtype=np.float32) for i in range(3))
         dx, dy, dz = X[E0] - X[E1], Y[E0] - Y[E1], Z[E0] - Z[E1]
-        L = float(np.sqrt(np.max(dx * dx + dy * dy + dz * dz))) * (1 + 1e-9) + 1e-12
-        spread = 0.0 if pad_f is None else float(pad_f.max() - pad_f.min())
+        el = np.sqrt(dx * dx + dy * dy + dz * dz) * np.float32(1 + 1e-5) + np.float32(1e-5)
+        reach = np.zeros(len(V), np.float32)
+        has = ve_ptr[1:] > ve_ptr[:-1]
+        reach[has] = np.maximum.reduceat(el[ve_idx], ve_ptr[:-1][has])
         # 1. broad phase, hierarchical: bounding spheres of vertex clusters (fixed membership; centres and radii
         # measured on this mesh, so the bounds hold for any pose). For a cluster with centre distance dc and
         # radius r, every vertex lies within [dc - r, dc + r] of the shape.
@@ -182,30 +190,40 @@ class RobotGeometry:
         cols = [c[perm] for c in (X, Y, Z)]
         cen = [np.add.reduceat(c, starts) / counts for c in cols]
         r2 = sum((c - m[cid]) ** 2 for c, m in zip(cols, cen, strict=True))
-        radii = np.sqrt(np.maximum.reduceat(r2, starts)) * (1 + 1e-9) + 1e-12
-        centers = np.stack(cen, axis=1)
+        radii = np.sqrt(np.maximum.reduceat(r2, starts)).astype(np.float64) * (1 + 1e-5) + 1e-5
+        centers = np.stack(cen, axis=1).astype(np.float64)
         cpad_max = np.zeros(len(starts)) if pad_v is None else np.maximum.reduceat(pad_v[perm], starts)
-        cpad_min = np.zeros(len(starts)) if pad_v is None else np.minimum.reduceat(pad_v[perm], starts)
+        creach = np.maximum.reduceat(reach[perm], starts).astype(np.float64)
         dc = np.empty((len(starts), S))
         for k, shape in enumerate(self.shapes):
             R, t = T[k, :3, :3], T[k, :3, 3]
             dc[:, k] = point_shape_distance(shape, (centers - t) @ R) - pad_s[k]
-        lower = dc - radii[:, None] - cpad_max[:, None]
-        upper = float((dc + radii[:, None] - cpad_min[:, None]).min())  # some vertex is at most this far
+        lower = dc - radii[:, None] - cpad_max[:, None]  # of every (padded) vertex distance in the cluster
+        vd_cache: dict[tuple[int, int], NDArray[np.float64]] = {}
+
+        def exact(c: int, k: int) -> NDArray[np.float64]:
+            """Padded distances of cluster c's vertices (perm order) to shape k."""
+            if (c, k) not in vd_cache:
+                a, b = starts[c], starts[c] + counts[c]
+                R, t = T[k, :3, :3], T[k, :3, 3]
+                d = point_shape_distance(self.shapes[k], (V[perm[a:b]] - t) @ R) - pad_s[k]
+                vd_cache[(c, k)] = d if pad_v is None else d - pad_v[perm[a:b]]
+            return vd_cache[(c, k)]
+
+        # a tight upper bound first: the exact vertex distances of the few most promising cluster-shape pairs
+        flat = np.argsort(lower, axis=None)[:4]
+        upper = min(float(exact(int(i // S), int(i % S)).min()) for i in flat)
         # exact (padded) vertex distances in the clusters that can hold a triangle beating ``upper``
         evald: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = []  # per shape: vertex ids, distances
         best_vd = np.inf
         best_vk = (-1, -1)
-        for k, shape in enumerate(self.shapes):
-            sel = lower[:, k] < upper + L + spread
-            if not sel.any():
+        for k in range(S):
+            sel = np.flatnonzero(lower[:, k] - creach < upper)
+            if len(sel) == 0:
                 evald.append((np.zeros(0, np.int64), np.zeros(0)))
                 continue
-            vid = perm[sel[cid]]
-            R, t = T[k, :3, :3], T[k, :3, 3]
-            d = point_shape_distance(shape, (V[vid] - t) @ R) - pad_s[k]
-            if pad_v is not None:
-                d = d - pad_v[vid]
+            vid = np.concatenate([perm[starts[c] : starts[c] + counts[c]] for c in sel])
+            d = np.concatenate([exact(int(c), k) for c in sel])
             evald.append((vid, d))
             i = int(np.argmin(d))
             if d[i] < best_vd:
@@ -222,9 +240,9 @@ class RobotGeometry:
         order = np.argsort([d.min() if len(d) else np.inf for _, d in evald])
         for k in order:
             vid, d = evald[k]
-            if len(d) == 0 or d.min() - L - spread >= best[0]:
+            if len(d) == 0 or (d - reach[vid]).min() >= best[0]:
                 continue
-            near = vid[d < best[0] + L + spread]
+            near = vid[d - reach[vid] < best[0]]
             lens = indptr[near + 1] - indptr[near]
             pos = np.repeat(indptr[near] - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(lens.sum())
             cand = np.unique(vf_faces[pos])
@@ -240,9 +258,9 @@ class RobotGeometry:
             dcorner = vd_k[fc]
             tri = V[fc]
             e = np.sqrt(np.sum((tri - np.roll(tri, -1, axis=1)) ** 2, axis=2))  # e[:, i]: corner i to i+1
-            reach = np.maximum(e, np.roll(e, 1, axis=1))  # corner i: the longer of its two edges
+            corner_reach = np.maximum(e, np.roll(e, 1, axis=1))  # corner i: the longer of its two edges
             t_pad = 0.0 if pad_f is None else pad_f[cand]
-            cand = cand[np.max(dcorner - reach, axis=1) - t_pad < best[0]]
+            cand = cand[np.max(dcorner - corner_reach, axis=1) - t_pad < best[0]]
             if len(cand) == 0:
                 continue
             groups = [cand] if pad_f is None else [cand[pad_f[cand] == g] for g in np.unique(pad_f[cand])]
@@ -293,6 +311,18 @@ class RobotGeometry:
         key = (F.shape, hash(F.tobytes()))
         self._key_of = (F, F.shape, key)
         return key
+
+    def _vertex_edges(self, F: NDArray[np.int64], n_vertices: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """For each vertex, the unique edges that touch it, as CSR (indptr (V+1,), edge ids), cached."""
+        key = (self._faces_key(F), n_vertices)
+        if getattr(self, "_ve_key", None) != key:
+            E0, E1 = self._edges(F)
+            ends = np.concatenate([E0, E1])
+            order = np.argsort(ends, kind="stable")
+            counts = np.bincount(ends, minlength=n_vertices)
+            self._ve_cache = (np.concatenate([[0], np.cumsum(counts)]), order % len(E0))
+            self._ve_key = key
+        return self._ve_cache
 
     def _clusters(
         self, V: NDArray[np.float64], F: NDArray[np.int64], cell: float = 0.08
