@@ -166,3 +166,49 @@ def test_parameters_rejected(rclpy_context):
         )
     with pytest.raises(ParameterError, match="T_r"):
         SeparationMonitorNode(context=rclpy_context, parameter_overrides=[Parameter("T_r", value=-1.0)])
+
+
+def test_more_fail_safe_conditions(graph):
+    """A short point cloud, a mesh whose size disagrees with the faces, a robot clock jump, and an exception
+    inside the evaluation: each a protective stop with its reason; the node keeps publishing."""
+    mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
+    pubs["desc"].publish(String(data=URDF))
+    V, F = _person(3.0)
+    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    t = 5_000_000_000
+
+    def feed(i: int, mesh_msg: PointCloud2 | None = None) -> None:
+        st = t + i * 10_000_000
+        pubs["poses"].publish(_robot_poses(st))
+        pubs["mesh"].publish(mesh_msg or point_cloud(V, Header(stamp=ns_to_stamp(st), frame_id="world")))
+        ex.spin_once(timeout_sec=0.02)
+
+    def reason() -> str:
+        return _status(got["status"][-1])["reason"] if got["status"] else ""
+
+    for i in range(10):
+        feed(i)
+    assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is False)
+    short = point_cloud(V, Header(stamp=ns_to_stamp(t + 200_000_000), frame_id="world"))
+    short.data = bytes(short.data)[:100]
+    feed(20, short)
+    assert spin_until(ex, lambda: got["stop"][-1] is True and "human/mesh" in reason())
+    feed(21, point_cloud(V[:50], Header(stamp=ns_to_stamp(t + 210_000_000), frame_id="world")))
+    assert spin_until(ex, lambda: "faces index" in reason())
+    for i in range(22, 30):  # valid again: the restart rule clears it (restart_clear_time 0)
+        feed(i)
+    assert spin_until(ex, lambda: got["stop"][-1] is False)
+    pubs["poses"].publish(_robot_poses(t - 3_000_000_000))  # the robot clock jumps 3 s back (a bag loop)
+    assert spin_until(ex, lambda: "clock jump" in reason() and got["stop"][-1] is True)
+    for i in range(-290, -280):
+        feed(i)
+    assert spin_until(ex, lambda: got["stop"][-1] is False)
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("injected failure")
+
+    mon.geometry.distance = boom  # an internal error in the evaluation
+    n = len(got["status"])
+    assert spin_until(ex, lambda: len(got["status"]) > n + 3 and "internal error" in reason())
+    assert got["stop"][-1] is True and got["scale"][-1] == 0.0
