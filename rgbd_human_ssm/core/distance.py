@@ -199,31 +199,29 @@ class RobotGeometry:
             R, t = T[k, :3, :3], T[k, :3, 3]
             dc[:, k] = point_shape_distance(shape, (centers - t) @ R) - pad_s[k]
         lower = dc - radii[:, None] - cpad_max[:, None]  # of every (padded) vertex distance in the cluster
-        vd_cache: dict[tuple[int, int], NDArray[np.float64]] = {}
 
-        def exact(c: int, k: int) -> NDArray[np.float64]:
-            """Padded distances of cluster c's vertices (perm order) to shape k."""
-            if (c, k) not in vd_cache:
-                a, b = starts[c], starts[c] + counts[c]
-                R, t = T[k, :3, :3], T[k, :3, 3]
-                d = point_shape_distance(self.shapes[k], (V[perm[a:b]] - t) @ R) - pad_s[k]
-                vd_cache[(c, k)] = d if pad_v is None else d - pad_v[perm[a:b]]
-            return vd_cache[(c, k)]
+        def exact(vid: NDArray[np.int64], k: int) -> NDArray[np.float64]:
+            """Padded distances of vertices ``vid`` to shape k."""
+            R, t = T[k, :3, :3], T[k, :3, 3]
+            d = point_shape_distance(self.shapes[k], (V[vid] - t) @ R) - pad_s[k]
+            return d if pad_v is None else d - pad_v[vid]
 
-        # a tight upper bound first: the exact vertex distances of the few most promising cluster-shape pairs
-        flat = np.argsort(lower, axis=None)[:4]
-        upper = min(float(exact(int(i // S), int(i % S)).min()) for i in flat)
+        # a tight upper bound first: the exact vertex distances of the four most promising cluster-shape pairs
+        upper = np.inf
+        for i0 in np.argsort(lower, axis=None)[:4]:
+            c0, k0 = int(i0) // S, int(i0) % S
+            upper = min(upper, float(exact(perm[starts[c0] : starts[c0] + counts[c0]], k0).min()))
         # exact (padded) vertex distances in the clusters that can hold a triangle beating ``upper``
         evald: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = []  # per shape: vertex ids, distances
         best_vd = np.inf
         best_vk = (-1, -1)
+        sel_all = (lower - creach[:, None]) < upper  # (clusters, shapes)
         for k in range(S):
-            sel = np.flatnonzero(lower[:, k] - creach < upper)
-            if len(sel) == 0:
+            if not sel_all[:, k].any():
                 evald.append((np.zeros(0, np.int64), np.zeros(0)))
                 continue
-            vid = np.concatenate([perm[starts[c] : starts[c] + counts[c]] for c in sel])
-            d = np.concatenate([exact(int(c), k) for c in sel])
+            vid = perm[sel_all[cid, k]]
+            d = exact(vid, k)
             evald.append((vid, d))
             i = int(np.argmin(d))
             if d[i] < best_vd:
