@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import fcl
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from .robot_model import CollisionShape
@@ -61,6 +62,79 @@ def point_shape_distance(shape: CollisionShape, points_local: NDArray[np.float64
     assert shape.vertices is not None
     d, _ = cKDTree(shape.vertices).query(p)
     return d
+
+
+_KIND = {"sphere": 0, "box": 1, "cylinder": 2, "capsule": 3}
+
+
+@njit(cache=True, nogil=True)
+def _primitive_distances(X, Y, Z, R, t, kind, par, pad_s, pad_v, out):  # pragma: no cover - compiled
+    """out[k, i] = signed distance of vertex i (columns X, Y, Z) to primitive k (in its frame ``R, t``)
+    - pad_s[k] - pad_v[i]; shapes with kind < 0 (meshes) are left untouched. Same formulas as
+    :func:`point_shape_distance`; one branch-free loop per shape so that it vectorises."""
+    n = X.shape[0]
+    for k in range(kind.shape[0]):
+        c = kind[k]
+        r00, r01, r02 = R[k, 0, 0], R[k, 0, 1], R[k, 0, 2]
+        r10, r11, r12 = R[k, 1, 0], R[k, 1, 1], R[k, 1, 2]
+        r20, r21, r22 = R[k, 2, 0], R[k, 2, 1], R[k, 2, 2]
+        tx, ty, tz = t[k, 0], t[k, 1], t[k, 2]
+        a0, a1, a2 = par[k, 0], par[k, 1], par[k, 2]
+        ps = pad_s[k]
+        o = out[k]
+        if c == 0:
+            for i in range(n):
+                px, py, pz = X[i] - tx, Y[i] - ty, Z[i] - tz
+                x = px * r00 + py * r10 + pz * r20
+                y = px * r01 + py * r11 + pz * r21
+                z = px * r02 + py * r12 + pz * r22
+                o[i] = np.sqrt(x * x + y * y + z * z) - a0 - ps - pad_v[i]
+        elif c == 1:
+            for i in range(n):
+                px, py, pz = X[i] - tx, Y[i] - ty, Z[i] - tz
+                qx = abs(px * r00 + py * r10 + pz * r20) - a0
+                qy = abs(px * r01 + py * r11 + pz * r21) - a1
+                qz = abs(px * r02 + py * r12 + pz * r22) - a2
+                ox, oy, oz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
+                o[i] = np.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0) - ps - pad_v[i]
+        elif c == 2:
+            for i in range(n):
+                px, py, pz = X[i] - tx, Y[i] - ty, Z[i] - tz
+                x = px * r00 + py * r10 + pz * r20
+                y = px * r01 + py * r11 + pz * r21
+                z = px * r02 + py * r12 + pz * r22
+                qr = np.sqrt(x * x + y * y) - a0
+                qa = abs(z) - a1
+                orr, oa = max(qr, 0.0), max(qa, 0.0)
+                o[i] = np.sqrt(orr * orr + oa * oa) + min(max(qr, qa), 0.0) - ps - pad_v[i]
+        elif c == 3:
+            for i in range(n):
+                px, py, pz = X[i] - tx, Y[i] - ty, Z[i] - tz
+                x = px * r00 + py * r10 + pz * r20
+                y = px * r01 + py * r11 + pz * r21
+                z = px * r02 + py * r12 + pz * r22
+                dz = z - min(max(z, -a1), a1)
+                o[i] = np.sqrt(x * x + y * y + dz * dz) - a0 - ps - pad_v[i]
+
+
+@njit(cache=True, nogil=True)
+def _vertex_reach(X, Y, Z, E0, E1, ve_ptr, ve_idx):  # pragma: no cover - compiled
+    """Each vertex's longest incident edge (edge lengths first, then a max over each vertex's edges)."""
+    m = E0.shape[0]
+    l2 = np.empty(m)
+    for e in range(m):
+        a, b = E0[e], E1[e]
+        dx, dy, dz = X[a] - X[b], Y[a] - Y[b], Z[a] - Z[b]
+        l2[e] = dx * dx + dy * dy + dz * dz
+    n = ve_ptr.shape[0] - 1
+    r = np.zeros(n)
+    for v in range(n):
+        best = 0.0
+        for j in range(ve_ptr[v], ve_ptr[v + 1]):
+            if l2[ve_idx[j]] > best:
+                best = l2[ve_idx[j]]
+        r[v] = np.sqrt(best)
+    return r
 
 
 def closest_point_on_shape(shape: CollisionShape, p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -135,6 +209,16 @@ class RobotGeometry:
         self.shapes = list(shapes)
         self._objects = [fcl.CollisionObject(_fcl_geometry(s), fcl.Transform()) for s in self.shapes]
         self._req = fcl.DistanceRequest(enable_nearest_points=True, enable_signed_distance=False)
+        # primitive parameters for the compiled broad phase: sphere (r), box (half sizes), cylinder and
+        # capsule (r, half length); meshes (kind -1) use the numpy path
+        self._kind = np.array([_KIND.get(sh.kind, -1) for sh in self.shapes], dtype=np.int64)
+        self._par = np.zeros((len(self.shapes), 3))
+        for k, sh in enumerate(self.shapes):
+            if sh.kind == "box":
+                assert sh.size is not None
+                self._par[k] = np.asarray(sh.size) / 2.0
+            elif sh.kind in ("sphere", "cylinder", "capsule"):
+                self._par[k, :2] = (sh.radius, sh.length / 2.0)
 
     def distance(
         self,
@@ -169,89 +253,46 @@ class RobotGeometry:
             used = indptr[1:] > indptr[:-1]
             pad_v[used] = np.maximum.reduceat(pad_f[vf_faces], indptr[:-1][used])
         # the longest edge: every point of a triangle lies within it of each of the triangle's vertices
-        # each vertex's reach: its longest edge. Every point p of a triangle with corner c has
-        # d(p) >= d(c) - reach(c) (a triangle's farthest point from a corner is another corner), and with
-        # paddings the vertex's padding (the largest of its triangles') keeps the bound.
+        # 1. broad phase: every vertex against every shape (compiled), and each vertex's reach, its longest
+        # edge. Every point p of a triangle with corner c has d(p) >= d(c) - reach(c) (a triangle's farthest
+        # point from a corner is another corner); with paddings the vertex's padding (the largest of its
+        # triangles') keeps the bound.
         E0, E1 = self._edges(F)
+        X, Y, Z = (np.ascontiguousarray(V[:, i]) for i in range(3))
         ve_ptr, ve_idx = self._vertex_edges(F, len(V))
-        # bounds in float32, column-wise (3x faster than (E, 3) rows), widened by far more than float32's
-        # rounding (~3e-7 m at 5 m): exact distances below stay float64
-        X, Y, Z = (np.ascontiguousarray(V[:, i], dtype=np.float32) for i in range(3))
-        dx, dy, dz = X[E0] - X[E1], Y[E0] - Y[E1], Z[E0] - Z[E1]
-        el = np.sqrt(dx * dx + dy * dy + dz * dz) * np.float32(1 + 1e-5) + np.float32(1e-5)
-        reach = np.zeros(len(V), np.float32)
-        has = ve_ptr[1:] > ve_ptr[:-1]
-        reach[has] = np.maximum.reduceat(el[ve_idx], ve_ptr[:-1][has])
-        # 1. broad phase, hierarchical: bounding spheres of vertex clusters (fixed membership; centres and radii
-        # measured on this mesh, so the bounds hold for any pose). For a cluster with centre distance dc and
-        # radius r, every vertex lies within [dc - r, dc + r] of the shape.
-        perm, starts, cid = self._clusters(V, F)
-        counts = np.diff(np.append(starts, len(V)))
-        cols = [c[perm] for c in (X, Y, Z)]
-        cen = [np.add.reduceat(c, starts) / counts for c in cols]
-        r2 = sum((c - m[cid]) ** 2 for c, m in zip(cols, cen, strict=True))
-        radii = np.sqrt(np.maximum.reduceat(r2, starts)).astype(np.float64) * (1 + 1e-5) + 1e-5
-        centers = np.stack(cen, axis=1).astype(np.float64)
-        cpad_max = np.zeros(len(starts)) if pad_v is None else np.maximum.reduceat(pad_v[perm], starts)
-        creach = np.maximum.reduceat(reach[perm], starts).astype(np.float64)
-        dc = np.empty((len(starts), S))
-        for k, shape in enumerate(self.shapes):
+        reach = _vertex_reach(X, Y, Z, E0, E1, ve_ptr, ve_idx) * (1 + 1e-9) + 1e-12
+        vdT = np.empty((S, len(V)))  # shape-major: each shape's column is contiguous
+        _primitive_distances(
+            X, Y, Z, T[:, :3, :3].copy(), T[:, :3, 3].copy(), self._kind, self._par, pad_s,
+            np.zeros(len(V)) if pad_v is None else pad_v, vdT,
+        )  # fmt: skip
+        vd = vdT.T
+        for k in np.flatnonzero(self._kind < 0):  # robot meshes: the distance to their nearest vertex
             R, t = T[k, :3, :3], T[k, :3, 3]
-            dc[:, k] = point_shape_distance(shape, (centers - t) @ R) - pad_s[k]
-        lower = dc - radii[:, None] - cpad_max[:, None]  # of every (padded) vertex distance in the cluster
-
-        def exact(vid: NDArray[np.int64], k: int) -> NDArray[np.float64]:
-            """Padded distances of vertices ``vid`` to shape k."""
-            R, t = T[k, :3, :3], T[k, :3, 3]
-            d = point_shape_distance(self.shapes[k], (V[vid] - t) @ R) - pad_s[k]
-            return d if pad_v is None else d - pad_v[vid]
-
-        # a tight upper bound first: the exact vertex distances of the four most promising cluster-shape pairs
-        upper = np.inf
-        for i0 in np.argsort(lower, axis=None)[:4]:
-            c0, k0 = int(i0) // S, int(i0) % S
-            upper = min(upper, float(exact(perm[starts[c0] : starts[c0] + counts[c0]], k0).min()))
-        # exact (padded) vertex distances in the clusters that can hold a triangle beating ``upper``
-        evald: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = []  # per shape: vertex ids, distances
-        best_vd = np.inf
-        best_vk = (-1, -1)
-        sel_all = (lower - creach[:, None]) < upper  # (clusters, shapes)
-        for k in range(S):
-            if not sel_all[:, k].any():
-                evald.append((np.zeros(0, np.int64), np.zeros(0)))
-                continue
-            vid = perm[sel_all[cid, k]]
-            d = exact(vid, k)
-            evald.append((vid, d))
-            i = int(np.argmin(d))
-            if d[i] < best_vd:
-                best_vd, best_vk = float(d[i]), (int(vid[i]), k)
+            vd[:, k] = point_shape_distance(self.shapes[k], (V - t) @ R) - pad_s[k]
+            if pad_v is not None:
+                vd[:, k] -= pad_v
+        flat = int(np.argmin(vdT))
+        best_vd, best_vk = float(vdT.flat[flat]), (flat % len(V), flat // len(V))
         best_v, best_k = best_vk
         if best_vd <= 0.0:  # a vertex inside a (padded) shape: contact
             face = int(vf_faces[indptr[best_v]]) if indptr[best_v + 1] > indptr[best_v] else -1
             return DistanceResult(0.0, V[best_v].copy(), V[best_v].copy(), int(best_k), face, 0)
-        # 2. prune: only triangles with a vertex closer than (best + L + the padding spread) can beat the best
-        # (vertices not evaluated lie in clusters bounded farther than that), then the same bound per triangle
-        # with its own longest edge
+        # 2. prune: only triangles with a corner c where d(c) - reach(c) < best can beat the best; then, per
+        # triangle, every point p satisfies d(p) >= d(c) - (the longer of the two edges at c) for each corner
+        lower_k = vdT - reach[None, :]  # (S, V)
         best = (best_vd, V[best_v].copy(), None, int(best_k), -1)
         candidates = 0
-        order = np.argsort([d.min() if len(d) else np.inf for _, d in evald])
-        for k in order:
-            vid, d = evald[k]
-            if len(d) == 0 or (d - reach[vid]).min() >= best[0]:
+        for k in np.argsort(lower_k.min(axis=1)):
+            near = np.flatnonzero(lower_k[k] < best[0])
+            if len(near) == 0:
                 continue
-            near = vid[d - reach[vid] < best[0]]
             lens = indptr[near + 1] - indptr[near]
             pos = np.repeat(indptr[near] - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(lens.sum())
             cand = np.unique(vf_faces[pos])
             if len(cand) == 0:
                 continue
-            # the candidates' corner distances (shape-padded only; where a corner was not evaluated, its
-            # cluster's lower bound), then per triangle: every point p satisfies d(p) >= d(c) - (the longer
-            # of the two edges at corner c) for each corner c
-            vd_k = np.empty(len(V))
-            vd_k[perm] = (dc[:, k] - radii)[cid]
-            vd_k[vid] = d if pad_v is None else d + pad_v[vid]  # back from the vertex's own padding
+            vd_k = vdT[k] if pad_v is None else vdT[k] + pad_v  # shape-padded only
             fc = F[cand]
             dcorner = vd_k[fc]
             tri = V[fc]
@@ -321,23 +362,6 @@ class RobotGeometry:
             self._ve_cache = (np.concatenate([[0], np.cumsum(counts)]), order % len(E0))
             self._ve_key = key
         return self._ve_cache
-
-    def _clusters(
-        self, V: NDArray[np.float64], F: NDArray[np.int64], cell: float = 0.08
-    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-        """Vertex clusters (a grid of ``cell`` m on the first mesh seen with these faces; membership fixed):
-        a permutation that groups them, each cluster's start in it, and each permuted vertex's cluster."""
-        key = (self._faces_key(F), len(V))
-        if getattr(self, "_cl_key", None) != key:
-            g = np.floor((V - V.min(axis=0)) / cell).astype(np.int64)
-            _, label = np.unique(g, axis=0, return_inverse=True)
-            label = label.ravel()
-            perm = np.argsort(label, kind="stable")
-            counts = np.bincount(label)
-            starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-            self._cl_cache = (perm, starts, np.repeat(np.arange(len(counts)), counts))
-            self._cl_key = key
-        return self._cl_cache
 
     def _vertex_faces_csr(self, F: NDArray[np.int64], n_vertices: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """For each vertex, the triangles that use it, as CSR (indptr (V+1,), face ids), cached per faces."""
