@@ -163,3 +163,16 @@ def test_paddings_against_per_triangle_brute_force(seed):
     if best[0] > 1e-6:
         assert res.shape_index == best[2]
         assert pad_f[res.face_index] == pad_f[best[1]]
+
+
+def test_closest_point_on_triangle_against_trimesh():
+    """The compiled Voronoi-region closest point agrees with trimesh's for random points and triangles."""
+    from rgbd_human_ssm.core.distance import closest_point_on_triangle
+
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        tri = rng.normal(size=(3, 3))
+        p = rng.normal(size=3) * 2.0
+        ours = closest_point_on_triangle(p, tri[0], tri[1], tri[2])
+        ref = trimesh.triangles.closest_point(tri[None], p[None])[0]
+        assert np.linalg.norm(ours - p) == pytest.approx(np.linalg.norm(ref - p), abs=1e-9)

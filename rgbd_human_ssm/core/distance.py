@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from .robot_model import CollisionShape
 
-__all__ = ["DistanceResult", "RobotGeometry", "point_shape_distance"]
+__all__ = ["DistanceResult", "RobotGeometry", "compile_kernels", "point_shape_distance"]
 
 
 def point_shape_distance(shape: CollisionShape, points_local: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -135,6 +135,47 @@ def _vertex_reach(X, Y, Z, E0, E1, ve_ptr, ve_idx):  # pragma: no cover - compil
                 best = l2[ve_idx[j]]
         r[v] = np.sqrt(best)
     return r
+
+
+@njit(cache=True, nogil=True)
+def closest_point_on_triangle(p, a, b, c):  # pragma: no cover - compiled
+    """The point of triangle (a, b, c) closest to p (all (3,) float64), by Voronoi regions (Ericson,
+    Real-Time Collision Detection, 5.1.5)."""
+    ab, ac, ap = b - a, c - a, p - a
+    d1, d2 = ab @ ap, ac @ ap
+    if d1 <= 0.0 and d2 <= 0.0:
+        return a.copy()
+    bp = p - b
+    d3, d4 = ab @ bp, ac @ bp
+    if d3 >= 0.0 and d4 <= d3:
+        return b.copy()
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        return a + ab * (d1 / (d1 - d3))
+    cp = p - c
+    d5, d6 = ab @ cp, ac @ cp
+    if d6 >= 0.0 and d5 <= d6:
+        return c.copy()
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        return a + ac * (d2 / (d2 - d6))
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)))
+    denom = 1.0 / (va + vb + vc)
+    return a + ab * (vb * denom) + ac * (vc * denom)
+
+
+def compile_kernels() -> None:
+    """Compile (or load from numba's cache) the broad phase's kernels, so that the first real evaluation
+    does not wait for the JIT (a few seconds without a cache). Call it at start-up."""
+    z = np.zeros(1)
+    e = np.zeros(1, np.int64)
+    _vertex_reach(z, z, z, e, e, np.zeros(2, np.int64), e)
+    closest_point_on_triangle(np.zeros(3), np.zeros(3), np.eye(3)[0], np.eye(3)[1])
+    _primitive_distances(
+        z, z, z, np.eye(3)[None], np.zeros((1, 3)), np.zeros(1, np.int64), np.zeros((1, 3)), z, z, np.zeros((1, 1))
+    )
 
 
 def closest_point_on_shape(shape: CollisionShape, p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -384,8 +425,6 @@ class RobotGeometry:
         tol: float = 1e-12,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Closest points of one triangle and shape k by alternating projections (both are convex)."""
-        import trimesh
-
         shape = self.shapes[k]
         R, t = T[:3, :3], T[:3, 3]
         ph = np.asarray(start, dtype=np.float64)
@@ -394,7 +433,7 @@ class RobotGeometry:
         prev = np.inf
         for _ in range(iters):
             pr = closest_point_on_shape(shape, (ph - t) @ R) @ R.T + t
-            ph = trimesh.triangles.closest_point(triangle[None], pr[None])[0]
+            ph = closest_point_on_triangle(pr, triangle[0], triangle[1], triangle[2])
             gap = float(np.linalg.norm(ph - pr))
             if prev - gap < tol:
                 break
@@ -403,11 +442,9 @@ class RobotGeometry:
 
     def _order_points(self, p0, p1, V, F, face):
         """Return (human point, robot point): the human point is the one on the person's triangle."""
-        import trimesh
-
         if face < 0:
             return p0, p1
-        tri = V[F[face]][None]
-        c0 = trimesh.triangles.closest_point(tri, p0[None])[0]
-        c1 = trimesh.triangles.closest_point(tri, p1[None])[0]
+        a, b, c = V[F[face]]
+        c0 = closest_point_on_triangle(p0, a, b, c)
+        c1 = closest_point_on_triangle(p1, a, b, c)
         return (p0, p1) if np.linalg.norm(c0 - p0) <= np.linalg.norm(c1 - p1) else (p1, p0)

@@ -38,7 +38,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
 from ..core.body_model import BODY_PARTS
-from ..core.distance import RobotGeometry
+from ..core.distance import RobotGeometry, compile_kernels
 from ..core.robot_model import URDFError, load_robot_model
 from ..core.ssm import SSMMonitor, SSMParams
 from ..core.transforms import QuaternionError, quat_xyzw_to_matrix
@@ -143,6 +143,9 @@ class SeparationMonitorNode(Node):
             raise ParameterError(f"body_part_padding: unknown body parts {unknown} (known: {', '.join(BODY_PARTS)})")
         self.link_padding = _parse_pairs(p["link_padding"])
         self.monitor = SSMMonitor(ssm)
+        t0 = time.perf_counter()
+        compile_kernels()  # before any timer runs: the first evaluation must not wait for the JIT
+        self.get_logger().info(f"distance kernels ready in {time.perf_counter() - t0:.2f} s")
         self.geometry: RobotGeometry | None = None
         self.shape_links: list[str] = []
         self.shape_pad = np.zeros(0)
