@@ -40,6 +40,7 @@ from visualization_msgs.msg import Marker
 from ..core.body_model import BODY_PARTS
 from ..core.distance import RobotGeometry, compile_kernels
 from ..core.robot_model import URDFError, load_robot_model
+from ..core.separation import SeparationEvaluator
 from ..core.ssm import SSMMonitor, SSMParams
 from ..core.transforms import QuaternionError, quat_xyzw_to_matrix
 from ..ros.conversions import cloud_fields, stamp_to_ns
@@ -142,13 +143,13 @@ class SeparationMonitorNode(Node):
         if unknown:
             raise ParameterError(f"body_part_padding: unknown body parts {unknown} (known: {', '.join(BODY_PARTS)})")
         self.link_padding = _parse_pairs(p["link_padding"])
-        self.monitor = SSMMonitor(ssm)
+        self.ssm = ssm
+        self._monitor = SSMMonitor(ssm)  # until the robot is known; the evaluator then carries it on
+        self.evaluator: SeparationEvaluator | None = None
         t0 = time.perf_counter()
         compile_kernels()  # before any timer runs: the first evaluation must not wait for the JIT
         self.get_logger().info(f"distance kernels ready in {time.perf_counter() - t0:.2f} s")
         self.geometry: RobotGeometry | None = None
-        self.shape_links: list[str] = []
-        self.shape_pad = np.zeros(0)
         self.poses: tuple[int, np.ndarray] | None = None  # (stamp ns, (S, 4, 4))
         self.prev_poses: tuple[int, np.ndarray] | None = None
         self.mesh: tuple[int, np.ndarray, np.ndarray | None] | None = None  # (stamp, (V, 3), parts (V,))
@@ -188,17 +189,18 @@ class SeparationMonitorNode(Node):
     def _on_description(self, msg: String) -> None:
         try:
             model = load_robot_model(robot_description=msg.data)
-            geo = RobotGeometry(model.collision_shapes)
+            ev = SeparationEvaluator(model.collision_shapes, self.ssm, self.link_padding, self.part_padding)
         except (URDFError, ValueError) as exc:
             self._bad("description", f"robot_description: {exc}")
             return
         self.input_faults.pop("description", None)
-        self.geometry = geo
-        self.shape_links = [s.link for s in model.collision_shapes]
-        unknown = sorted(set(self.link_padding) - set(self.shape_links))
+        unknown = sorted(set(self.link_padding) - set(ev.links))
         if unknown:
             self.get_logger().warning(f"link_padding names links without collision shapes: {unknown}")
-        self.shape_pad = np.array([self.link_padding.get(link, 0.0) for link in self.shape_links])
+        if self.evaluator is not None:
+            ev.monitor = self.evaluator.monitor  # keep the state machine (and its latch) across a new model
+        self.evaluator = ev
+        self.geometry = ev.geometry
         self.poses = self.prev_poses = None
 
     def _on_poses(self, msg: PoseArray) -> None:
@@ -306,62 +308,30 @@ class SeparationMonitorNode(Node):
         """One evaluation and publication; any exception becomes a protective stop."""
         t0 = time.perf_counter()
         now = time.monotonic()
-        res = None
+        ev = None
         try:
             fault = self._fault(now)
-            if fault is not None:
-                out = self.monitor.step(now, fault=fault)
-            elif self.mesh is None or len(self.mesh[1]) == 0:
-                out = self.monitor.step(now, no_person=True)
+            if fault is not None or self.evaluator is None or self.poses is None:
+                out = self.monitor.step(now, fault=fault or "no robot state")
             else:
-                out, res = self._evaluate_person(now)
-        except Exception as exc:
+                ev = self.evaluator.evaluate(now, self.poses, self.prev_poses, self.mesh, self.faces, self.velocity)
+                out = ev.out
+        except Exception as exc:  # the safe state for anything unexpected
             self.get_logger().error(f"evaluation failed: {exc}\n{traceback.format_exc()}", throttle_duration_sec=1.0)
             out = self.monitor.step(now, fault=f"internal error: {exc}")
+            ev = None
         self.last_out = out
         self.evaluations += 1
-        self._publish(out, res)
+        self._publish(out, ev)
         self.last_eval_ms = (self.last_eval_ms + [(time.perf_counter() - t0) * 1e3])[-500:]
 
-    def _evaluate_person(self, now: float) -> tuple[Any, Any]:
-        assert self.mesh is not None and self.poses is not None and self.geometry is not None
-        st_mesh, V, parts = self.mesh
-        st_robot, T = self.poses
-        age = max(0.0, (st_robot - st_mesh) * 1e-9)
-        vel = None
-        if self.velocity is not None and abs(self.velocity[0] - st_mesh) < 200_000_000:
-            vel = self.velocity[1]
-            V = V + vel * age  # the mesh predicted to the robot state's time
-        face_pad = None
-        if parts is not None and self.part_padding and self.faces is not None:
-            pv = np.array([self.part_padding.get(n, 0.0) for n in BODY_PARTS])[parts]
-            face_pad = pv[self.faces].max(axis=1)
-        assert self.faces is not None
-        res = self.geometry.distance(V, self.faces, T, self.shape_pad, face_pad)
-        n = res.point_human - res.point_robot
-        norm = float(np.linalg.norm(n))
-        n = n / norm if norm > 1e-9 else np.zeros(3)
-        v_h = None if vel is None else float(-(vel @ n)) if norm > 1e-9 else float(np.linalg.norm(vel))
-        v_r = 0.0
-        if self.prev_poses is not None and norm > 1e-9:
-            dt = (st_robot - self.prev_poses[0]) * 1e-9
-            if 0 < dt < 1.0:
-                k = res.shape_index
-                local = np.linalg.inv(T[k]) @ np.append(res.point_robot, 1.0)
-                prev = self.prev_poses[1][k] @ local
-                v_r = max(0.0, float(((res.point_robot - prev[:3]) / dt) @ n))
-        out = self.monitor.step(now, distance=res.distance, v_h_toward=v_h, v_r_toward=v_r, age=age)
-        self._detail = {
-            "closest_link": self.shape_links[res.shape_index],
-            "closest_body_part": BODY_PARTS[int(parts[self.faces[res.face_index, 0]])]
-            if parts is not None and res.face_index >= 0
-            else "unknown",
-            "human_age_s": age,
-        }
-        return out, res
+    @property
+    def monitor(self) -> SSMMonitor:
+        return self.evaluator.monitor if self.evaluator is not None else self._monitor
 
     # ------------------------------------------------------------------ outputs
-    def _publish(self, out: Any, res: Any) -> None:
+    def _publish(self, out: Any, ev: Any) -> None:
+        res = ev.result if ev is not None else None
         self.pub_scale.publish(Float64(data=float(out.speed_scale)))
         self.pub_stop.publish(Bool(data=bool(out.protective_stop)))
         self.pub_dist.publish(
@@ -385,7 +355,12 @@ class SeparationMonitorNode(Node):
                 "C_m": f"{t.C:.4f}", "Z_d_m": f"{t.Z_d:.4f}", "Z_r_m": f"{t.Z_r:.4f}",
                 "human_speed_mps": f"{t.v_h:.3f}", "robot_speed_mps": f"{t.v_r:.3f}",
             }  # fmt: skip
-            values |= {k: (f"{v:.3f}" if isinstance(v, float) else v) for k, v in getattr(self, "_detail", {}).items()}
+            if ev is not None:
+                values |= {
+                    "closest_link": ev.closest_link,
+                    "closest_body_part": ev.closest_body_part,
+                    "human_age_s": f"{ev.human_age_s:.3f}",
+                }
         values["robot_state_age_s"] = f"{now - self.robot_rx:.3f}" if self.robot_rx else "inf"
         values["human_data_age_s"] = f"{now - self.human_rx:.3f}" if self.human_rx else "inf"
         level = (
