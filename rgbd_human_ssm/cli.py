@@ -243,6 +243,82 @@ def _mesh_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evaluate(args: argparse.Namespace) -> int:
+    import json
+    import time
+
+    from .core.robot_model import URDFError
+    from .tools.bag_io import BagError, read_calibration
+    from .tools.evaluate import RunConfig, run_bag
+    from .tools.ssm_report import format_run_summary, write_report
+
+    t0 = time.monotonic()
+
+    def progress(done: int, total: int) -> None:
+        if done == total or done % max(1, total // 20) == 0:
+            el = time.monotonic() - t0
+            bar = "#" * int(30 * done / max(total, 1))
+            print(f"\r  [{bar:<30}] {done}/{total} frames, {el:5.1f} s", end="\n" if done == total else "", flush=True)
+
+    try:
+        cfg = RunConfig(max_frames=args.max_frames, urdf=args.urdf)
+        if args.set:
+            cfg = _apply_settings(cfg, args.set)
+        res = run_bag(args.bag, cfg, progress=progress)
+        calib = read_calibration(args.bag)
+        urdf = args.urdf or (calib.robot_urdf if calib else "")
+        metrics = write_report(res, args.out, urdf)
+    except (BagError, URDFError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(format_run_summary(metrics))
+    print(f"report: {(Path(args.out) / 'index.html').resolve()} (and metrics.json)")
+    if args.compare:
+        from .tools.ssm_report import compare_metrics
+
+        other = json.loads(Path(args.compare).read_text())
+        print(compare_metrics(metrics, other, ("this run", Path(args.compare).parent.name or "other")))
+    return 0
+
+
+def _apply_settings(cfg, settings: list[str]):  # type: ignore[no-untyped-def]
+    """``mesh.<field>=v`` / ``ssm.<field>=v`` overrides of a RunConfig (numbers, true/false, strings)."""
+    from dataclasses import fields, replace
+
+    mesh, ssm = cfg.mesh, cfg.ssm
+    for item in settings:
+        key, sep, raw = item.partition("=")
+        group, _, name = key.partition(".")
+        target = {"mesh": mesh, "ssm": ssm}.get(group)
+        if not sep or target is None or name not in {f.name for f in fields(target)}:
+            raise ValueError(f"--set {item!r}: use mesh.<field>=value or ssm.<field>=value")
+        cur = getattr(target, name)
+        val: object = (
+            raw.lower() in ("1", "true", "yes")
+            if isinstance(cur, bool)
+            else type(cur)(raw)
+            if isinstance(cur, (int, float, str))
+            else raw
+        )
+        if group == "mesh":
+            mesh = replace(mesh, **{name: val})
+        else:
+            ssm = replace(ssm, **{name: val})
+    return replace(cfg, mesh=mesh, ssm=ssm)
+
+
+def _compare(args: argparse.Namespace) -> int:
+    import json
+
+    from .tools.ssm_report import compare_metrics
+
+    a, b = (
+        json.loads((Path(p) / "metrics.json" if Path(p).is_dir() else Path(p)).read_text()) for p in (args.a, args.b)
+    )
+    print(compare_metrics(a, b, (Path(args.a).name, Path(args.b).name)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rgbd-ssm", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -314,6 +390,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=15.0)
     p.add_argument("--duration", type=float, default=5.0, help="s per clip")
     p.set_defaults(func=_mesh_sweep)
+    p = sub.add_parser("evaluate", help="the whole pipeline offline on a bag, with the report")
+    p.add_argument("bag")
+    p.add_argument("-o", "--out", default="out/evaluate", help="report folder (index.html, metrics.json, figures)")
+    p.add_argument("--urdf", default="", help="the robot (default: calibration.yaml's)")
+    p.add_argument("--max-frames", type=int, default=None)
+    p.add_argument("--set", action="append", default=[], help="mesh.<field>=v or ssm.<field>=v (repeatable)")
+    p.add_argument("--compare", default="", help="another run's metrics.json, shown side by side")
+    p.set_defaults(func=_evaluate)
+    p = sub.add_parser("compare", help="two evaluation runs side by side (report folders or metrics.json)")
+    p.add_argument("a")
+    p.add_argument("b")
+    p.set_defaults(func=_compare)
     p = sub.add_parser("info", help="describe a bag")
     p.add_argument("bag")
     p.set_defaults(func=_info)

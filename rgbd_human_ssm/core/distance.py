@@ -290,9 +290,14 @@ class RobotGeometry:
         # a vertex's padding: the largest of its triangles' (so vertex bounds hold for every triangle around it)
         pad_v = None
         if pad_f is not None:
-            pad_v = np.zeros(len(V))
-            used = indptr[1:] > indptr[:-1]
-            pad_v[used] = np.maximum.reduceat(pad_f[vf_faces], indptr[:-1][used])
+            last = getattr(self, "_pad_v_of", None)
+            if last is not None and last[0] is pad_f and last[1] == len(V):
+                pad_v = last[2]  # the same padding array as last time (callers keep it; it is not modified)
+            else:
+                pad_v = np.zeros(len(V))
+                used = indptr[1:] > indptr[:-1]
+                pad_v[used] = np.maximum.reduceat(pad_f[vf_faces], indptr[:-1][used])
+                self._pad_v_of = (pad_f, len(V), pad_v)
         # the longest edge: every point of a triangle lies within it of each of the triangle's vertices
         # 1. broad phase: every vertex against every shape (compiled), and each vertex's reach, its longest
         # edge. Every point p of a triangle with corner c has d(p) >= d(c) - reach(c) (a triangle's farthest

@@ -85,7 +85,11 @@ class SeparationEvaluator:
             V = V + vel * age  # the mesh predicted to the robot state's time
         face_pad = None
         if parts is not None and self.part_pad.any():
-            face_pad = self.part_pad[parts][faces].max(axis=1)
+            key = (id(parts), id(faces), parts.shape, faces.shape)
+            if getattr(self, "_pad_key", None) != key:  # parts and faces stay fixed for a body model
+                self._face_pad = self.part_pad[parts][faces].max(axis=1)
+                self._pad_key = key
+            face_pad = self._face_pad
         res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad)
         n = res.point_human - res.point_robot
         norm = float(np.linalg.norm(n))

@@ -1,0 +1,363 @@
+# Copyright 2026 The rgbd_human_ssm authors
+# SPDX-License-Identifier: Apache-2.0
+"""``rgbd-ssm evaluate BAG``: the whole pipeline offline, deterministic and faster than real time.
+
+The same core code as the nodes, fed from the bag without DDS: every colour + depth pair goes through
+:class:`~rgbd_human_ssm.core.mesh_recovery.MeshRecovery` (the mesh method, and the skeleton baseline on the
+same network result); every ``/joint_states`` message poses the robot (:class:`RobotTwin`) and is evaluated by
+:class:`~rgbd_human_ssm.core.separation.SeparationEvaluator` with the latest mesh, on the bag's clock. The
+bag needs the camera contract, ``/joint_states`` and a ``calibration.yaml`` (camera pose, robot URDF and
+base); ground truth (``/ground_truth/*`` from ``rgbd-ssm synth``) is optional and enables the accuracy and
+safety figures.
+
+Safety figures (with ground truth), per camera frame. The true S_p uses the person's true speed toward
+the robot (the ground-truth pelvis velocity along the true closest-point direction, floored like the
+monitor's), the monitor's robot speed and no age. An *unsafe frame* is one where the true separation is below
+it while the published speed scale is 1 (must be 0). *Time to stop*: from each time the true separation falls
+below the true S_p of a still robot (a stop is due whatever the robot's speed) to the first protective stop
+(0 when the stop was already on). *Distance error*: estimated minus true minimum distance at the frame
+(positive = overestimated, the dangerous side).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.body_model import COCO_KEYPOINTS, AnnyBody
+from ..core.camera import CameraIntrinsics
+from ..core.joint_state import JointStateRejected
+from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
+from ..core.pose_network import BlazePose
+from ..core.robot_model import load_robot_model
+from ..core.robot_twin import RobotTwin
+from ..core.separation import SeparationEvaluator
+from ..core.ssm import SSMParams, human_speed, protective_separation
+from .bag_io import BagError, read_bag, read_calibration
+from .evaluate_mesh import Evaluation as MeshEvaluation
+from .evaluate_mesh import MethodErrors
+
+COLOR, DEPTH, INFO = "/camera/color/image_raw", "/camera/aligned_depth_to_color/image_raw", "/camera/color/camera_info"
+GT = {
+    "/ground_truth/human/keypoints": "keypoints",
+    "/ground_truth/human/pelvis": "pelvis",
+    "/ground_truth/separation": "separation",
+    "/ground_truth/human/mesh": "mesh",
+}
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """What to run: the mesh-recovery and SSM parameters, paddings (m), and an optional frame limit."""
+
+    mesh: MeshRecoveryConfig = field(default_factory=MeshRecoveryConfig)
+    ssm: SSMParams = field(default_factory=SSMParams)
+    link_padding: dict[str, float] = field(default_factory=dict)
+    part_padding: dict[str, float] = field(default_factory=lambda: {"hand_left": 0.05, "hand_right": 0.05})
+    max_frames: int | None = None
+    urdf: str = ""  # overrides calibration.yaml's robot urdf
+
+
+@dataclass
+class RunResult:
+    """Everything the report shows. Times in s from the first camera frame; lengths in m."""
+
+    bag: str
+    frames: int = 0
+    detected: int = 0
+    eval_t: list[float] = field(default_factory=list)  # per joint-state evaluation
+    eval_distance: list[float] = field(default_factory=list)
+    eval_sp: list[float] = field(default_factory=list)
+    eval_scale: list[float] = field(default_factory=list)
+    eval_stop: list[bool] = field(default_factory=list)
+    eval_state: list[str] = field(default_factory=list)
+    frame_t: list[float] = field(default_factory=list)  # per camera frame
+    frame_status: list[str] = field(default_factory=list)
+    frame_est_distance: list[float] = field(default_factory=list)
+    frame_true_distance: list[float] = field(default_factory=list)
+    frame_true_sp: list[float] = field(default_factory=list)
+    frame_true_sp_still: list[float] = field(default_factory=list)  # S_p with a still robot: a stop is due
+    frame_scale: list[float] = field(default_factory=list)
+    frame_stop: list[bool] = field(default_factory=list)
+    views: list[dict[str, Any]] = field(default_factory=list)  # a few frames for the top/front figure
+    mesh_eval: MeshEvaluation | None = None
+    ms_mesh: list[float] = field(default_factory=list)
+    ms_network: list[float] = field(default_factory=list)
+    ms_ssm: list[float] = field(default_factory=list)
+    wall_s: float = 0.0
+    bag_s: float = 0.0
+    rejected_joint_states: int = 0
+    has_truth: bool = False
+
+
+def run_bag(
+    bag: str | Path,
+    cfg: RunConfig | None = None,
+    body: AnnyBody | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    n_views: int = 4,
+) -> RunResult:
+    """Run the pipeline over ``bag`` (see the module docstring)."""
+    cfg = cfg or RunConfig()
+    bag = Path(bag)
+    calib = read_calibration(bag)
+    if calib is None:
+        raise BagError(f"{bag}: no calibration.yaml (the camera's pose in world is needed)")
+    urdf = cfg.urdf or calib.robot_urdf
+    if not urdf:
+        raise BagError(f"{bag}: calibration.yaml names no robot urdf (give one with --urdf)")
+    model = load_robot_model(urdf)
+    twin = RobotTwin(model, calib.T_world_robot)
+    sep = SeparationEvaluator(model.collision_shapes, cfg.ssm, cfg.link_padding, cfg.part_padding)
+    body = body or AnnyBody()
+    faces = body.faces
+    parts = body.part_of_vertex.astype(np.int64)
+    net = BlazePose(tracking=True)
+    from ..ros.conversions import decode_color_msg, decode_depth_msg, points_from_cloud, stamp_to_ns
+
+    # pass 1: joint states, ground truth (small), intrinsics, the frame count
+    joints: list[tuple[int, list[str], list[float]]] = []
+    truth: dict[int, dict[str, Any]] = {}
+    cam: CameraIntrinsics | None = None
+    n_color = 0
+    for m in read_bag(bag, ["/joint_states", INFO, COLOR, *[t for t in GT if t != "/ground_truth/human/mesh"]]):
+        if m.topic == COLOR:
+            n_color += 1
+            continue
+        msg = m.decode()
+        if m.topic == "/joint_states":
+            joints.append((stamp_to_ns(msg.header.stamp), list(msg.name), list(msg.position)))
+        elif m.topic == INFO:
+            cam = cam or CameraIntrinsics.from_k(msg.width, msg.height, msg.k)
+        else:
+            d = truth.setdefault(stamp_to_ns(msg.header.stamp), {"_stamp_ns": stamp_to_ns(msg.header.stamp)})
+            part = GT[m.topic]
+            if part == "keypoints":
+                d[part] = points_from_cloud(msg).astype(np.float64)
+            elif part == "pelvis":
+                d[part] = np.array([msg.point.x, msg.point.y, msg.point.z])
+            else:
+                d[part] = {kv.key: kv.value for kv in msg.status[0].values}
+    if cam is None:
+        raise BagError(f"{bag}: no {INFO}")
+    if not joints:
+        raise BagError(f"{bag}: no /joint_states")
+    joints.sort(key=lambda j: j[0])
+    total = min(n_color, cfg.max_frames or n_color)
+    res = RunResult(str(bag), has_truth=bool(truth))
+    mesh_m = MeshRecovery(cam, calib.T_world_camera, net, body, cfg.mesh)
+    skel_m = MeshRecovery(
+        cam, calib.T_world_camera, net, body, MeshRecoveryConfig(**{**cfg.mesh.__dict__, "mode": "skeleton"})
+    )
+    mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
+    vis: list[float] = []
+    in_view: list[float] = []
+    R_cw = calib.T_world_camera[:3, :3].T
+    o_c = calib.T_world_camera[:3, 3]
+    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None}
+    ji = 0
+    t0_ns: int | None = None
+    wall0 = time.perf_counter()
+    pending: dict[int, dict[str, Any]] = {}
+    prev_gt: tuple[int, dict[str, Any]] | None = None
+    view_every = max(1, total // max(1, n_views))
+
+    def eval_at(stamp_ns: int) -> Any:
+        t = time.perf_counter()
+        ev = sep.evaluate(stamp_ns * 1e-9, state["robot"], state["prev"], state["mesh"], faces, state["vel"])
+        res.ms_ssm.append((time.perf_counter() - t) * 1e3)
+        state["last"] = ev
+        return ev
+
+    def advance_joints(until_ns: int) -> None:
+        nonlocal ji
+        while ji < len(joints) and joints[ji][0] <= until_ns:
+            st, names, pos = joints[ji]
+            ji += 1
+            try:
+                ts = twin.update(names, pos, st)
+            except JointStateRejected:
+                res.rejected_joint_states += 1
+                continue
+            if ts is None:
+                continue
+            state["prev"], state["robot"] = state["robot"], (st, ts.shape_poses)
+            if t0_ns is not None:
+                ev = eval_at(st)
+                res.eval_t.append((st - t0_ns) * 1e-9)
+                res.eval_distance.append(ev.result.distance if ev.result is not None else math.inf)
+                res.eval_sp.append(ev.out.terms.S_p if ev.out.terms is not None else math.nan)
+                res.eval_scale.append(ev.out.speed_scale)
+                res.eval_stop.append(ev.out.protective_stop)
+                res.eval_state.append(ev.out.state)
+
+    for m in read_bag(bag, [COLOR, DEPTH]):
+        msg = m.decode()
+        st = stamp_to_ns(msg.header.stamp)
+        d = pending.setdefault(st, {})
+        d["rgb" if m.topic == COLOR else "depth"] = decode_color_msg(msg) if m.topic == COLOR else decode_depth_msg(msg)
+        if "rgb" not in d or "depth" not in d:
+            continue
+        del pending[st]
+        for old in [s for s in pending if s < st - 1_000_000_000]:
+            del pending[old]  # an unpaired image older than 1 s will not be paired
+        if res.frames >= total:
+            break
+        if t0_ns is None:
+            t0_ns = st
+        advance_joints(st)
+        t = time.perf_counter()
+        det = net.detect(d["rgb"])
+        res.ms_network.append((time.perf_counter() - t) * 1e3)
+        est = mesh_m.process(d["rgb"], d["depth"], st, det)
+        sk = skel_m.process(d["rgb"], d["depth"], st, det)
+        res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))
+        res.frames += 1
+        res.detected += int(det is not None)
+        if est.vertices is not None:
+            state["mesh"] = (st, est.vertices, parts)
+            state["vel"] = (st, est.velocity) if est.velocity is not None else None
+        else:
+            state["mesh"] = (st, np.zeros((0, 3)), None)
+            state["vel"] = None
+        ev = eval_at(st) if state["robot"] is not None else None
+        gt = truth.get(st, {})
+        sepd = gt.get("separation", {})
+        true_d = float(sepd["min_distance"]) if "min_distance" in sepd else math.nan
+        v_r = ev.out.terms.v_r if ev is not None and ev.out.terms is not None else 0.0
+        vh_true = human_speed(_true_speed_toward(gt, prev_gt), cfg.ssm)
+        if "pelvis" in gt:
+            prev_gt = (st, gt)
+        sp_true = protective_separation(vh_true, v_r, cfg.ssm).S_p if math.isfinite(true_d) else math.nan
+        res.frame_true_sp_still.append(
+            protective_separation(vh_true, 0.0, cfg.ssm).S_p if math.isfinite(true_d) else math.nan
+        )
+        res.frame_t.append((st - t0_ns) * 1e-9)
+        res.frame_status.append(est.status)
+        res.frame_est_distance.append(ev.result.distance if ev is not None and ev.result is not None else math.inf)
+        res.frame_true_distance.append(true_d)
+        res.frame_true_sp.append(sp_true)
+        res.frame_scale.append(ev.out.speed_scale if ev is not None else 0.0)
+        res.frame_stop.append(ev.out.protective_stop if ev is not None else True)
+        if (res.frames - 1) % view_every == 0 and len(res.views) < n_views and state["robot"] is not None:
+            res.views.append(
+                {
+                    "t": (st - t0_ns) * 1e-9,
+                    "vertices": est.vertices[::7].copy() if est.vertices is not None else None,
+                    "shape_poses": state["robot"][1].copy(),
+                    "line": (ev.result.point_human, ev.result.point_robot) if ev is not None and ev.result else None,
+                    "distance": res.frame_est_distance[-1],
+                    "true_distance": true_d,
+                }
+            )
+        # accuracy against the ground truth (as tools/evaluate_mesh.py)
+        if "keypoints" in gt:
+            for e, errs in ((est, mev.mesh), (sk, mev.skeleton)):
+                je = np.full(17, np.nan)
+                if e.keypoints is not None:
+                    je = np.linalg.norm(e.keypoints[:17] - gt["keypoints"][:17], axis=1)
+                    if e.keypoint_valid is not None:
+                        je[~e.keypoint_valid[:17]] = np.nan
+                errs.joints.append(je)
+                errs.ms.append(e.timings_ms.get("total", math.nan) - e.timings_ms.get("network", 0.0))
+                rw = COCO_KEYPOINTS.index("right_wrist")
+                errs.right_wrist_depth.append(
+                    float(((e.keypoints[rw] - o_c) @ R_cw.T)[2])
+                    if e.keypoints is not None and np.isfinite(e.keypoints[rw]).all()
+                    else math.nan
+                )
+                errs.pelvis.append(
+                    float(np.linalg.norm(e.pelvis - gt["pelvis"]))
+                    if e.pelvis is not None and "pelvis" in gt
+                    else math.nan
+                )
+                errs.pelvis_xyz.append(e.pelvis if e.pelvis is not None else np.full(3, np.nan))
+            mev.truth_pelvis.append(gt.get("pelvis", np.full(3, np.nan)))
+            mev.truth_right_wrist_depth.append(
+                float(((gt["keypoints"][COCO_KEYPOINTS.index("right_wrist")] - o_c) @ R_cw.T)[2])
+            )
+            mev.stamps_s.append(st * 1e-9)
+            vis.append(float(sepd.get("visible_fraction", 1.0)))
+            in_view.append(float(sepd.get("in_view_fraction", 1.0)))
+            mev.frames += 1
+        if progress is not None:
+            progress(res.frames, total)
+    net.close()
+    if t0_ns is not None:
+        advance_joints(t0_ns + int((res.frame_t[-1] if res.frame_t else 0.0) * 1e9))
+    mev.visible = np.array(vis)
+    mev.in_view = np.array(in_view)
+    res.mesh_eval = mev if mev.frames else None
+    res.wall_s = time.perf_counter() - wall0
+    res.bag_s = res.frame_t[-1] if res.frame_t else 0.0
+    return res
+
+
+def _true_speed_toward(gt: dict[str, Any], prev: tuple[int, dict[str, Any]] | None) -> float | None:
+    """The person's true speed toward the robot (m/s): the pelvis velocity between two ground-truth frames
+    along the true closest-point direction; None when it cannot be formed (S_p then uses 1.6 m/s)."""
+    sepd = gt.get("separation", {})
+    if prev is None or "pelvis" not in gt or "pelvis" not in prev[1] or "point_human" not in sepd:
+        return None
+    dt = (gt["_stamp_ns"] - prev[0]) * 1e-9
+    n = np.array([float(v) for v in sepd["point_human"].split()]) - np.array(
+        [float(v) for v in sepd["point_robot"].split()]
+    )
+    norm = float(np.linalg.norm(n))
+    if norm < 1e-9 or dt <= 0:
+        return None
+    v = (gt["pelvis"] - prev[1]["pelvis"]) / dt
+    return float(-(v @ (n / norm)))
+
+
+def _pct(a: NDArray[np.float64], q: float) -> float:
+    return float(np.percentile(a, q)) if a.size else math.nan
+
+
+def safety_metrics(r: RunResult) -> dict[str, Any]:
+    """The safety figures of the module docstring (metres, seconds)."""
+    td = np.asarray(r.frame_true_distance)
+    sp = np.asarray(r.frame_true_sp)
+    scale = np.asarray(r.frame_scale)
+    stop = np.asarray(r.frame_stop, dtype=bool)
+    est = np.asarray(r.frame_est_distance)
+    t = np.asarray(r.frame_t)
+    out: dict[str, Any] = {}
+    if not r.has_truth or not np.isfinite(td).any():
+        return out
+    below = np.isfinite(td) & (td < sp)
+    out["frames_below_true_sp"] = int(below.sum())
+    out["unsafe_frames"] = int((below & (scale >= 1.0 - 1e-12)).sum())
+    # a stop is due once the true separation is below S_p even with a still robot
+    due = np.isfinite(td) & (td < np.asarray(r.frame_true_sp_still))
+    out["frames_stop_due"] = int(due.sum())
+    out["frames_stop_due_but_moving"] = int((due & ~stop).sum())
+    times = []
+    i = 0
+    while i < len(td):
+        if due[i] and (i == 0 or not due[i - 1]):
+            j = i
+            while j < len(td) and not stop[j]:
+                j += 1
+            times.append(float(t[j] - t[i]) if j < len(td) else math.inf)
+        i += 1
+    out["crossings"] = len(times)
+    out["time_to_stop_s"] = times
+    out["time_to_stop_max_s"] = max(times) if times else math.nan
+    both = np.isfinite(td) & np.isfinite(est)
+    err = est[both] - td[both]
+    out["distance_error_median_abs_m"] = _pct(np.abs(err), 50)
+    out["distance_error_p95_abs_m"] = _pct(np.abs(err), 95)
+    out["distance_error_bias_m"] = float(np.mean(err)) if err.size else math.nan
+    out["distance_overestimated_fraction"] = float(np.mean(err > 0)) if err.size else math.nan
+    out["distance_error_frames"] = int(both.sum())
+    out["stop_fraction"] = float(np.mean(np.asarray(r.eval_stop))) if r.eval_stop else math.nan
+    out["min_true_distance_m"] = float(np.nanmin(td))
+    return out
