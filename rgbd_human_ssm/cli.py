@@ -319,6 +319,57 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _demo(args: argparse.Namespace) -> int:
+    from .core.robot_model import URDFError
+    from .tools.bag_io import BagError
+    from .tools.demo import run_demo
+
+    try:
+        code, _ = run_demo(args.bag, args.out, log=(lambda s: None) if args.quiet else print)
+    except (BagError, URDFError, RuntimeError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    return code
+
+
+def _run(args: argparse.Namespace) -> int:
+    import time
+
+    from .tools.bag_io import BagError, read_calibration
+    from .tools.graph_env import isolated_ros_env
+    from .tools.graph_run import NODES, Graph, NodeSpec, bag_graph
+
+    if args.domain_id is not None or args.isolated:
+        env = isolated_ros_env(args.domain_id)
+        print(f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, discovery on localhost only")
+    if args.calibration_from:
+        try:
+            calib = read_calibration(args.calibration_from)
+        except BagError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
+        if calib is None:
+            print(f"error: {args.calibration_from}: no calibration.yaml", file=sys.stderr)
+            return 1
+        specs = bag_graph(calib, args.urdf or calib.robot_urdf, args.use_sim_time)
+    else:
+        specs = [NodeSpec(n) for n in NODES]
+    specs = [s for s in specs if s.name not in args.without]
+    graph = Graph(specs, args.config_dir or None, args.use_sim_time)
+    graph.start()
+    t0 = time.monotonic()
+    try:
+        while not graph.dead() and (args.duration is None or time.monotonic() - t0 < args.duration):
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        pass
+    died = graph.dead()
+    codes = graph.stop()
+    for name, code in codes.items():
+        print(f"{name}: exit {code}" + (" (died during the run)" if name in died else ""))
+    return 1 if died or any(c != 0 for c in codes.values()) else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rgbd-ssm", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -402,6 +453,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("a")
     p.add_argument("b")
     p.set_defaults(func=_compare)
+    p = sub.add_parser("demo", help="the main job: the graph on a bag over DDS, recorded, then the report")
+    p.add_argument("--bag", default=str(Path(__file__).resolve().parents[1] / "bags" / "demo_walk_past"))
+    p.add_argument("-o", "--out", default="out/demo")
+    p.add_argument("--quiet", action="store_true", help="do not forward the nodes' logs")
+    p.set_defaults(func=_demo)
+    p = sub.add_parser("run", help="start the four nodes as processes (the pip-world ssm.launch.py)")
+    p.add_argument("--config-dir", default="", help="folder of <node>.yaml parameter files (default: config/)")
+    p.add_argument("--use-sim-time", action="store_true", help="run every node on /clock (a replayed bag)")
+    p.add_argument("--calibration-from", default="", help="a bag folder whose calibration.yaml sets the poses")
+    p.add_argument("--urdf", default="", help="with --calibration-from: the robot (default: the calibration's)")
+    p.add_argument("--without", action="append", default=[], help="do not start this node (repeatable)")
+    p.add_argument("--duration", type=float, default=None, help="stop after this many s (default: Ctrl-C)")
+    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (implies --isolated)")
+    p.add_argument("--isolated", action="store_true", help="localhost discovery in a random domain")
+    p.set_defaults(func=_run)
     p = sub.add_parser("info", help="describe a bag")
     p.add_argument("bag")
     p.set_defaults(func=_info)

@@ -5,7 +5,8 @@
 Subscribes: ``robot_description`` (std_msgs/String, latched: the shapes' order), ``robot/collision_poses``
 (PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part], reliable; empty = no person),
 ``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped).
-Publishes (reliable, depth 10, at ``rate`` Hz and on every new robot state):
+Publishes (reliable, depth 10) on every new robot state, and from a ``rate`` Hz timer whenever no robot state
+came within the last period (so never slower than ``rate``):
     ``ssm/speed_scale`` (std_msgs/Float64, 0..1), ``ssm/protective_stop`` (std_msgs/Bool),
     ``ssm/min_distance`` (std_msgs/Float64, m; +inf with no person), ``ssm/status``
     (diagnostic_msgs/DiagnosticArray, header stamp = the newest input used; keys in the README),
@@ -174,7 +175,11 @@ class SeparationMonitorNode(Node):
         self.create_subscription(Mesh, "human/faces", self._on_faces, LATCHED_QOS)
         self.create_subscription(TwistStamped, "human/velocity", self._on_velocity, ROBOT_STATE_QOS)
         self.create_service(Trigger, "ssm/restart", self._on_restart)
-        self.create_timer(1.0 / p["rate"], self.evaluate)
+        # the fixed rate: the timer evaluates only when no robot state did in the last period, so the outputs
+        # come at max(robot state rate, rate), never slower than ``rate`` (and twice the work is not done)
+        self._period = 1.0 / p["rate"]
+        self._last_eval = -1.0
+        self.create_timer(self._period, self._on_timer)
         self.create_timer(1.0, self._publish_diagnostics)
         self.last_out = None
 
@@ -304,10 +309,15 @@ class SeparationMonitorNode(Node):
             return "human/mesh without human/faces"
         return None
 
+    def _on_timer(self) -> None:
+        if time.monotonic() - self._last_eval >= 0.9 * self._period:
+            self.evaluate()
+
     def evaluate(self) -> None:
         """One evaluation and publication; any exception becomes a protective stop."""
         t0 = time.perf_counter()
         now = time.monotonic()
+        self._last_eval = now
         ev = None
         try:
             fault = self._fault(now)
@@ -361,6 +371,8 @@ class SeparationMonitorNode(Node):
                     "closest_body_part": ev.closest_body_part,
                     "human_age_s": f"{ev.human_age_s:.3f}",
                 }
+        values["robot_stamp_ns"] = str(self.poses[0]) if self.poses else ""
+        values["human_stamp_ns"] = str(self.mesh[0]) if self.mesh else ""  # the camera frame it used
         values["robot_state_age_s"] = f"{now - self.robot_rx:.3f}" if self.robot_rx else "inf"
         values["human_data_age_s"] = f"{now - self.human_rx:.3f}" if self.human_rx else "inf"
         level = (

@@ -40,6 +40,7 @@ def play_bag(
     max_loops: int | None = None,
     context: object | None = None,
     should_stop: object = None,
+    remap: dict[str, str] | None = None,
 ) -> PlayStats:
     """Play ``bag`` once (or in a loop). Blocking; returns what was published.
 
@@ -52,6 +53,7 @@ def play_bag(
         max_loops: stop after this many passes when looping (None: until interrupted).
         context: an rclpy Context already initialised (default: the global one, initialised here).
         should_stop: a callable returning True to stop early.
+        remap: publish a topic under another name (bag topic -> name).
     """
     import rclpy
     from rosgraph_msgs.msg import Clock
@@ -70,7 +72,10 @@ def play_bag(
     stats = PlayStats(published=dict.fromkeys(selected, 0))
     try:
         pubs = {
-            t: node.create_publisher(message_class(info.topics[t]), t, qos_from_profile(info.qos[t])) for t in selected
+            t: node.create_publisher(
+                message_class(info.topics[t]), (remap or {}).get(t, t), qos_from_profile(info.qos[t])
+            )
+            for t in selected
         }
         clock_pub = node.create_publisher(Clock, "/clock", 10) if clock_hz > 0 else None
         time.sleep(max(0.0, delay))

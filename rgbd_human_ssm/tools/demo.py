@@ -1,0 +1,223 @@
+# Copyright 2026 The rgbd_human_ssm authors
+# SPDX-License-Identifier: Apache-2.0
+"""``rgbd-ssm demo``: the README's main job. The whole graph on a bag over DDS, then the report.
+
+1. The four nodes start as processes (:mod:`rgbd_human_ssm.tools.graph_run`), set up from the bag's
+   ``calibration.yaml``.
+2. The bag is replayed in real time (its camera contract under ``/input/...`` for camera_ingest's ``topics``
+   source, and ``/joint_states``), while the outputs (``/ssm/*``, ``/human/*``, ``/robot/collision_poses``,
+   ``/diagnostics``) are recorded into ``<out>/outputs``.
+3. The graph is stopped; a node that died or exited non-zero fails the run.
+4. The report (``<out>/report/index.html``, ``metrics.json``): the offline evaluation of the same bag
+   (deterministic, :mod:`rgbd_human_ssm.tools.evaluate`), plus the live graph's figures: latency from a
+   camera frame's arrival (``/input/color/image_raw``) to the first ``/ssm/status`` that used it (its
+   ``human_stamp_ns``), median / p95 / p99; throughput of each node's output; dropped camera frames; the live
+   SSM state fractions and stops.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .bag_io import BagError, bag_info, read_calibration
+from .bag_record import BagRecorder
+from .graph_env import isolated_ros_env
+from .graph_run import PLAYER_REMAP, Graph, bag_graph
+
+RECORDED = (
+    "/ssm/speed_scale",
+    "/ssm/protective_stop",
+    "/ssm/min_distance",
+    "/ssm/status",
+    "/ssm/closest_points",
+    "/human/mesh",
+    "/human/joints",
+    "/human/velocity",
+    "/robot/collision_poses",
+    "/camera/color/image_raw",
+    "/diagnostics",
+)
+
+
+def run_live(
+    bag: str | Path, out: str | Path, log: Callable[[str], None] = print, ready_timeout: float = 120.0
+) -> dict[str, Any]:
+    """Steps 1-3 of the module docstring; returns the live figures (and ``node_exit_codes``)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import Image
+
+    from ..ros.conversions import stamp_to_ns
+    from ..ros.qos import SENSOR_QOS
+    from .bag_play import play_bag
+
+    bag, out = Path(bag), Path(out)
+    calib = read_calibration(bag)
+    if calib is None or not calib.robot_urdf:
+        raise BagError(f"{bag}: needs a calibration.yaml with the camera pose and the robot urdf")
+    info = bag_info(bag)
+    play_topics = [t for t in (*PLAYER_REMAP, "/joint_states") if t in info.topics]
+    if len(play_topics) < 4:
+        raise BagError(f"{bag}: needs {', '.join([*PLAYER_REMAP, '/joint_states'])}")
+    env = isolated_ros_env()
+    graph = Graph(bag_graph(calib, calib.robot_urdf), log=log)
+    rclpy.init()
+    rec_path = out / "outputs"
+    if rec_path.exists():
+        import shutil
+
+        shutil.rmtree(rec_path)
+    out.mkdir(parents=True, exist_ok=True)
+    rec = BagRecorder(rec_path, list(RECORDED))
+    arrivals: dict[int, int] = {}  # camera frame stamp -> arrival (ns, monotonic)
+
+    def on_input(msg: Image) -> None:
+        arrivals.setdefault(stamp_to_ns(msg.header.stamp), time.monotonic_ns())
+
+    rec.node.create_subscription(Image, "/input/color/image_raw", on_input, SENSOR_QOS)
+    statuses: list[tuple[int, dict[str, str]]] = []
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from ..ros.qos import ROBOT_STATE_QOS
+
+    rec.node.create_subscription(
+        DiagnosticArray,
+        "/ssm/status",
+        lambda m: statuses.append((time.monotonic_ns(), {kv.key: kv.value for kv in m.status[0].values})),
+        ROBOT_STATE_QOS,
+    )
+    ex = SingleThreadedExecutor()
+    ex.add_node(rec.node)
+    stop_spin = threading.Event()
+
+    def spin() -> None:
+        while not stop_spin.is_set():
+            ex.spin_once(timeout_sec=0.02)
+
+    spinner = threading.Thread(target=spin, daemon=True)
+    spinner.start()
+    codes: dict[str, int] = {}
+    play_stats = None
+    try:
+        log(f"starting the graph (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, localhost only)")
+        graph.start()
+        n = rec.node
+
+        def ready() -> bool:
+            return (
+                n.count_subscribers("/input/color/image_raw") >= 2  # camera_ingest and this recorder
+                and n.count_subscribers("/joint_states") >= 1
+                and n.count_subscribers("/camera/color/image_raw") >= 2  # mesh_recovery and the recorder
+                and n.count_publishers("/ssm/status") >= 1
+                and n.count_publishers("/human/mesh") >= 1
+            )
+
+        if not graph.wait_ready(ready, ready_timeout):
+            raise RuntimeError(f"the graph did not come up within {ready_timeout} s (exited: {graph.dead()})")
+        time.sleep(1.0)  # let the recorder subscribe to every output
+        log(f"replaying {bag} in real time ({info.duration_s:.1f} s)")
+        play_stats = play_bag(bag, topics=play_topics, remap=PLAYER_REMAP, should_stop=lambda: bool(graph.dead()))
+        time.sleep(1.5)  # the last frame through the graph
+    finally:
+        dead_early = graph.dead()
+        codes = graph.stop()
+        stop_spin.set()
+        spinner.join(timeout=5)
+        counts = rec.close()
+        ex.shutdown()
+        rclpy.try_shutdown()
+    # live figures
+    lat = []
+    seen: set[str] = set()
+    for recv, v in statuses:
+        hs = v.get("human_stamp_ns", "")
+        if hs and hs not in seen and int(hs) in arrivals:
+            seen.add(hs)
+            lat.append((recv - arrivals[int(hs)]) * 1e-6)
+    states = [v.get("state", "") for _, v in statuses]
+    frames_in = len(arrivals)
+    meshes = counts.get("/human/mesh", 0)
+    dur = play_stats.wall_s if play_stats else math.nan
+
+    def pct(q: float) -> float:
+        return float(np.percentile(lat, q)) if lat else math.nan
+
+    live = {
+        "node_exit_codes": codes,
+        "nodes_died_during_run": sorted(dead_early),
+        "played": dict(play_stats.published) if play_stats else {},
+        "play_wall_s": dur,
+        "recorded": counts,
+        "camera_frames_in": frames_in,
+        "meshes_out": meshes,
+        "dropped_frames": max(0, frames_in - meshes),
+        "latency_camera_to_ssm_ms": {"median": pct(50), "p95": pct(95), "p99": pct(99), "n": len(lat)},
+        "throughput_hz": {
+            "camera_ingest (/camera/color/image_raw)": counts.get("/camera/color/image_raw", 0) / dur,
+            "mesh_recovery (/human/mesh)": meshes / dur,
+            "robot_twin (/robot/collision_poses)": counts.get("/robot/collision_poses", 0) / dur,
+            "separation_monitor (/ssm/speed_scale)": counts.get("/ssm/speed_scale", 0) / dur,
+        }
+        if dur and dur > 0
+        else {},
+        "state_fractions": {s: states.count(s) / len(states) for s in ("CLEAR", "WARNING", "REDUCED", "STOP")}
+        if states
+        else {},
+        "stop_events": sum(1 for a, b in zip(states, states[1:], strict=False) if b == "STOP" and a != "STOP"),
+    }
+    return live
+
+
+def format_live(live: dict[str, Any]) -> str:
+    lat = live["latency_camera_to_ssm_ms"]
+    thr = ", ".join(f"{k.split(' ')[0]} {v:.1f} Hz" for k, v in live["throughput_hz"].items())
+    return "\n".join(
+        [
+            f"live graph over DDS: {live['camera_frames_in']} camera frames in, {live['meshes_out']} meshes out "
+            f"({live['dropped_frames']} dropped); throughput: {thr}",
+            f"latency camera frame -> /ssm/status: median {lat['median']:.1f} ms, p95 {lat['p95']:.1f} ms, "
+            f"p99 {lat['p99']:.1f} ms ({lat['n']} frames)",
+            "live states: "
+            + ", ".join(f"{k} {100 * v:.0f} %" for k, v in live["state_fractions"].items())
+            + f"; {live['stop_events']} stop events; node exit codes {live['node_exit_codes']}",
+        ]
+    )
+
+
+def run_demo(bag: str | Path, out: str | Path, log: Callable[[str], None] = print) -> tuple[int, dict[str, Any]]:
+    """The main job: live run, then the report. Returns (exit code, metrics)."""
+    from .evaluate import run_bag
+    from .ssm_report import format_run_summary, write_report
+
+    out = Path(out)
+    t0 = time.monotonic()
+    live = run_live(bag, out, log=log)
+    log(f"live run done in {time.monotonic() - t0:.0f} s; evaluating the bag offline for the report")
+    calib = read_calibration(bag)
+    assert calib is not None
+    res = run_bag(bag)
+    metrics = write_report(res, out / "report", calib.robot_urdf)
+    metrics["live"] = live
+    (out / "report" / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=True, default=str) + "\n")
+    _append_live_html(out / "report" / "index.html", live)
+    print(format_run_summary(metrics))
+    print(format_live(live))
+    print(f"report: {(out / 'report' / 'index.html').resolve()}; recorded outputs: {(out / 'outputs').resolve()}")
+    failed = bool(live["nodes_died_during_run"]) or any(c != 0 for c in live["node_exit_codes"].values())
+    return (1 if failed else 0), metrics
+
+
+def _append_live_html(index: Path, live: dict[str, Any]) -> None:
+    import html
+
+    text = index.read_text()
+    section = f"<h2>Live graph over DDS</h2><pre>{html.escape(format_live(live))}</pre>"
+    index.write_text(text.replace("<h2>All figures</h2>", section + "<h2>All figures</h2>", 1))
