@@ -25,7 +25,7 @@ $(STAMP): requirements.txt requirements-nodeps.txt setup.py package.xml
 setup: $(STAMP)
 
 demo: setup
-	$(BIN)/rgbd-ssm twin-demo
+	$(BIN)/rgbd-ssm demo
 
 test: setup
 	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/python -m pytest

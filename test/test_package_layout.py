@@ -101,3 +101,18 @@ def test_config_yaml_matches_declared_parameters(node_name):
     # the YAML's values pass the node's own checks
     for key, value in params.items():
         assert specs[key].validate(value) is None, specs[key].validate(value)
+
+
+def test_rviz_config_shows_the_graphs_topics():
+    """config/ssm.rviz is valid YAML, in world, and shows topics the nodes publish."""
+    import yaml
+
+    cfg = yaml.safe_load((REPO / "config" / "ssm.rviz").read_text())
+    vm = cfg["Visualization Manager"]
+    assert vm["Global Options"]["Fixed Frame"] == "world"
+    topics = {d["Topic"]["Value"] for d in vm["Displays"] if "Topic" in d}
+    assert {"/camera/color/image_raw", "/human/markers", "/robot/markers", "/ssm/closest_points"} <= topics
+    launch = (REPO / "launch" / "ssm.launch.py").read_text()
+    for node in NODES:
+        assert f'"{node}"' in launch
+    assert "use_sim_time" in launch and "namespace" in launch and "config_dir" in launch

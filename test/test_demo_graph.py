@@ -1,0 +1,48 @@
+# Copyright 2026 The rgbd_human_ssm authors
+# SPDX-License-Identifier: Apache-2.0
+"""The whole graph as processes: ``rgbd-ssm demo`` on a short generated bag (outputs on every topic, the stop
+where the scenario requires it, every process exits cleanly), and ``rgbd-ssm run`` failing when a node dies."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from rgbd_human_ssm.cli import main
+from rgbd_human_ssm.tools.demo import run_demo
+from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate
+
+
+@pytest.fixture(scope="module")
+def reach_bag(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "reach"
+    generate(SynthConfig(scenario="reach", duration=4.0, fps=10, camera=D455_424x240, seed=4), out)
+    return out
+
+
+def test_demo_on_a_short_bag(reach_bag, tmp_path):
+    code, m = run_demo(reach_bag, tmp_path / "out", log=lambda s: None)
+    live = m["live"]
+    assert code == 0, live
+    assert all(c == 0 for c in live["node_exit_codes"].values()), live["node_exit_codes"]
+    for topic in ("/ssm/speed_scale", "/ssm/protective_stop", "/ssm/min_distance", "/ssm/status", "/human/mesh",
+                  "/human/joints", "/robot/collision_poses"):  # fmt: skip
+        assert live["recorded"].get(topic, 0) > 0, topic
+    assert live["camera_frames_in"] == 40 and live["meshes_out"] >= 30
+    # the person reaches toward the robot: the live monitor stops, as the offline evaluation of the truth says
+    assert live["state_fractions"]["STOP"] > 0.1
+    assert m["safety"]["unsafe_frames"] == 0
+    assert live["latency_camera_to_ssm_ms"]["n"] >= 30
+    report = tmp_path / "out" / "report"
+    assert "Live graph over DDS" in (report / "index.html").read_text()
+    assert json.loads((report / "metrics.json").read_text())["live"]["meshes_out"] == live["meshes_out"]
+
+
+def test_run_fails_when_a_node_dies(reach_bag, capsys):
+    code = main(["run", "--isolated", "--calibration-from", str(reach_bag), "--urdf", "/nonexistent.urdf",
+                 "--without", "mesh_recovery", "--without", "camera_ingest", "--duration", "30"])  # fmt: skip
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "robot_twin: exit 1 (died during the run)" in out
+    assert "separation_monitor: exit 0" in out
