@@ -38,6 +38,7 @@ bench: setup
 	$(BIN)/python benchmarks/bench_camera_ingest.py
 	$(BIN)/python benchmarks/bench_mesh_recovery.py
 	$(BIN)/python benchmarks/bench_separation_monitor.py
+	$(BIN)/python benchmarks/bench_graph.py
 
 # regenerate the shipped demo bag (case study 2: a person walks past the moving UR5e, with occlusion)
 demo-bag: setup
