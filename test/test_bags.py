@@ -125,8 +125,10 @@ def test_play_then_record_gives_the_same_messages_and_timing(tmp_path, rclpy_con
     gaps_orig = np.diff([m.t_ns for m in orig]) * 1e-9
     gaps_got = np.diff([m.t_ns for m in got]) * 1e-9
     assert np.median(np.abs(gaps_got - gaps_orig)) < 0.005  # timing within 5 ms (median)
-    span = (got[-1].t_ns - got[0].t_ns) * 1e-9
-    assert span == pytest.approx(0.98, abs=0.05)
+    # the paced span (a CPU stall of the recorder at the start or the end would shift its first or last
+    # receive time, so the inner 40 messages are compared)
+    span = (got[-6].t_ns - got[5].t_ns) * 1e-9
+    assert span == pytest.approx((orig[-6].t_ns - orig[5].t_ns) * 1e-9, abs=0.05)
 
 
 def test_play_rate_offset_and_topic_selection(tmp_path, rclpy_context):
