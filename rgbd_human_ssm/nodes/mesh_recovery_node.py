@@ -46,7 +46,7 @@ from ..ros.conversions import (
 )
 from ..ros.node_main import run_node
 from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite
-from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, MARKERS_QOS, ROBOT_STATE_QOS, SENSOR_QOS
+from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, LATEST_FRAME_QOS, MARKERS_QOS, ROBOT_STATE_QOS, SENSOR_QOS
 
 NODE_NAME = "mesh_recovery"
 
@@ -118,8 +118,9 @@ class MeshRecoveryNode(Node):
         self.pub_vel = self.create_publisher(TwistStamped, "human/velocity", ROBOT_STATE_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "human/markers", MARKERS_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
-        self.create_subscription(Image, "camera/color/image_raw", self._on_color, SENSOR_QOS)
-        self.create_subscription(Image, "camera/aligned_depth_to_color/image_raw", self._on_depth, SENSOR_QOS)
+        # the newest frame only: processing takes longer than a 30 FPS camera period on a 2-core machine
+        self.create_subscription(Image, "camera/color/image_raw", self._on_color, LATEST_FRAME_QOS)
+        self.create_subscription(Image, "camera/aligned_depth_to_color/image_raw", self._on_depth, LATEST_FRAME_QOS)
         self.create_subscription(CameraInfo, "camera/color/camera_info", self._on_info, SENSOR_QOS)
         if p["camera_pose_topic"]:
             self.create_subscription(PoseStamped, p["camera_pose_topic"], self._on_camera_pose, LATCHED_QOS)

@@ -36,5 +36,15 @@ MARKERS_QOS = _reliable(1)
 #: Camera images: best effort, keep last 5 (rclpy's sensor-data profile): a late frame is worth nothing.
 SENSOR_QOS = qos_profile_sensor_data
 
+#: Camera images for a consumer slower than the camera (mesh recovery, ~50 ms a frame here): best effort, keep
+#: last 1, so that it always works on the newest frame and no backlog builds up in the middleware (with keep
+#: last 5 a 30 FPS camera gave 250 ms of queueing); the newest colour and depth still pair.
+LATEST_FRAME_QOS = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.BEST_EFFORT,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
 #: ``/diagnostics``: the aggregator's convention, reliable keep-last 10.
 DIAGNOSTICS_QOS = QoSProfile(depth=10)

@@ -23,6 +23,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .graph_env import fastdds_profile
+
 NODES = ("camera_ingest", "robot_twin", "mesh_recovery", "separation_monitor")
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
 
@@ -69,6 +71,9 @@ class Graph:
         self.config_dir = Path(config_dir) if config_dir else CONFIG_DIR
         self.use_sim_time = use_sim_time
         self.env = dict(os.environ if env is None else env)
+        profile = fastdds_profile()
+        if profile and not self.env.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
+            self.env["FASTRTPS_DEFAULT_PROFILES_FILE"] = profile  # large images over shared memory
         self.log = log
         self.procs: dict[str, subprocess.Popen[str]] = {}
         self.lines: dict[str, list[str]] = {}
