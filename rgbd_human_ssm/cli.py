@@ -245,26 +245,26 @@ def _mesh_sweep(args: argparse.Namespace) -> int:
 
 def _evaluate(args: argparse.Namespace) -> int:
     import json
-    import time
+
+    from tqdm import tqdm
 
     from .core.robot_model import URDFError
     from .tools.bag_io import BagError, read_calibration
     from .tools.evaluate import RunConfig, run_bag
     from .tools.ssm_report import format_run_summary, write_report
 
-    t0 = time.monotonic()
+    bar = tqdm(unit="frame", desc="evaluate", dynamic_ncols=True)
 
     def progress(done: int, total: int) -> None:
-        if done == total or done % max(1, total // 20) == 0:
-            el = time.monotonic() - t0
-            bar = "#" * int(30 * done / max(total, 1))
-            print(f"\r  [{bar:<30}] {done}/{total} frames, {el:5.1f} s", end="\n" if done == total else "", flush=True)
+        bar.total = total
+        bar.update(done - bar.n)
 
     try:
         cfg = RunConfig(max_frames=args.max_frames, urdf=args.urdf)
         if args.set:
             cfg = _apply_settings(cfg, args.set)
         res = run_bag(args.bag, cfg, progress=progress)
+        bar.close()
         calib = read_calibration(args.bag)
         urdf = args.urdf or (calib.robot_urdf if calib else "")
         metrics = write_report(res, args.out, urdf)
