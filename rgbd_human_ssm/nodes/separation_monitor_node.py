@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseArray, TwistStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import PointCloud2
@@ -179,8 +180,11 @@ class SeparationMonitorNode(Node):
         # come at max(robot state rate, rate), never slower than ``rate`` (and twice the work is not done)
         self._period = 1.0 / p["rate"]
         self._last_eval = -1.0
-        self.create_timer(self._period, self._on_timer)
-        self.create_timer(1.0, self._publish_diagnostics)
+        # steady-clock timers: with use_sim_time a paused or ended bag stops /clock, and the outputs must go on
+        # (a controller that sees none stops the robot; better it sees the stop)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(self._period, self._on_timer, clock=steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.last_out = None
 
     # ------------------------------------------------------------------ inputs
