@@ -174,3 +174,23 @@ def test_limb_outside_the_person_mask_relaxes_to_hanging_down():
             assert seg == pytest.approx([0.0, -1.0, 0.0]) and r[3 + 3 * k] == mr.cfg.r_unseen_scale
         else:
             assert seg.tolist() == [0.0, 0.0, 1.0] and r[3 + 3 * k] == 1.0
+
+
+def test_body_forward_with_the_cached_rest_shape_equals_annys_own():
+    """AnnyBody.forward caches the rest shape per phenotype; its output equals Anny's full forward pass,
+    also after the phenotype changes."""
+    import torch
+
+    from rgbd_human_ssm.core.body_model import AnnyBody, Phenotype
+    from rgbd_human_ssm.tools.synth import gait_targets
+
+    body = AnnyBody()
+    for ph in (Phenotype(), Phenotype(height_m=1.6, build=0.7), Phenotype()):
+        P = body.aim_pose(gait_targets(0.7), ph)
+        ours = body.forward(P, ph)
+        with torch.no_grad():
+            ref = body.model(pose_parameters=P, phenotype_kwargs=body.phenotype_kwargs(ph))
+            kp = body.keypoints(ref)
+        assert np.abs(ours["vertices"] - ref["vertices"][0].double().numpy()).max() < 1e-6
+        assert np.abs(ours["keypoints"] - kp[0].double().numpy()).max() < 1e-6
+        assert np.abs(ours["joints"] - ref["bone_poses"][0, :, :3, 3].double().numpy()).max() < 1e-6

@@ -195,7 +195,20 @@ class AnnyBody:
     def forward(self, pose: torch.Tensor, ph: Phenotype) -> dict[str, NDArray[np.float64]]:
         """Vertices (V, 3), joints (104, 3) (bone heads) and keypoints (23, 3) in the body frame, metres."""
         with torch.no_grad():
-            out = self.model(pose_parameters=pose, phenotype_kwargs=self.phenotype_kwargs(ph))
+            m = self.model
+            # the rest shape depends on the phenotype only: computed once per phenotype (Anny's own forward
+            # recomputes its blend shapes every call), then only the skinning runs
+            if getattr(self, "_rest_key", None) != ph:
+                _, phen, local, facial = m.get_tensor_inputs(None, self.phenotype_kwargs(ph), None, None)
+                self._rest = m.get_rest_model(m._get_phenotype_blendshape_coefficients(phen, local, facial))
+                self._rest_key = ph
+            rest = self._rest
+            pose_t = m.parse_delta_transforms_dict(pose)
+            bone_transforms, bone_poses = m.get_bone_transforms(pose_t, rest["rest_bone_poses"])
+            vertices = m.get_skinned_vertices(
+                bone_transforms=bone_transforms, rest_vertices=rest["rest_vertices"].expand(pose_t.shape[0], -1, -1)
+            )
+            out = {**rest, "vertices": vertices, "bone_poses": bone_poses}
             kp = self.keypoints(out)
         return {
             "vertices": out["vertices"][0].double().numpy(),
