@@ -53,7 +53,7 @@ def main() -> None:
     base = float(np.median(stages["network"]))
     print(f"mesh recovery per frame, {len(stages['total'])} tracked frames (ms)")
     print(f"  {'stage':<18} {'median':>8} {'p95':>8} {'vs network':>11}")
-    for k in ("network", "depth", "fit", "align", "beyond network", "total"):
+    for k in ("network", "depth", "fit", "align", "hands", "beyond network", "total"):
         v = np.asarray(stages.get(k, [np.nan]))
         print(f"  {k:<18} {np.median(v):8.2f} {np.percentile(v, 95):8.2f} {np.median(v) / base:10.2f}x")
     over = float(np.median(stages["beyond network"])) - 15.0

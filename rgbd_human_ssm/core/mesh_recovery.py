@@ -79,6 +79,9 @@ class MeshRecoveryConfig:
     unseen_limb_prior: bool = True  # limbs whose joints lie outside the person mask relax to hanging down
     r_unseen_scale: float = 30.0  # noise of that prior, relative to r_pose
     foreign_margin: float = 0.5  # m, depth this far in front of a lifted landmark = hidden by another object
+    snap_hands: bool = True  # a seen wrist reaches its measured depth point (two-bone IK, output only)
+    snap_max: float = 0.5  # m, farther than this from the model's wrist: not snapped
+    snap_iterations: int = 1  # IK passes (each one forward pass; a second did not help: 4.4 cm either way)
     max_gap: float = 0.5  # predict through gaps up to this long, then drop the person
     max_fit_residual: float = 0.12  # m, an alignment whose inlier RMS exceeds this is not trusted
     q_position: float = 0.5  # m²/s³
@@ -282,6 +285,67 @@ class MeshRecovery:
         P[0, 0, :3, :3] = torch.as_tensor(R, dtype=P.dtype)
         return self.body.forward(P, self.cfg.phenotype)
 
+    def _snap_hands(
+        self,
+        model: dict[str, NDArray[np.float64]],
+        pose_vec: NDArray[np.float64],
+        meas: NDArray[np.float64],
+        valid: NDArray[np.bool_],
+        observed: NDArray[np.bool_],
+    ) -> dict[str, NDArray[np.float64]]:
+        """Reach each wrist to its measured (surface-corrected) depth point when it is seen: two-bone IK from
+        the placed shoulder, the elbow bending in the plane of the current arm, the model's lengths kept. The
+        depth at a visible wrist is the best measurement of the hand (the body part robots hurt most), which
+        the arm chain (pelvis, orientation, two directions) does not reach. Output only: the filters keep their
+        own state. Camera frame, metres."""
+        # the IK moves the COCO keypoints, but the pose aims bones, whose joints lie off the keypoints: a few cm
+        # remain (measured: hands median 9.6 -> 4.4 cm on the walk past the robot; more passes do not help)
+        for _ in range(self.cfg.snap_iterations):
+            out = self._snap_once(model, pose_vec, meas, valid, observed)
+            if out is None:
+                break
+            model, pose_vec = out
+        return model
+
+    def _snap_once(
+        self,
+        model: dict[str, NDArray[np.float64]],
+        pose_vec: NDArray[np.float64],
+        meas: NDArray[np.float64],
+        valid: NDArray[np.bool_],
+        observed: NDArray[np.bool_],
+    ) -> tuple[dict[str, NDArray[np.float64]], NDArray[np.float64]] | None:
+        """One IK pass of :meth:`_snap_hands`; None when no wrist is snapped."""
+        s = float(self.kf_shape.position[0])
+        t = self.kf_pos.position
+        kp = s * model["keypoints"] + t
+        fit = {n: i for i, n in enumerate(FIT_KEYPOINTS)}
+        coco = {n: i for i, n in enumerate(COCO_KEYPOINTS)}
+        new = pose_vec.copy()
+        changed = False
+        for side, (k_up, k_fore) in (("left", (0, 1)), ("right", (2, 3))):
+            w = f"{side}_wrist"
+            if not (valid[fit[w]] and observed[BLAZEPOSE_LANDMARKS.index(w)] and np.isfinite(meas[fit[w]]).all()):
+                continue
+            S, E0, W0 = (kp[coco[f"{side}_{j}"]] for j in ("shoulder", "elbow", "wrist"))
+            W = meas[fit[w]]
+            if np.linalg.norm(W - W0) > self.cfg.snap_max:
+                continue  # too far from where the body puts it: a wrong association, not a better hand
+            L1, L2 = float(np.linalg.norm(E0 - S)), float(np.linalg.norm(W0 - E0))
+            d = float(np.clip(np.linalg.norm(W - S), abs(L1 - L2) + 1e-3, L1 + L2 - 1e-3))
+            u = _unit(W - S)
+            v = (E0 - S) - ((E0 - S) @ u) * u
+            if np.linalg.norm(v) < 1e-6:
+                continue
+            v = _unit(v)
+            a = (L1 * L1 - L2 * L2 + d * d) / (2 * d)
+            E = S + a * u + np.sqrt(max(L1 * L1 - a * a, 0.0)) * v
+            Wn = S + d * u
+            new[3 + 3 * k_up : 6 + 3 * k_up] = _unit(E - S)
+            new[3 + 3 * k_fore : 6 + 3 * k_fore] = _unit(Wn - E)
+            changed = True
+        return (self._posed_model(new), new) if changed else None
+
     def _surface_offsets(
         self,
         model_kp: NDArray[np.float64],
@@ -430,6 +494,10 @@ class MeshRecovery:
         t_meas = np.mean(meas[a.inliers] - s * m_kp[a.inliers], axis=0)
         self.kf_pos.update(t_meas)
         timings["align"] = (time.perf_counter() - t3) * 1e3
+        if c.snap_hands:
+            t4 = time.perf_counter()
+            model = self._snap_hands(model, pose_vec, meas, kd.valid, observed)
+            timings["hands"] = (time.perf_counter() - t4) * 1e3
         est = self._output(stamp_ns, model, "tracked", timings)
         est.valid_depth_joints = int(kd.valid.sum())
         est.fit_residual = a.rms

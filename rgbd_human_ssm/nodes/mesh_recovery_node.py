@@ -82,6 +82,11 @@ PARAMS = (
         minimum=0.0,
         maximum=10.0,
     ),
+    ParamSpec(
+        "snap_hands",
+        True,
+        "A seen wrist reaches its measured depth point (hands 9.6 -> 4.5 cm median, +6.5 ms a frame).",
+    ),
     ParamSpec("marker_rate", 5.0, "Highest rate of human/markers, Hz (0: never).", minimum=0.0, maximum=100.0),
     ParamSpec("diagnostics_period", 1.0, "Period of /diagnostics, s.", minimum=0.01, maximum=60.0),
 )
@@ -106,6 +111,7 @@ class MeshRecoveryNode(Node):
             depth_range=(p["depth_min"], p["depth_max"]),
             min_visibility=p["min_visibility"],
             max_gap=p["max_gap"],
+            snap_hands=p["snap_hands"],
         )
         self.body = body if body is not None or p["mode"] == "skeleton" else AnnyBody(threads=1)
         self.network = BlazePose(tracking=True)
