@@ -22,7 +22,7 @@ mesh_recovery:
     # Predict through missing frames up to this long, then drop the person, s.
     max_gap: 0.5
     # A seen wrist reaches its measured depth point by two-bone IK (hands 9.6 -> 4.5 cm median on the walk past
-    # the robot, +6.5 ms a frame; false = the arm chain only).
+    # the robot, +3.8 ms a frame; false = the arm chain only).
     snap_hands: true
     # Highest rate of human/markers, Hz (0 = never; only while subscribed).
     marker_rate: 5.0

@@ -232,3 +232,44 @@ def test_a_seen_wrist_reaches_its_measured_point():
     assert np.linalg.norm(kp2[ci["left_wrist"]] - kp[ci["left_wrist"]]) < 1e-6  # not measured: unchanged
     observed[BLAZEPOSE_LANDMARKS.index("right_wrist")] = False
     assert mr._snap_hands(model, pose, meas, valid, observed) is model  # hidden: left alone
+
+
+def test_aim_pose_matches_a_torch_reference():
+    """aim_pose (numpy) equals the same construction in torch with roma's rotation-vector map."""
+    import math as _m
+
+    import roma
+    import torch
+
+    from rgbd_human_ssm.core.body_model import AnnyBody, Phenotype
+    from rgbd_human_ssm.tools.synth import STILL_POSES, gait_targets
+
+    body = AnnyBody()
+    ph = Phenotype()
+    with torch.no_grad():
+        J = body.model(phenotype_kwargs=body.phenotype_kwargs(ph))["bone_poses"][0, :, :3, 3].double()
+
+    def rot(a, b):
+        a, b = a / a.norm(), b / b.norm()
+        v = torch.linalg.cross(a, b)
+        if v.norm() < 1e-8:
+            return (
+                torch.eye(3, dtype=a.dtype)
+                if torch.dot(a, b) > 0
+                else roma.rotvec_to_rotmat(torch.tensor([0.0, 0.0, _m.pi], dtype=a.dtype))
+            )
+        return roma.rotvec_to_rotmat(v / v.norm() * torch.atan2(v.norm(), torch.dot(a, b)))
+
+    for targets in (gait_targets(0.7), STILL_POSES["raise"], STILL_POSES["reach"]):
+        n = body.model.bone_count
+        D = torch.eye(3, dtype=torch.float64).repeat(n, 1, 1)
+        V = D.clone()
+        for c in range(1, n):
+            p = int(body.model.bone_parents[c])
+            label = body.bone_labels[c]
+            if label in targets:
+                end, d = targets[label]
+                D[c] = rot(J[body._bone_index[end]] - J[c], V[p].T @ torch.tensor(d, dtype=torch.float64))
+            V[c] = V[p] @ D[c]
+        ours = body.aim_pose(targets, ph)[0, :, :3, :3].double()
+        assert torch.allclose(ours, D, atol=1e-5)

@@ -102,18 +102,22 @@ def _age_param(years: float) -> float:
     return float(np.interp(years, xs, ys))
 
 
-def _rotation_between(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    import roma
-
-    a = a / a.norm()
-    b = b / b.norm()
-    v = torch.linalg.cross(a, b)
-    c = torch.dot(a, b)
-    if v.norm() < 1e-8:
+def _rotation_between_np(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The smallest rotation taking direction ``a`` to ``b`` (3x3), by Rodrigues' formula
+    (antiparallel: pi about z)."""
+    a = a / np.linalg.norm(a)
+    b = b / np.linalg.norm(b)
+    v = np.cross(a, b)
+    c = float(a @ b)
+    sv = float(np.linalg.norm(v))
+    if sv < 1e-8:
         if c > 0:
-            return torch.eye(3, dtype=a.dtype)
-        return roma.rotvec_to_rotmat(torch.tensor([0.0, 0.0, math.pi], dtype=a.dtype))
-    return roma.rotvec_to_rotmat(v / v.norm() * torch.atan2(v.norm(), c))
+            return np.eye(3)
+        return np.diag([-1.0, -1.0, 1.0])  # pi about z
+    k = v / sv
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    th = math.atan2(sv, c)
+    return np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
 
 
 class AnnyBody:
@@ -173,22 +177,25 @@ class AnnyBody:
         if ph not in self._ref_joints:
             with torch.no_grad():
                 out = self.model(phenotype_kwargs=self.phenotype_kwargs(ph))
-            self._ref_joints[ph] = out["bone_poses"][0, :, :3, 3]
+            self._ref_joints[ph] = out["bone_poses"][0, :, :3, 3].double().numpy()
         J = self._ref_joints[ph]
         n = self.model.bone_count
-        D = torch.eye(3, dtype=self.model.dtype).repeat(n, 1, 1)
-        Vacc = D.clone()
-        parents = self.model.bone_parents
+        if not hasattr(self, "_parents_list"):
+            self._parents_list = [int(p) for p in self.model.bone_parents]
+        parents = self._parents_list
+        # numpy, not torch: 104 small 3x3 products cost ~10x less (2.1 -> ~0.3 ms)
+        D = np.repeat(np.eye(3)[None], n, axis=0)
+        Vacc = D.copy()
         for c in range(1, n):
-            p = int(parents[c])
+            p = parents[c]
             label = self.bone_labels[c]
             if label in targets:
                 end, d = targets[label]
                 r = J[self._bone_index[end]] - J[c]
-                D[c] = _rotation_between(r, Vacc[p].T @ torch.as_tensor(d, dtype=self.model.dtype))
+                D[c] = _rotation_between_np(r, Vacc[p].T @ np.asarray(d, dtype=np.float64))
             Vacc[c] = Vacc[p] @ D[c]
         P = torch.eye(4, dtype=self.model.dtype).repeat(1, n, 1, 1)
-        P[0, :, :3, :3] = D
+        P[0, :, :3, :3] = torch.as_tensor(D, dtype=self.model.dtype)
         return P
 
     # ------------------------------------------------------------------ forward

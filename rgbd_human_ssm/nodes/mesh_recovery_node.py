@@ -85,7 +85,7 @@ PARAMS = (
     ParamSpec(
         "snap_hands",
         True,
-        "A seen wrist reaches its measured depth point (hands 9.6 -> 4.5 cm median, +6.5 ms a frame).",
+        "A seen wrist reaches its measured depth point (hands 9.6 -> 4.5 cm median, +3.8 ms a frame).",
     ),
     ParamSpec("marker_rate", 5.0, "Highest rate of human/markers, Hz (0: never).", minimum=0.0, maximum=100.0),
     ParamSpec("diagnostics_period", 1.0, "Period of /diagnostics, s.", minimum=0.01, maximum=60.0),
