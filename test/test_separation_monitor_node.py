@@ -84,8 +84,8 @@ def test_distance_scale_and_stop(graph, rclpy_context):
     pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
     assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
     # before any robot state or human data: stopped, with the reason
-    assert spin_until(ex, lambda: len(got["status"]) > 0)
-    assert got["stop"][-1] is True and "no robot state" in _status(got["status"][-1])["reason"]
+    assert spin_until(ex, lambda: got["status"] and "no robot state" in _status(got["status"][-1])["reason"])
+    assert got["stop"][-1] is True
     t = 1_000_000_000
     pubs["poses"].publish(_robot_poses(t))
     pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(t), frame_id="world")))

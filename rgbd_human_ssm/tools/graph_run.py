@@ -137,16 +137,17 @@ class Graph:
         for p in self.procs.values():
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + timeout
+        t0 = time.monotonic()
         codes = {}
-        for n, p in self.procs.items():
+        for n, p in self.procs.items():  # each node gets the full timeout from the SIGINT
             try:
-                codes[n] = p.wait(timeout=max(0.1, deadline - time.monotonic()))
+                codes[n] = p.wait(timeout=max(0.1, timeout - (time.monotonic() - t0)))
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
                 codes[n] = -9
-                self.log(f"[{n}] did not exit within {timeout} s of SIGINT: killed")
+                tail = " | ".join(self.lines.get(n, [])[-5:])
+                self.log(f"[{n}] did not exit within {timeout} s of SIGINT: killed (last lines: {tail})")
         for t in self._threads:
             t.join(timeout=2.0)
         return codes
