@@ -21,7 +21,6 @@ import argparse
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -130,14 +129,22 @@ def bench_dds(seconds: float) -> None:
     body = AnnyBody()
     ph = Phenotype()
     V = body.place(body.forward(body.aim_pose(gait_targets(0.7), ph), ph), (1.2, 0.0), np.pi)["vertices"]
-    bindir = Path(sys.executable).parent
+    from rgbd_human_ssm.tools.graph_run import console_script
+
     procs = [
         subprocess.Popen(
-            [str(bindir / "robot_twin"), "--ros-args", "-p", f"urdf_path:={ROBOTS['UR5e']}", "-p", "marker_rate:=0.0"],
+            [
+                *console_script("robot_twin"),
+                "--ros-args",
+                "-p",
+                f"urdf_path:={ROBOTS['UR5e']}",
+                "-p",
+                "marker_rate:=0.0",
+            ],
             env=dict(os.environ),
             stderr=subprocess.DEVNULL,
         ),
-        subprocess.Popen([str(bindir / "separation_monitor")], env=dict(os.environ), stderr=subprocess.DEVNULL),
+        subprocess.Popen(console_script("separation_monitor"), env=dict(os.environ), stderr=subprocess.DEVNULL),
     ]
     rclpy.init()
     node = rclpy.create_node("bench_ssm_peer")

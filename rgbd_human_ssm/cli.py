@@ -293,13 +293,12 @@ def _apply_settings(cfg, settings: list[str]):  # type: ignore[no-untyped-def]
         if not sep or target is None or name not in {f.name for f in fields(target)}:
             raise ValueError(f"--set {item!r}: use mesh.<field>=value or ssm.<field>=value")
         cur = getattr(target, name)
-        val: object = (
-            raw.lower() in ("1", "true", "yes")
-            if isinstance(cur, bool)
-            else type(cur)(raw)
-            if isinstance(cur, (int, float, str))
-            else raw
-        )
+        if isinstance(cur, bool):
+            val: object = raw.lower() in ("1", "true", "yes")
+        elif isinstance(cur, (int, float, str)):
+            val = type(cur)(raw)
+        else:
+            val = raw
         if group == "mesh":
             mesh = replace(mesh, **{name: val})
         else:

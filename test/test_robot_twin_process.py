@@ -5,12 +5,9 @@
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
 import rclpy
@@ -22,18 +19,16 @@ from std_msgs.msg import String
 
 from rgbd_human_ssm.core.robot_model import load_robot_model
 from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS, LATCHED_QOS, ROBOT_STATE_QOS
+from rgbd_human_ssm.tools.graph_run import console_script
 
 from conftest import REPO, spin_until
 
 
 def _console_script(name: str) -> list[str]:
-    exe = Path(sys.executable).parent / name
-    if exe.is_file():
-        return [str(exe)]
-    found = shutil.which(name)
-    if found:
-        return [found]
-    pytest.fail(f"console script {name!r} is not installed (pip install -e . creates it)")
+    try:
+        return console_script(name)
+    except FileNotFoundError as exc:
+        pytest.fail(str(exc))
 
 
 def _start(*ros_args: str) -> subprocess.Popen:

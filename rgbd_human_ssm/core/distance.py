@@ -241,6 +241,18 @@ class DistanceResult:
     candidates: int
 
 
+@dataclass(frozen=True)
+class _Topology:
+    """A triangle mesh's connectivity: unique edges (E0, E1), vertex -> edge and vertex -> face CSR."""
+
+    E0: NDArray[np.int64]
+    E1: NDArray[np.int64]
+    ve_ptr: NDArray[np.int64]
+    ve_idx: NDArray[np.int64]
+    vf_ptr: NDArray[np.int64]
+    vf_idx: NDArray[np.int64]
+
+
 class RobotGeometry:
     """A robot's collision shapes as fcl objects (built once; only poses change per call)."""
 
@@ -286,7 +298,8 @@ class RobotGeometry:
         pad_f = None if face_padding is None else np.asarray(face_padding, dtype=np.float64)
         if pad_f is not None and not pad_f.any():
             pad_f = None
-        indptr, vf_faces = self._vertex_faces_csr(F, len(V))
+        topo = self._topology(F, len(V))
+        indptr, vf_faces = topo.vf_ptr, topo.vf_idx
         # a vertex's padding: the largest of its triangles' (so vertex bounds hold for every triangle around it)
         pad_v = None
         if pad_f is not None:
@@ -303,9 +316,9 @@ class RobotGeometry:
         # edge. Every point p of a triangle with corner c has d(p) >= d(c) - reach(c) (a triangle's farthest
         # point from a corner is another corner); with paddings the vertex's padding (the largest of its
         # triangles') keeps the bound.
-        E0, E1 = self._edges(F)
+        E0, E1 = topo.E0, topo.E1
         X, Y, Z = (np.ascontiguousarray(V[:, i]) for i in range(3))
-        ve_ptr, ve_idx = self._vertex_edges(F, len(V))
+        ve_ptr, ve_idx = topo.ve_ptr, topo.ve_idx
         reach = _vertex_reach(X, Y, Z, E0, E1, ve_ptr, ve_idx) * (1 + 1e-9) + 1e-12
         vdT = np.empty((S, len(V)))  # shape-major: each shape's column is contiguous
         _primitive_distances(
@@ -378,47 +391,27 @@ class RobotGeometry:
                 ph, pr = self._refine(k, T[k], V[F[face]], ph)
         return DistanceResult(dist, ph, pr, k, face, candidates)
 
-    def _edges(self, F: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-        """The mesh's unique edges as two (E,) endpoint arrays, cached per faces array."""
-        key = self._faces_key(F)
-        if getattr(self, "_edge_key", None) != key:
-            e = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
-            self._edge_cache = (np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]))
-            self._edge_key = key
-        return self._edge_cache
-
-    def _faces_key(self, F: NDArray[np.int64]) -> tuple[object, ...]:
-        """Identity of a faces array for the caches: its shape and a hash of its contents, hashed once per
-        array object (a body model's faces never change; callers pass the same array every time)."""
-        last = getattr(self, "_key_of", None)
-        if last is not None and last[0] is F and last[1] == F.shape:
+    def _topology(self, F: NDArray[np.int64], n_vertices: int) -> _Topology:
+        """The mesh's unique edges and its vertex -> edges / vertex -> faces adjacency (CSR), built once per
+        faces array (a body model's faces never change; callers pass the same array, hashed once per object)."""
+        last = getattr(self, "_topo", None)
+        if last is not None and last[0] is F and last[1] == (F.shape, n_vertices):
             return last[2]
-        key = (F.shape, hash(F.tobytes()))
-        self._key_of = (F, F.shape, key)
-        return key
-
-    def _vertex_edges(self, F: NDArray[np.int64], n_vertices: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-        """For each vertex, the unique edges that touch it, as CSR (indptr (V+1,), edge ids), cached."""
-        key = (self._faces_key(F), n_vertices)
-        if getattr(self, "_ve_key", None) != key:
-            E0, E1 = self._edges(F)
+        key = (F.shape, n_vertices, hash(F.tobytes()))
+        if last is None or last[3] != key:
+            e = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+            E0, E1 = np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1])
             ends = np.concatenate([E0, E1])
-            order = np.argsort(ends, kind="stable")
-            counts = np.bincount(ends, minlength=n_vertices)
-            self._ve_cache = (np.concatenate([[0], np.cumsum(counts)]), order % len(E0))
-            self._ve_key = key
-        return self._ve_cache
-
-    def _vertex_faces_csr(self, F: NDArray[np.int64], n_vertices: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-        """For each vertex, the triangles that use it, as CSR (indptr (V+1,), face ids), cached per faces."""
-        key = (self._faces_key(F), n_vertices)
-        if getattr(self, "_vf_key", None) != key:
+            ve_ptr = np.concatenate([[0], np.cumsum(np.bincount(ends, minlength=n_vertices))])
             flat = F.ravel()
-            order = np.argsort(flat, kind="stable")
-            counts = np.bincount(flat, minlength=n_vertices)
-            self._vf_cache = (np.concatenate([[0], np.cumsum(counts)]), order // 3)
-            self._vf_key = key
-        return self._vf_cache
+            vf_ptr = np.concatenate([[0], np.cumsum(np.bincount(flat, minlength=n_vertices))])
+            topo = _Topology(
+                E0, E1, ve_ptr, np.argsort(ends, kind="stable") % len(E0), vf_ptr, np.argsort(flat, kind="stable") // 3
+            )
+        else:
+            topo = last[2]
+        self._topo = (F, (F.shape, n_vertices), topo, key)
+        return topo
 
     def _refine(
         self,

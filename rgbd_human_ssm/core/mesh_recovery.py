@@ -81,7 +81,6 @@ class MeshRecoveryConfig:
     foreign_margin: float = 0.5  # m, depth this far in front of a lifted landmark = hidden by another object
     snap_hands: bool = True  # a seen wrist reaches its measured depth point (two-bone IK, output only)
     snap_max: float = 0.5  # m, farther than this from the model's wrist: not snapped
-    snap_iterations: int = 1  # IK passes (each one forward pass; a second did not help: 4.4 cm either way)
     max_gap: float = 0.5  # predict through gaps up to this long, then drop the person
     max_fit_residual: float = 0.12  # m, an alignment whose inlier RMS exceeds this is not trusted
     q_position: float = 0.5  # m²/s³
@@ -299,23 +298,7 @@ class MeshRecovery:
         the arm chain (pelvis, orientation, two directions) does not reach. Output only: the filters keep their
         own state. Camera frame, metres."""
         # the IK moves the COCO keypoints, but the pose aims bones, whose joints lie off the keypoints: a few cm
-        # remain (measured: hands median 9.6 -> 4.4 cm on the walk past the robot; more passes do not help)
-        for _ in range(self.cfg.snap_iterations):
-            out = self._snap_once(model, pose_vec, meas, valid, observed)
-            if out is None:
-                break
-            model, pose_vec = out
-        return model
-
-    def _snap_once(
-        self,
-        model: dict[str, NDArray[np.float64]],
-        pose_vec: NDArray[np.float64],
-        meas: NDArray[np.float64],
-        valid: NDArray[np.bool_],
-        observed: NDArray[np.bool_],
-    ) -> tuple[dict[str, NDArray[np.float64]], NDArray[np.float64]] | None:
-        """One IK pass of :meth:`_snap_hands`; None when no wrist is snapped."""
+        # remain (measured: hands median 9.6 -> 4.5 cm on the walk past the robot; a second pass did not help)
         s = float(self.kf_shape.position[0])
         t = self.kf_pos.position
         kp = s * model["keypoints"] + t
@@ -344,7 +327,7 @@ class MeshRecovery:
             new[3 + 3 * k_up : 6 + 3 * k_up] = _unit(E - S)
             new[3 + 3 * k_fore : 6 + 3 * k_fore] = _unit(Wn - E)
             changed = True
-        return (self._posed_model(new), new) if changed else None
+        return self._posed_model(new) if changed else model
 
     def _surface_offsets(
         self,

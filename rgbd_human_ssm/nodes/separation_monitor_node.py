@@ -146,12 +146,11 @@ class SeparationMonitorNode(Node):
             raise ParameterError(f"body_part_padding: unknown body parts {unknown} (known: {', '.join(BODY_PARTS)})")
         self.link_padding = _parse_pairs(p["link_padding"])
         self.ssm = ssm
-        self._monitor = SSMMonitor(ssm)  # until the robot is known; the evaluator then carries it on
+        self.monitor = SSMMonitor(ssm)  # one state machine (and latch) for the node's life, across robot models
         self.evaluator: SeparationEvaluator | None = None
         t0 = time.perf_counter()
         compile_kernels()  # before any timer runs: the first evaluation must not wait for the JIT
         self.get_logger().info(f"distance kernels ready in {time.perf_counter() - t0:.2f} s")
-        self.geometry: RobotGeometry | None = None
         self.poses: tuple[int, np.ndarray] | None = None  # (stamp ns, (S, 4, 4))
         self.prev_poses: tuple[int, np.ndarray] | None = None
         self.mesh: tuple[int, np.ndarray, np.ndarray | None] | None = None  # (stamp, (V, 3), parts (V,))
@@ -206,10 +205,8 @@ class SeparationMonitorNode(Node):
         unknown = sorted(set(self.link_padding) - set(ev.links))
         if unknown:
             self.get_logger().warning(f"link_padding names links without collision shapes: {unknown}")
-        if self.evaluator is not None:
-            ev.monitor = self.evaluator.monitor  # keep the state machine (and its latch) across a new model
+        ev.monitor = self.monitor
         self.evaluator = ev
-        self.geometry = ev.geometry
         self.poses = self.prev_poses = None
 
     def _on_poses(self, msg: PoseArray) -> None:
@@ -309,9 +306,7 @@ class SeparationMonitorNode(Node):
                 return "no human data yet"
             if now - self.human_rx > self.p["human_timeout"]:
                 return f"human data {now - self.human_rx:.3f} s old (timeout {self.p['human_timeout']} s)"
-        if self.mesh is not None and len(self.mesh[1]) and self.faces is None:
-            return "human/mesh without human/faces"
-        return None
+        return None  # (a mesh without faces is the evaluator's fault to report)
 
     def _on_timer(self) -> None:
         if time.monotonic() - self._last_eval >= 0.9 * self._period:
@@ -325,9 +320,10 @@ class SeparationMonitorNode(Node):
         ev = None
         try:
             fault = self._fault(now)
-            if fault is not None or self.evaluator is None or self.poses is None:
-                out = self.monitor.step(now, fault=fault or "no robot state")
+            if fault is not None:  # (also no robot model or no robot state yet)
+                out = self.monitor.step(now, fault=fault)
             else:
+                assert self.evaluator is not None and self.poses is not None
                 ev = self.evaluator.evaluate(now, self.poses, self.prev_poses, self.mesh, self.faces, self.velocity)
                 out = ev.out
         except Exception as exc:  # the safe state for anything unexpected
@@ -340,8 +336,9 @@ class SeparationMonitorNode(Node):
         self.last_eval_ms = (self.last_eval_ms + [(time.perf_counter() - t0) * 1e3])[-500:]
 
     @property
-    def monitor(self) -> SSMMonitor:
-        return self.evaluator.monitor if self.evaluator is not None else self._monitor
+    def geometry(self) -> RobotGeometry | None:
+        """The robot's collision geometry (from the last valid robot_description)."""
+        return self.evaluator.geometry if self.evaluator is not None else None
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, out: Any, ev: Any) -> None:

@@ -22,13 +22,28 @@ TOPICS = {
 }
 
 
+def decode_part(part: str, msg: object) -> object:
+    """One message of :data:`TOPICS` decoded as :func:`load_frames` returns it."""
+    from ..ros.conversions import decode_color_msg, decode_depth_msg, points_from_cloud
+
+    if part == "rgb":
+        return decode_color_msg(msg)
+    if part == "depth":
+        return decode_depth_msg(msg)
+    if part in ("keypoints", "mesh"):
+        return points_from_cloud(msg).astype(np.float64)
+    if part == "pelvis":
+        return np.array([msg.point.x, msg.point.y, msg.point.z])  # type: ignore[attr-defined]
+    return {kv.key: kv.value for kv in msg.status[0].values}  # type: ignore[attr-defined]
+
+
 def load_frames(bag: str | Path, parts: Iterable[str]) -> tuple[CameraIntrinsics, dict[int, dict]]:
     """``(camera, {stamp_ns: {part: value}})`` for the requested ``parts`` of :data:`TOPICS`.
 
     Values: ``rgb`` (H, W, 3) uint8; ``depth`` (H, W) float32 m; ``keypoints``, ``mesh`` (N, 3) float64 world;
     ``pelvis`` (3,); ``separation`` the ground truth's key/value dict. Raises BagError without camera_info.
     """
-    from ..ros.conversions import decode_color_msg, decode_depth_msg, points_from_cloud, stamp_to_ns
+    from ..ros.conversions import stamp_to_ns
 
     parts = list(parts)
     unknown = set(parts) - set(TOPICS)
@@ -42,18 +57,9 @@ def load_frames(bag: str | Path, parts: Iterable[str]) -> tuple[CameraIntrinsics
         if m.topic == "/camera/color/camera_info":
             cam = cam or CameraIntrinsics.from_k(msg.width, msg.height, msg.k)
             continue
-        part = by_topic[m.topic]
         d = frames.setdefault(stamp_to_ns(msg.header.stamp), {})
-        if part == "rgb":
-            d[part] = decode_color_msg(msg)
-        elif part == "depth":
-            d[part] = decode_depth_msg(msg)
-        elif part in ("keypoints", "mesh"):
-            d[part] = points_from_cloud(msg).astype(np.float64)
-        elif part == "pelvis":
-            d[part] = np.array([msg.point.x, msg.point.y, msg.point.z])
-        else:
-            d[part] = {kv.key: kv.value for kv in msg.status[0].values}
+        part = by_topic[m.topic]
+        d[part] = decode_part(part, msg)
     if cam is None:
         raise BagError(f"{bag}: no /camera/color/camera_info")
     return cam, frames

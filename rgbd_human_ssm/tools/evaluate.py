@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.body_model import COCO_KEYPOINTS, AnnyBody
+from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics
 from ..core.joint_state import JointStateRejected
 from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
@@ -40,17 +40,13 @@ from ..core.robot_model import load_robot_model
 from ..core.robot_twin import RobotTwin
 from ..core.separation import SeparationEvaluator
 from ..core.ssm import SSMParams, human_speed, protective_separation
-from .bag_io import BagError, read_bag, read_calibration
+from .bag_frames import TOPICS, decode_part
+from .bag_io import BagError, bag_info, read_bag, read_calibration
 from .evaluate_mesh import Evaluation as MeshEvaluation
-from .evaluate_mesh import MethodErrors
+from .evaluate_mesh import MethodErrors, record_frame
 
 COLOR, DEPTH, INFO = "/camera/color/image_raw", "/camera/aligned_depth_to_color/image_raw", "/camera/color/camera_info"
-GT = {
-    "/ground_truth/human/keypoints": "keypoints",
-    "/ground_truth/human/pelvis": "pelvis",
-    "/ground_truth/separation": "separation",
-    "/ground_truth/human/mesh": "mesh",
-}
+GT_PARTS = ("keypoints", "pelvis", "separation")  # the ground truth used (bag_frames.TOPICS names)
 
 
 @dataclass(frozen=True)
@@ -120,36 +116,28 @@ def run_bag(
     faces = body.faces
     parts = body.part_of_vertex.astype(np.int64)
     net = BlazePose(tracking=True)
-    from ..ros.conversions import decode_color_msg, decode_depth_msg, points_from_cloud, stamp_to_ns
+    from ..ros.conversions import stamp_to_ns
 
-    # pass 1: joint states, ground truth (small), intrinsics, the frame count
+    # pass 1: joint states, ground truth (small), intrinsics
     joints: list[tuple[int, list[str], list[float]]] = []
     truth: dict[int, dict[str, Any]] = {}
     cam: CameraIntrinsics | None = None
-    n_color = 0
-    for m in read_bag(bag, ["/joint_states", INFO, COLOR, *[t for t in GT if t != "/ground_truth/human/mesh"]]):
-        if m.topic == COLOR:
-            n_color += 1
-            continue
+    gt_topics = {TOPICS[p]: p for p in GT_PARTS}
+    for m in read_bag(bag, ["/joint_states", INFO, *gt_topics]):
         msg = m.decode()
         if m.topic == "/joint_states":
             joints.append((stamp_to_ns(msg.header.stamp), list(msg.name), list(msg.position)))
         elif m.topic == INFO:
             cam = cam or CameraIntrinsics.from_k(msg.width, msg.height, msg.k)
         else:
-            d = truth.setdefault(stamp_to_ns(msg.header.stamp), {"_stamp_ns": stamp_to_ns(msg.header.stamp)})
-            part = GT[m.topic]
-            if part == "keypoints":
-                d[part] = points_from_cloud(msg).astype(np.float64)
-            elif part == "pelvis":
-                d[part] = np.array([msg.point.x, msg.point.y, msg.point.z])
-            else:
-                d[part] = {kv.key: kv.value for kv in msg.status[0].values}
+            st = stamp_to_ns(msg.header.stamp)
+            truth.setdefault(st, {"_stamp_ns": st})[gt_topics[m.topic]] = decode_part(gt_topics[m.topic], msg)
     if cam is None:
         raise BagError(f"{bag}: no {INFO}")
     if not joints:
         raise BagError(f"{bag}: no /joint_states")
     joints.sort(key=lambda j: j[0])
+    n_color = bag_info(bag).counts.get(COLOR, 0)
     total = min(n_color, cfg.max_frames or n_color)
     res = RunResult(str(bag), has_truth=bool(truth))
     mesh_m = MeshRecovery(cam, calib.T_world_camera, net, body, cfg.mesh)
@@ -159,8 +147,6 @@ def run_bag(
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
-    R_cw = calib.T_world_camera[:3, :3].T
-    o_c = calib.T_world_camera[:3, 3]
     state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None}
     ji = 0
     t0_ns: int | None = None
@@ -202,7 +188,8 @@ def run_bag(
         msg = m.decode()
         st = stamp_to_ns(msg.header.stamp)
         d = pending.setdefault(st, {})
-        d["rgb" if m.topic == COLOR else "depth"] = decode_color_msg(msg) if m.topic == COLOR else decode_depth_msg(msg)
+        part = "rgb" if m.topic == COLOR else "depth"
+        d[part] = decode_part(part, msg)
         if "rgb" not in d or "depth" not in d:
             continue
         del pending[st]
@@ -257,36 +244,8 @@ def run_bag(
                     "true_distance": true_d,
                 }
             )
-        # accuracy against the ground truth (as tools/evaluate_mesh.py)
-        if "keypoints" in gt:
-            for e, errs in ((est, mev.mesh), (sk, mev.skeleton)):
-                je = np.full(17, np.nan)
-                if e.keypoints is not None:
-                    je = np.linalg.norm(e.keypoints[:17] - gt["keypoints"][:17], axis=1)
-                    if e.keypoint_valid is not None:
-                        je[~e.keypoint_valid[:17]] = np.nan
-                errs.joints.append(je)
-                errs.ms.append(e.timings_ms.get("total", math.nan) - e.timings_ms.get("network", 0.0))
-                rw = COCO_KEYPOINTS.index("right_wrist")
-                errs.right_wrist_depth.append(
-                    float(((e.keypoints[rw] - o_c) @ R_cw.T)[2])
-                    if e.keypoints is not None and np.isfinite(e.keypoints[rw]).all()
-                    else math.nan
-                )
-                errs.pelvis.append(
-                    float(np.linalg.norm(e.pelvis - gt["pelvis"]))
-                    if e.pelvis is not None and "pelvis" in gt
-                    else math.nan
-                )
-                errs.pelvis_xyz.append(e.pelvis if e.pelvis is not None else np.full(3, np.nan))
-            mev.truth_pelvis.append(gt.get("pelvis", np.full(3, np.nan)))
-            mev.truth_right_wrist_depth.append(
-                float(((gt["keypoints"][COCO_KEYPOINTS.index("right_wrist")] - o_c) @ R_cw.T)[2])
-            )
-            mev.stamps_s.append(st * 1e-9)
-            vis.append(float(sepd.get("visible_fraction", 1.0)))
-            in_view.append(float(sepd.get("in_view_fraction", 1.0)))
-            mev.frames += 1
+        if "keypoints" in gt:  # accuracy against the ground truth, as rgbd-ssm evaluate-mesh
+            record_frame(mev, est, sk, gt, st, calib.T_world_camera, vis, in_view, with_v2v=False)
         if progress is not None:
             progress(res.frames, total)
     net.close()

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.body_model import COCO_KEYPOINTS, AnnyBody
-from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
+from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose
 from .bag_frames import load_frames
 from .bag_io import BagError, read_calibration
@@ -86,6 +86,56 @@ class Evaluation:
         return r
 
 
+def record_frame(
+    ev: Evaluation,
+    est_mesh: HumanEstimate,
+    est_skel: HumanEstimate,
+    truth: dict,
+    stamp_ns: int,
+    T_world_camera: NDArray[np.float64],
+    vis: list[float],
+    in_view: list[float],
+    with_v2v: bool,
+) -> None:
+    """Add one frame's errors of both methods against ``truth`` (``keypoints`` and optionally ``pelvis``,
+    ``mesh``, ``separation``) to ``ev``; ``vis`` / ``in_view`` collect the truth's view fractions."""
+    T = T_world_camera
+    R_cw = T[:3, :3].T
+    rw = COCO_KEYPOINTS.index("right_wrist")
+    for est, errs in ((est_mesh, ev.mesh), (est_skel, ev.skeleton)):
+        errs.ms.append(est.timings_ms.get("total", float("nan")) - est.timings_ms.get("network", 0.0))
+        je = np.full(17, np.nan)
+        if est.keypoints is not None:
+            je = np.linalg.norm(est.keypoints[:17] - truth["keypoints"][:17], axis=1)
+            if est.keypoint_valid is not None:
+                je[~est.keypoint_valid[:17]] = np.nan
+        errs.joints.append(je)
+        errs.right_wrist_depth.append(
+            float(((est.keypoints[rw] - T[:3, 3]) @ R_cw.T)[2])
+            if est.keypoints is not None and np.isfinite(est.keypoints[rw]).all()
+            else float("nan")
+        )
+        if with_v2v and est is est_mesh:
+            errs.v2v.append(
+                float(np.mean(np.linalg.norm(est.vertices - truth["mesh"], axis=1)))
+                if est.vertices is not None and "mesh" in truth
+                else float("nan")
+            )
+        errs.pelvis.append(
+            float(np.linalg.norm(est.pelvis - truth["pelvis"]))
+            if est.pelvis is not None and "pelvis" in truth
+            else float("nan")
+        )
+        errs.pelvis_xyz.append(est.pelvis if est.pelvis is not None else np.full(3, np.nan))
+    ev.truth_pelvis.append(truth.get("pelvis", np.full(3, np.nan)))
+    ev.truth_right_wrist_depth.append(float(((truth["keypoints"][rw] - T[:3, 3]) @ R_cw.T)[2]))
+    ev.stamps_s.append(stamp_ns * 1e-9)
+    sep = truth.get("separation", {})
+    vis.append(float(sep.get("visible_fraction", 1.0)))
+    in_view.append(float(sep.get("in_view_fraction", 1.0)))
+    ev.frames += 1
+
+
 def evaluate_bag(
     bag: str | Path,
     body: AnnyBody | None = None,
@@ -106,48 +156,14 @@ def evaluate_bag(
     ev = Evaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
-    R_cw = T[:3, :3].T
     for st in sorted(by_stamp):
         d = by_stamp[st]
         if not {"rgb", "depth", "keypoints"} <= set(d):
             continue
         det = net.detect(d["rgb"])
-        for method, errs in ((mesh_m, ev.mesh), (skel_m, ev.skeleton)):
-            est = method.process(d["rgb"], d["depth"], st, det)
-            errs.ms.append(est.timings_ms.get("total", float("nan")) - est.timings_ms.get("network", 0.0))
-            je = np.full(17, np.nan)
-            if est.keypoints is not None:
-                je = np.linalg.norm(est.keypoints[:17] - d["keypoints"][:17], axis=1)
-                if est.keypoint_valid is not None:
-                    je[~est.keypoint_valid[:17]] = np.nan
-            errs.joints.append(je)
-            rw = COCO_KEYPOINTS.index("right_wrist")
-            errs.right_wrist_depth.append(
-                float(((est.keypoints[rw] - T[:3, 3]) @ R_cw.T)[2])
-                if est.keypoints is not None and np.isfinite(est.keypoints[rw]).all()
-                else float("nan")
-            )
-            if method is mesh_m:
-                errs.v2v.append(
-                    float(np.mean(np.linalg.norm(est.vertices - d["mesh"], axis=1)))
-                    if est.vertices is not None and "mesh" in d
-                    else float("nan")
-                )
-            errs.pelvis.append(
-                float(np.linalg.norm(est.pelvis - d["pelvis"]))
-                if est.pelvis is not None and "pelvis" in d
-                else float("nan")
-            )
-            errs.pelvis_xyz.append(est.pelvis if est.pelvis is not None else np.full(3, np.nan))
-        ev.truth_pelvis.append(d.get("pelvis", np.full(3, np.nan)))
-        ev.truth_right_wrist_depth.append(
-            float(((d["keypoints"][COCO_KEYPOINTS.index("right_wrist")] - T[:3, 3]) @ R_cw.T)[2])
-        )
-        ev.stamps_s.append(st * 1e-9)
-        sep = d.get("separation", {})
-        vis.append(float(sep.get("visible_fraction", 1.0)))
-        in_view.append(float(sep.get("in_view_fraction", 1.0)))
-        ev.frames += 1
+        est_mesh = mesh_m.process(d["rgb"], d["depth"], st, det)
+        est_skel = skel_m.process(d["rgb"], d["depth"], st, det)
+        record_frame(ev, est_mesh, est_skel, d, st, T, vis, in_view, with_v2v=True)
         if max_frames is not None and ev.frames >= max_frames:
             break
     net.close()

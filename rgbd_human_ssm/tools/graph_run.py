@@ -29,7 +29,8 @@ NODES = ("camera_ingest", "robot_twin", "mesh_recovery", "separation_monitor")
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
 
 
-def _script(name: str) -> list[str]:
+def console_script(name: str) -> list[str]:
+    """The command of an installed console script (beside this Python, else on PATH)."""
     exe = Path(sys.executable).parent / name
     if exe.is_file():
         return [str(exe)]
@@ -81,7 +82,7 @@ class Graph:
         self._lock = threading.Lock()
 
     def command(self, spec: NodeSpec) -> list[str]:
-        cmd = [*_script(spec.name), "--ros-args"]
+        cmd = [*console_script(spec.name), "--ros-args"]
         params_file = self.config_dir / f"{spec.name}.yaml"
         if params_file.is_file():
             cmd += ["--params-file", str(params_file)]
