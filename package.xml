@@ -41,6 +41,7 @@
   <exec_depend>python3-fcl-pip</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-psutil</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yourdfpy-pip</exec_depend>

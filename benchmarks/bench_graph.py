@@ -5,10 +5,11 @@
     python benchmarks/bench_graph.py [--bag BAG] [--fps 30] [--seconds 10]
 
 Without --bag it generates a walk past the robot at 640x480 and ``--fps`` (D455-like), then replays it in
-real time through ``rgbd-ssm demo``'s live run and prints per-node throughput, dropped camera frames, and the
-latency from a camera frame's arrival to the first ``/ssm/status`` that used it (median / p95 / p99); the
-target is no backlog and a median <= 80 ms. The mesh-recovery node's own processing time (its /diagnostics)
-is printed beside it, as the baseline of the same run.
+real time through ``rgbd-ssm demo``'s live run and prints per-node throughput, dropped camera frames, the
+latency from a camera frame's arrival to the first ``/ssm/status`` that used it (median / p95 / p99; the
+target is no backlog and a median <= 80 ms), each node's share of it, and each process's CPU. The
+mesh-recovery node's own processing time (its /diagnostics) is printed beside it, as the baseline of the
+same run.
 """
 
 from __future__ import annotations

@@ -249,6 +249,7 @@ class SeparationMonitorNode(Node):
                 self.input_faults.pop("mesh", None)
                 self.mesh = (st, np.zeros((0, 3)), None)
                 self.human_rx = time.monotonic()
+                self.evaluate()
                 return
             has_part = any(f.name == "part" for f in msg.fields)
             cols = cloud_fields(msg, ("x", "y", "z", "part") if has_part else ("x", "y", "z")).astype(np.float64)
@@ -268,6 +269,7 @@ class SeparationMonitorNode(Node):
         self.input_faults.pop("mesh", None)
         self.mesh = (st, V, parts)
         self.human_rx = time.monotonic()
+        self.evaluate()  # a new person estimate is acted on at once, not at the next robot state or tick
 
     def _on_faces(self, msg: Mesh) -> None:
         F = np.array([t.vertex_indices for t in msg.triangles], dtype=np.int64).reshape(-1, 3)

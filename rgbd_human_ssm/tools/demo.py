@@ -78,9 +78,13 @@ def run_live(
     out.mkdir(parents=True, exist_ok=True)
     rec = BagRecorder(rec_path, list(RECORDED))
     arrivals: dict[int, int] = {}  # camera frame stamp -> arrival (ns, monotonic)
+    arrivals_rec: dict[int, int] = {}  # the same on the recorder's clock (the bag's receive times)
 
     def on_input(msg: Image) -> None:
-        arrivals.setdefault(stamp_to_ns(msg.header.stamp), time.monotonic_ns())
+        st = stamp_to_ns(msg.header.stamp)
+        if st not in arrivals:
+            arrivals[st] = time.monotonic_ns()
+            arrivals_rec[st] = rec.node.get_clock().now().nanoseconds
 
     rec.node.create_subscription(Image, "/input/color/image_raw", on_input, SENSOR_QOS)
     statuses: list[tuple[int, dict[str, str]]] = []
@@ -106,6 +110,7 @@ def run_live(
     spinner.start()
     codes: dict[str, int] = {}
     play_stats = None
+    cpu_pct: dict[str, float] = {}
     try:
         log(f"starting the graph (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, localhost only)")
         graph.start()
@@ -124,7 +129,11 @@ def run_live(
             raise RuntimeError(f"the graph did not come up within {ready_timeout} s (exited: {graph.dead()})")
         time.sleep(1.0)  # let the recorder subscribe to every output
         log(f"replaying {bag} in real time ({info.duration_s:.1f} s)")
+        cpu0, own0, wall0 = graph.cpu_seconds(), _own_cpu_s(), time.monotonic()
         play_stats = play_bag(bag, topics=play_topics, remap=PLAYER_REMAP, should_stop=lambda: bool(graph.dead()))
+        cpu1, own1, wall1 = graph.cpu_seconds(), _own_cpu_s(), time.monotonic()
+        cpu_pct = {n: 100 * (cpu1[n] - cpu0[n]) / (wall1 - wall0) for n in cpu1 if n in cpu0}
+        cpu_pct["player + recorder"] = 100 * (own1 - own0) / (wall1 - wall0)
         time.sleep(1.5)  # the last frame through the graph
     finally:
         dead_early = graph.dead()
@@ -160,6 +169,8 @@ def run_live(
         "meshes_out": meshes,
         "dropped_frames": max(0, frames_in - meshes),
         "latency_camera_to_ssm_ms": {"median": pct(50), "p95": pct(95), "p99": pct(99), "n": len(lat)},
+        "stage_latency_ms": _stage_latencies(rec_path, arrivals_rec),
+        "cpu_percent_of_one_core": cpu_pct,
         "throughput_hz": {
             "camera_ingest (/camera/color/image_raw)": counts.get("/camera/color/image_raw", 0) / dur,
             "mesh_recovery (/human/mesh)": meshes / dur,
@@ -176,6 +187,47 @@ def run_live(
     return live
 
 
+def _own_cpu_s() -> float:
+    import psutil
+
+    t = psutil.Process().cpu_times()
+    return t.user + t.system
+
+
+def _stage_latencies(outputs: Path, arrivals_rec: dict[int, int]) -> dict[str, dict[str, float]]:
+    """Per node, the time a camera frame spent from its input to its output (ms, median / p95), from the
+    recorder's receive times: ``/input/color/image_raw`` -> ``/camera/color/image_raw`` (camera_ingest) ->
+    ``/human/mesh`` (mesh_recovery, incl. the wait for the previous frame) -> ``/ssm/status`` naming it
+    (separation_monitor). Each includes one DDS hop."""
+    from ..ros.conversions import stamp_to_ns
+    from .bag_io import read_bag
+
+    first: dict[str, dict[int, int]] = {"ingest": {}, "mesh": {}, "ssm": {}}
+    for m in read_bag(outputs, ["/camera/color/image_raw", "/human/mesh", "/ssm/status"]):
+        msg = m.decode()
+        if m.topic == "/ssm/status":
+            hs = {kv.key: kv.value for kv in msg.status[0].values}.get("human_stamp_ns", "")
+            if hs:
+                first["ssm"].setdefault(int(hs), m.t_ns)
+        else:
+            first["ingest" if m.topic.startswith("/camera") else "mesh"].setdefault(
+                stamp_to_ns(msg.header.stamp), m.t_ns
+            )
+    out = {}
+    for name, a, b in (
+        ("camera_ingest", arrivals_rec, first["ingest"]),
+        ("mesh_recovery", first["ingest"], first["mesh"]),
+        ("separation_monitor", first["mesh"], first["ssm"]),
+    ):
+        d = np.array([(b[k] - a[k]) * 1e-6 for k in a if k in b])
+        out[name] = (
+            {"median": float(np.median(d)), "p95": float(np.percentile(d, 95)), "n": len(d)}
+            if len(d)
+            else {"median": math.nan, "p95": math.nan, "n": 0}
+        )
+    return out
+
+
 def format_live(live: dict[str, Any]) -> str:
     lat = live["latency_camera_to_ssm_ms"]
     thr = ", ".join(f"{k.split(' ')[0]} {v:.1f} Hz" for k, v in live["throughput_hz"].items())
@@ -185,6 +237,13 @@ def format_live(live: dict[str, Any]) -> str:
             f"({live['dropped_frames']} dropped); throughput: {thr}",
             f"latency camera frame -> /ssm/status: median {lat['median']:.1f} ms, p95 {lat['p95']:.1f} ms, "
             f"p99 {lat['p99']:.1f} ms ({lat['n']} frames)",
+            "per node (input -> output, one DDS hop each): "
+            + ", ".join(
+                f"{k} {v['median']:.1f} / {v['p95']:.1f} ms" for k, v in live.get("stage_latency_ms", {}).items()
+            )
+            + " (median / p95)",
+            "CPU while playing (% of one core, 2 cores = 200 %): "
+            + ", ".join(f"{k} {v:.0f}" for k, v in live.get("cpu_percent_of_one_core", {}).items()),
             "live states: "
             + ", ".join(f"{k} {100 * v:.0f} %" for k, v in live["state_fractions"].items())
             + f"; {live['stop_events']} stop events; node exit codes {live['node_exit_codes']}",

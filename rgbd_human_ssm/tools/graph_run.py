@@ -122,6 +122,19 @@ class Graph:
         """Nodes that have exited, with their exit codes."""
         return {n: p.returncode for n, p in self.procs.items() if p.poll() is not None}
 
+    def cpu_seconds(self) -> dict[str, float]:
+        """CPU time (user + system, s, all threads) each running node has used so far."""
+        import psutil
+
+        out = {}
+        for n, p in self.procs.items():
+            try:
+                t = psutil.Process(p.pid).cpu_times()
+                out[n] = t.user + t.system
+            except psutil.Error:  # exited
+                continue
+        return out
+
     def wait_ready(self, predicate: Callable[[], bool], timeout: float) -> bool:
         """Wait until ``predicate()`` (e.g. the nodes' topics are matched) or a node dies or ``timeout``."""
         deadline = time.monotonic() + timeout
