@@ -225,7 +225,9 @@ def test_topics_with_unregistered_depth_are_registered(rclpy_context):
     [
         ({"source": "webcam"}, "must be one of"),
         ({"source": "folder"}, "needs the path parameter"),
-        ({"source": "folder", "path": "/nonexistent"}, "no such folder"),
+        ({"source": "folder", "path": "/nonexistent"}, "is not an existing folder"),
+        ({"source": "folder", "path": "/tmp", "intrinsics_file": "/dev/null"}, "not an existing regular file"),
+        ({"source": "folder", "path": "/tmp", "intrinsics_file": "/etc/hostname"}, "must end in one of .yaml"),
         ({"depth_min": 5.0, "depth_max": 1.0}, "must be above depth_min"),
         ({"camera_orientation": [0.0, 0.0, 0.0, 5.0]}, "not of unit norm"),
         ({"filter_kernel": 4}, "must be odd"),

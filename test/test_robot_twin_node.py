@@ -197,8 +197,12 @@ def test_invalid_parameters_refused(rclpy_context):
         make(base_orientation=[0.0, 0.0, 0.0, 2.0])
     with pytest.raises(ParameterError, match="limit_tolerance must be >= 0.0"):
         make(limit_tolerance=-0.1)
-    with pytest.raises(ParameterError, match="no such URDF file"):
+    with pytest.raises(ParameterError, match="is not an existing regular file"):
         make(urdf_path="/nonexistent.urdf")
+    with pytest.raises(ParameterError, match="must end in one of .urdf"):
+        make(urdf_path="/etc/hostname")  # a file, but not a robot description
+    with pytest.raises(ParameterError, match="mesh_search_paths: .* is not an existing folder"):
+        make(mesh_search_paths=["/nonexistent_meshes"])
     with pytest.raises(ParameterError, match="marker_color"):
         make(marker_color=[1.0, 1.0, 2.0, 1.0])
     node = make()

@@ -321,6 +321,13 @@ def _apply_prefix(root: etree._Element, prefix: str) -> None:
                 mimic.set("joint", prefix + mimic.get("joint", ""))
 
 
+# A robot_description may come over DDS (the separation monitor subscribes to it): the meshes it names are
+# read only if they are regular files of a mesh type and of a sane size, so a hostile or broken description
+# cannot make a node read /dev/zero, a device or an arbitrary file as a mesh.
+MESH_SUFFIXES = (".stl", ".dae", ".obj", ".ply", ".off", ".glb", ".gltf")
+MAX_MESH_BYTES = 200_000_000
+
+
 class _MeshResolver:
     """Maps URDF mesh filenames (``package://``, ``file://``, relative, absolute) to files on disk."""
 
@@ -351,6 +358,15 @@ class _MeshResolver:
                 candidates += [sp / path for sp in self.search_paths]
         for c in candidates:
             if c.is_file():
+                c = c.resolve()
+                if c.suffix.lower() not in MESH_SUFFIXES:
+                    raise URDFError(
+                        f"{where}: mesh {filename!r} resolves to {c}, not a mesh file ({', '.join(MESH_SUFFIXES)})"
+                    )
+                if c.stat().st_size > MAX_MESH_BYTES:
+                    raise URDFError(
+                        f"{where}: mesh {c} is {c.stat().st_size / 1e6:.0f} MB, over {MAX_MESH_BYTES / 1e6:.0f} MB"
+                    )
                 return c
         tried = ", ".join(str(c) for c in candidates) or "no candidate paths"
         raise URDFError(f"{where}: mesh {filename!r} not found (tried {tried})")

@@ -45,7 +45,7 @@ from ..ros.conversions import (
     stamp_to_ns,
 )
 from ..ros.node_main import run_node
-from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite
+from ..ros.params import ParameterError, ParamSpec, declare_parameters, existing_path, finite, resolve_path
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, SENSOR_QOS
 
 NODE_NAME = "camera_ingest"
@@ -58,12 +58,13 @@ def _one_of(options: tuple[str, ...]):
 
 PARAMS = (
     ParamSpec("source", "folder", "Frame source: folder, tum, realsense or topics.", check=_one_of(SOURCES)),
-    ParamSpec("path", "", "Sequence folder (source folder or tum)."),
+    ParamSpec("path", "", "Sequence folder (source folder or tum).", check=existing_path("dir")),
     ParamSpec(
         "intrinsics_file",
         "",
         "Intrinsics YAML/JSON (folder: default <path>/intrinsics.yaml; tum: "
         "default the published freiburg1/2/3 calibration).",
+        check=existing_path("file", (".yaml", ".yml", ".json")),
     ),
     ParamSpec(
         "rate", 0.0, "Publishing rate of file sources, Hz; 0: the sequence's own timing.", minimum=0.0, maximum=1000.0
@@ -185,10 +186,12 @@ class CameraIngestNode(Node):
         p = self.p
         if not p["path"]:
             raise SourceError(f"source {self.source!r} needs the path parameter")
+        path = resolve_path(p["path"])
+        intrinsics = resolve_path(p["intrinsics_file"]) if p["intrinsics_file"] else None
         if self.source == "folder":
-            self.seq: FolderSequence | TumSequence = FolderSequence(p["path"], p["intrinsics_file"] or None)
+            self.seq: FolderSequence | TumSequence = FolderSequence(path, intrinsics)
         else:
-            self.seq = TumSequence(p["path"], p["intrinsics_file"] or None, int(p["pairing_tolerance"] * 1e9))
+            self.seq = TumSequence(path, intrinsics, int(p["pairing_tolerance"] * 1e9))
         self._index = 0
         self._t0_wall: float | None = None
         self._t0_src = self._source_stamp(0)

@@ -23,6 +23,7 @@ import math
 import sys
 import time
 from collections import deque
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,12 +36,21 @@ from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
 
 from ..core.joint_state import JointStateRejected
-from ..core.robot_model import URDFError, load_robot_model
+from ..core.robot_model import URDFError, load_robot_model, resolve_package_path
 from ..core.robot_twin import RobotTwin
 from ..core.transforms import QuaternionError, pose_to_matrix
 from ..ros.conversions import ns_to_stamp, pose_array, shape_markers, stamp_to_ns, update_markers
 from ..ros.node_main import run_node
-from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite, in_range
+from ..ros.params import (
+    ParameterError,
+    ParamSpec,
+    declare_parameters,
+    existing_path,
+    existing_paths,
+    finite,
+    in_range,
+    resolve_path,
+)
 from ..ros.qos import DIAGNOSTICS_QOS, JOINT_STATES_QOS, LATCHED_QOS, MARKERS_QOS, ROBOT_STATE_QOS
 
 NODE_NAME = "robot_twin"
@@ -50,13 +60,37 @@ def _non_empty(value: Any) -> str | None:
     return None if str(value).strip() else "must not be empty"
 
 
+def _urdf_file(value: str) -> Path:
+    """``urdf_path`` as read: ``package://`` through the ament index, other paths resolved."""
+    return resolve_package_path(value) if value.startswith("package://") else resolve_path(value)
+
+
+def _urdf_file_error(value: str) -> str | None:
+    if not value:
+        return None
+    try:
+        path = _urdf_file(value)
+    except URDFError as exc:
+        return str(exc)
+    return existing_path("file", (".urdf", ".xacro", ".xml"))(str(path))
+
+
 PARAMS = (
-    ParamSpec("urdf_path", "", "URDF or .xacro file of the robot (exclusive with robot_description)."),
+    ParamSpec(
+        "urdf_path",
+        "",
+        "URDF or .xacro file of the robot (exclusive with robot_description).",
+        check=lambda v: _urdf_file_error(v),
+    ),
     ParamSpec("robot_description", "", "URDF XML text of the robot (exclusive with urdf_path)."),
     ParamSpec("xacro_args", [], "xacro arguments, each 'name:=value'.", array_type=Parameter.Type.STRING_ARRAY),
     ParamSpec("prefix", "", "Prepended to every link and joint name of the URDF (e.g. 'left_')."),
     ParamSpec(
-        "mesh_search_paths", [], "Folders to look for collision meshes in.", array_type=Parameter.Type.STRING_ARRAY
+        "mesh_search_paths",
+        [],
+        "Folders to look for collision meshes in.",
+        array_type=Parameter.Type.STRING_ARRAY,
+        check=existing_paths("dir"),
     ),
     ParamSpec("world_frame", "world", "frame_id of the published poses and markers.", check=_non_empty),
     ParamSpec("base_position", [0.0, 0.0, 0.0], "Robot root link position in world_frame, m.", check=finite(3)),
@@ -134,11 +168,11 @@ class RobotTwinNode(Node):
         p = declare_parameters(self, PARAMS, on_change=self._on_parameters_changed)
         try:
             model = load_robot_model(
-                p["urdf_path"] or None,
+                _urdf_file(p["urdf_path"]) if p["urdf_path"] else None,
                 p["robot_description"] or None,
                 prefix=p["prefix"],
                 xacro_args=p["xacro_args"],
-                mesh_search_paths=p["mesh_search_paths"],
+                mesh_search_paths=[resolve_path(d) for d in p["mesh_search_paths"]],
             )
             T_world_root = pose_to_matrix(p["base_position"], p["base_orientation"], strict=True)
             self.twin = RobotTwin(model, T_world_root, p["limit_tolerance"], p["initial_positions"] or None)

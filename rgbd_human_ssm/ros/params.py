@@ -12,15 +12,26 @@ reason in the result.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-__all__ = ["ParamSpec", "ParameterError", "declare_parameters", "finite", "in_range"]
+__all__ = [
+    "ParamSpec",
+    "ParameterError",
+    "declare_parameters",
+    "existing_path",
+    "existing_paths",
+    "finite",
+    "in_range",
+    "resolve_path",
+]
 
 Check = Callable[[Any], str | None]
 
@@ -87,6 +98,51 @@ def in_range(lo: float, hi: float) -> Check:
     def check(value: Any) -> str | None:
         bad = [v for v in value if not lo <= v <= hi]
         return f"values must lie in [{lo}, {hi}], got {bad}" if bad else None
+
+    return check
+
+
+def resolve_path(value: str) -> Path:
+    """A path parameter as the node uses it: ``~`` expanded, made absolute, symlinks followed."""
+    return Path(value).expanduser().resolve()
+
+
+def _path_error(value: str, kind: str, suffixes: Sequence[str]) -> str | None:
+    if "\x00" in value:
+        return f"{value!r} contains a NUL byte"
+    path = resolve_path(value)
+    if kind == "dir":
+        if not path.is_dir():
+            return f"{value!r} (resolved {path}) is not an existing folder"
+    else:
+        if not path.is_file():  # (also refuses devices, FIFOs and sockets: they are not regular files)
+            return f"{value!r} (resolved {path}) is not an existing regular file"
+        if suffixes and not any(path.name.lower().endswith(x) for x in suffixes):
+            return f"{value!r} (resolved {path}) must end in one of {', '.join(suffixes)}"
+    if not os.access(path, os.R_OK | (os.X_OK if kind == "dir" else 0)):
+        return f"{value!r} (resolved {path}) is not readable"
+    return None
+
+
+def existing_path(kind: str = "file", suffixes: Sequence[str] = (), optional: bool = True) -> Check:
+    """Check for a path parameter: ``''`` is allowed if ``optional``; otherwise, resolved
+    (:func:`resolve_path`), it must be an existing readable regular file (``kind='file'``, with one of
+    ``suffixes`` if given) or folder (``kind='dir'``)."""
+
+    def check(value: Any) -> str | None:
+        if not value:
+            return None if optional else "a path is required"
+        return _path_error(str(value), kind, suffixes)
+
+    return check
+
+
+def existing_paths(kind: str = "dir") -> Check:
+    """:func:`existing_path` for each element of a list parameter."""
+
+    def check(value: Any) -> str | None:
+        errors = [e for v in value if (e := _path_error(str(v), kind, ()))]
+        return "; ".join(errors) or None
 
     return check
 
