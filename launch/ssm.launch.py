@@ -7,7 +7,8 @@ ros2 launch rgbd_human_ssm ssm.launch.py [config_dir:=...] [use_sim_time:=true] 
 
 Each node reads ``<config_dir>/<node>.yaml`` (default: the installed config/). Remap inputs with the usual
 ``--ros-args -r`` on ``ros2 launch`` or by editing the Node remappings below (e.g. a driver's topics for
-camera_ingest's ``topics`` source). The pip-world equivalent is ``rgbd-ssm run``.
+camera_ingest's ``topics`` source). Each node runs in its SROS2 enclave ``/rgbd_human_ssm/<node>``
+(README "Security"; inert unless ROS_SECURITY_ENABLE=true). The pip-world equivalent is ``rgbd-ssm run``.
 """
 
 import os
@@ -51,6 +52,8 @@ def generate_launch_description() -> LaunchDescription:
             name=name,
             namespace=LaunchConfiguration("namespace"),
             output="screen",
+            # its SROS2 enclave (config/sros2/policy.xml); used only when ROS_SECURITY_ENABLE=true
+            ros_arguments=["--enclave", f"/rgbd_human_ssm/{name}"],
             parameters=[
                 PathJoinSubstitution([config_dir, f"{name}.yaml"]),
                 {"use_sim_time": sim, **overrides.get(name, {})},

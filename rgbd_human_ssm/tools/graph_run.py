@@ -82,7 +82,8 @@ class Graph:
         self._lock = threading.Lock()
 
     def command(self, spec: NodeSpec) -> list[str]:
-        cmd = [*console_script(spec.name), "--ros-args"]
+        # each node in its SROS2 enclave (config/sros2/policy.xml): inert unless ROS_SECURITY_ENABLE=true
+        cmd = [*console_script(spec.name), "--ros-args", "--enclave", f"/rgbd_human_ssm/{spec.name}"]
         params_file = self.config_dir / f"{spec.name}.yaml"
         if params_file.is_file():
             cmd += ["--params-file", str(params_file)]
