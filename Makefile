@@ -39,6 +39,9 @@ bench: setup
 	$(BIN)/python benchmarks/bench_mesh_recovery.py
 	$(BIN)/python benchmarks/bench_separation_monitor.py
 	$(BIN)/python benchmarks/bench_graph.py
+	$(BIN)/python benchmarks/bench_faults.py
+	$(BIN)/python benchmarks/fuzz_decoders.py --seconds 60
+	$(BIN)/python benchmarks/soak.py --minutes 2 --fps 30 --record-images none
 
 # regenerate the shipped demo bag (case study 2: a person walks past the moving UR5e, with occlusion)
 demo-bag: setup

@@ -38,6 +38,15 @@ camera_ingest:
     filter_kernel: 5
     # Input stamps further ahead of the node clock than this are dropped (source topics), s.
     max_future: 1.0
+    # A pair stamped this much before the last published one is a clock reset (bag loop, restarted driver):
+    # logged, and the stamp order starts over; smaller steps back are dropped as out of order. 0: never, s.
+    # Range [0.0, 3600.0].
+    stamp_reset_threshold: 1.0
+    # A pair whose colour and depth equal the previous pair's byte for byte is a repeat; after this many repeats
+    # in a row the next are dropped as frozen until the image changes (sources topics and realsense: a frozen
+    # driver re-sending one frame with new stamps; a real sensor's depth noise never repeats). -1: off (a
+    # noise-free simulator showing a static scene). Range [-1, 1000].
+    repeated_frame_limit: 1
     # Inputs for source topics (absolute names of the other driver's topics).
     input_color_topic: "/input/color/image_raw"
     input_color_info_topic: "/input/color/camera_info"

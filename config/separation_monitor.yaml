@@ -43,6 +43,10 @@ separation_monitor:
     human_timeout: 0.5
     # Largest age of the robot state, s. Range [0.005, 10.0].
     robot_timeout: 0.1
+    # QoS deadline offered on the ssm/* outputs, s: a controller may request it or longer and gets a
+    # deadline-missed event when no message came within it (the monitor is gone). At least 2 / rate; 0: none
+    # offered. Range [0.0, 10.0].
+    output_deadline: 0.05
     # Human data must keep arriving (else: stop after human_timeout).
     camera_expected: true
     # Extra clearance per robot link, 'link=m'.

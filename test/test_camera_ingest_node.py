@@ -177,7 +177,7 @@ def test_topics_pass_through_and_every_validation_failure(rclpy_context, capfd):
             assert p.node.drops[reason] >= 1, (reason, p.node.drops, p.node.last_error)
         _send(p, pubs, now + 10 * 10**9)  # 10 s in the future
         assert p.node.drops["future_stamp"] >= 1
-        _send(p, pubs, now - 10**9)  # before the last published pair
+        _send(p, pubs, now - 3 * 10**8)  # before the last published pair (by less than stamp_reset_threshold)
         assert p.node.drops["stamp_order"] >= 1, p.node.drops
         t += 10**8
         _send(p, pubs, t, info=zero_k)
@@ -186,9 +186,21 @@ def test_topics_pass_through_and_every_validation_failure(rclpy_context, capfd):
         t += 10**8
         _send(p, pubs, t)  # the node is alive and a good pair still goes through
         assert spin_until(p.ex, lambda: p.node.published == published + 1, 3.0), p.node.drops
+        published = p.node.published
+
+        def fresh(st: int, level: int) -> Image:  # a new image (identical ones in a row read as a frozen camera)
+            return color_msg(np.full((H, W, 3), level, np.uint8), Header(stamp=ns_to_stamp(st)), "bgr8")
+
+        back = t - 5 * 10**9  # 5 s back: a clock reset (a bag loop), published, the order starts over
+        _send(p, pubs, back, color=fresh(back, 10))
+        assert spin_until(p.ex, lambda: p.node.published == published + 1, 3.0), p.node.drops
+        assert p.node.clock_resets == 1
+        _send(p, pubs, back + 10**8, color=fresh(back + 10**8, 20))
+        assert spin_until(p.ex, lambda: p.node.published == published + 2, 3.0), p.node.drops
         err = capfd.readouterr().err
         for reason in ("bad_image", "size_mismatch", "future_stamp", "stamp_order", "bad_camera_info"):
             assert f"dropped a frame: {reason}" in err
+        assert "clock reset (bag loop?)" in err
     finally:
         drv.destroy_node()
         p.close()

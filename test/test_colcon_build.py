@@ -40,6 +40,7 @@ def test_colcon_build_installs_ament_layout(tmp_path):
         "launch/robot_twin.launch.py",
         "urdf/ur5e.urdf",
         "urdf/indy_rp2.urdf",
+        "config/sros2/policy.xml",
     ):
         assert (share / rel).is_file(), rel
     exe = prefix / "lib" / "rgbd_human_ssm" / "robot_twin"  # where `ros2 run rgbd_human_ssm robot_twin` looks
@@ -57,4 +58,5 @@ def test_colcon_build_installs_ament_layout(tmp_path):
         timeout=60,
     )
     assert run.returncode == 1
-    assert f"{share}/urdf/missing.urdf: no such URDF file" in run.stderr, run.stderr
+    # (resolved through the ament index into the install space's share folder, then refused: not a file)
+    assert f"resolved {share}/urdf/missing.urdf) is not an existing regular file" in run.stderr, run.stderr

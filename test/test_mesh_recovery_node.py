@@ -130,3 +130,49 @@ def test_camera_pose_topic_is_used(rclpy_context, body):
         ex.shutdown()
         node.destroy_node()
         peer.destroy_node()
+
+
+def test_skeleton_mode_never_says_nobody_while_a_person_is_seen(rclpy_context, bag):
+    """A skeleton has no volume: with a person in view, skeleton mode publishes joints but no human/mesh (an
+    empty one would tell the monitor that nobody is there), so the monitor's human data goes stale."""
+    calib = read_calibration(bag)
+    node = MeshRecoveryNode(
+        context=rclpy_context,
+        parameter_overrides=[
+            Parameter("mode", value="skeleton"),
+            Parameter("camera_pose_topic", value=""),
+            Parameter("camera_position", value=list(calib.camera_position)),
+            Parameter("camera_orientation", value=list(calib.camera_orientation)),
+        ],
+    )
+    peer = rclpy.create_node("mr_skel_peer", context=rclpy_context)
+    meshes: list[PointCloud2] = []
+    joints: list[PointCloud2] = []
+    peer.create_subscription(PointCloud2, "human/mesh", meshes.append, ROBOT_STATE_QOS)
+    peer.create_subscription(PointCloud2, "human/joints", joints.append, ROBOT_STATE_QOS)
+    topics = ("/camera/color/image_raw", "/camera/aligned_depth_to_color/image_raw", "/camera/color/camera_info")
+    pubs = {t: peer.create_publisher(CameraInfo if "info" in t else Image, t.lstrip("/"), SENSOR_QOS) for t in topics}
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(node)
+    ex.add_node(peer)
+    try:
+        assert spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 5.0)
+        msgs = list(read_bag(bag, list(pubs)))
+        info = [m for m in msgs if m.topic.endswith("camera_info")][0]
+        pubs[info.topic].publish(deserialize_message(info.data, CameraInfo))
+        assert spin_until(ex, lambda: node.recovery is not None, 3.0)
+        for m in msgs:
+            pubs[m.topic].publish(m.data)
+            ex.spin_once(timeout_sec=0.0)
+            if m.topic.endswith("depth_to_color/image_raw"):
+                n = node.processed + node.dropped
+                spin_until(ex, lambda n=n: node.processed + node.dropped > n, 5.0)
+        spin_until(ex, lambda: False, 0.2)  # bounded: let anything published arrive
+        assert len(joints) >= 3, (node.processed, node.last_error)  # the person was seen
+        assert node.withheld >= len(joints) and "skeleton" in node.withheld_reason
+        assert all(m.width == 0 for m in meshes)  # only "nobody" frames, never a mesh
+        assert len(meshes) == node.processed - node.withheld
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        peer.destroy_node()

@@ -109,7 +109,7 @@ class CameraIntrinsics:
             )
         except KeyError as exc:
             raise ImageError(f"intrinsics need width, height, fx, fy, cx, cy: missing {exc}") from exc
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, OverflowError) as exc:  # (int(inf) is an OverflowError)
             raise ImageError(f"intrinsics values are not numbers: {exc}") from exc
 
     def scaled(self, width: int, height: int) -> CameraIntrinsics:
@@ -159,11 +159,18 @@ def _check_layout(
         raise ImageError(f"{encoding} image data has {len(data)} bytes, expected step*height = {step * height}")
 
 
-def _rows(data: bytes | bytearray | memoryview, height: int, step: int) -> NDArray[np.uint8]:
+def _rows(data: bytes | bytearray | memoryview, height: int, step: int, row: int) -> NDArray[np.uint8]:
+    """(height, row) bytes of the image rows, a copy. ``data`` holds at least ``step * (height - 1) + row``
+    bytes (checked by :func:`_check_layout`): the last row may come without its padding, and nothing is
+    allocated beyond the image itself (a huge ``step`` with one row must not allocate ``step`` bytes)."""
     buf = np.frombuffer(data, dtype=np.uint8)
-    if buf.size < step * height:  # last row without padding
-        buf = np.concatenate([buf, np.zeros(step * height - buf.size, np.uint8)])
-    return buf[: step * height].reshape(height, step)
+    if buf.size >= step * height:
+        return buf[: step * height].reshape(height, step)[:, :row].copy()
+    out = np.empty((height, row), np.uint8)
+    if height > 1:
+        out[:-1] = buf[: step * (height - 1)].reshape(height - 1, step)[:, :row]
+    out[-1] = buf[step * (height - 1) : step * (height - 1) + row]
+    return out
 
 
 def decode_color(
@@ -179,7 +186,7 @@ def decode_color(
     if channels is None:
         raise ImageError(f"colour encoding {encoding!r} is not supported (use one of {', '.join(COLOR_ENCODINGS)})")
     _check_layout(encoding, height, width, step, data, channels, 1)
-    img = _rows(data, height, step)[:, : width * channels].reshape(height, width, channels)
+    img = _rows(data, height, step, width * channels).reshape(height, width, channels)
     if enc == "mono8":
         return np.repeat(img, 3, axis=2)
     if enc in ("bgr8", "bgra8"):
@@ -204,7 +211,7 @@ def decode_depth(
     else:
         raise ImageError(f"depth encoding {encoding!r} is not supported (use one of {', '.join(DEPTH_ENCODINGS)})")
     _check_layout(encoding, height, width, step, data, 1, dtype.itemsize)
-    raw = _rows(data, height, step)[:, : width * dtype.itemsize].copy().view(dtype).reshape(height, width)
+    raw = _rows(data, height, step, width * dtype.itemsize).view(dtype).reshape(height, width)
     depth = raw.astype(np.float32) * np.float32(scale)
     if encoding == "32FC1" and np.any(depth < 0):
         raise ImageError("32FC1 depth has negative values")

@@ -391,6 +391,11 @@ class RobotGeometry:
                 ph, pr = self._refine(k, T[k], V[F[face]], ph)
         return DistanceResult(dist, ph, pr, k, face, candidates)
 
+    def prepare(self, F: NDArray[np.int64], n_vertices: int) -> None:
+        """Build the mesh topology of faces ``F`` (T, 3) over ``n_vertices`` now (~80 ms for the body model),
+        so the first :meth:`distance` with them does not pay it."""
+        self._topology(F, n_vertices)
+
     def _topology(self, F: NDArray[np.int64], n_vertices: int) -> _Topology:
         """The mesh's unique edges and its vertex -> edges / vertex -> faces adjacency (CSR), built once per
         faces array (a body model's faces never change; callers pass the same array, hashed once per object)."""

@@ -12,6 +12,7 @@ half-updates the state.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -117,14 +118,16 @@ class JointStateTracker:
         pos = np.asarray(positions, dtype=np.float64).reshape(-1)
         if len(names) != pos.shape[0]:
             raise JointStateRejected("length_mismatch", f"{len(names)} names but {pos.shape[0]} positions")
-        if len(set(names)) != len(names):
-            dup = sorted({n for n in names if names.count(n) > 1})
-            raise JointStateRejected("duplicate_names", f"joint names repeated: {dup}")
+        if len(set(names)) != len(names):  # (Counter: a long message must not cost O(n^2))
+            dup = sorted(n for n, c in Counter(names).items() if c > 1)
+            raise JointStateRejected("duplicate_names", f"joint names repeated: {dup[:8]}")
         if not np.all(np.isfinite(pos)):
             bad = [n for n, p in zip(names, pos, strict=True) if not math.isfinite(p)]
             raise JointStateRejected("non_finite", f"non-finite position for {bad}")
         idx = np.array([self._index.get(n, -1) for n in names], dtype=np.int64)
         known = idx >= 0
+        if not names:
+            raise JointStateRejected("unknown_names", "the message names no joints")
         if not known.any():
             shown = names[:8] + (["..."] if len(names) > 8 else [])
             raise JointStateRejected(

@@ -40,11 +40,14 @@ def quat_xyzw_to_matrix(q: ArrayLike, *, strict: bool = False) -> NDArray[np.flo
     typo, not rounding). A zero or non-finite quaternion always raises.
     """
     q = np.asarray(q, dtype=np.float64)
-    if q.shape[-1] != 4:
+    if q.ndim == 0 or q.shape[-1] != 4:
         raise QuaternionError(f"a quaternion has 4 components (x, y, z, w), got shape {q.shape}")
     if not np.all(np.isfinite(q)):
         raise QuaternionError(f"quaternion is not finite: {q.tolist()}")
-    norm = np.linalg.norm(q, axis=-1)
+    with np.errstate(over="ignore"):
+        norm = np.linalg.norm(q, axis=-1)
+    if not np.all(np.isfinite(norm)):  # finite components whose norm overflows (1e308)
+        raise QuaternionError(f"quaternion norm is not finite: {q.tolist()}")
     if np.any(norm < 1e-9):
         raise QuaternionError("quaternion has zero norm")
     if strict and np.any(np.abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE):

@@ -109,6 +109,25 @@ PARAMS = (
         minimum=0.0,
         maximum=3600.0,
     ),
+    ParamSpec(
+        "stamp_reset_threshold",
+        1.0,
+        "A pair stamped earlier than the last published one by more than this is a clock reset (bag loop, "
+        "restarted driver): logged, and the stamp order starts over; smaller steps back are dropped as "
+        "out of order. 0: never reset, s (topics).",
+        minimum=0.0,
+        maximum=3600.0,
+    ),
+    ParamSpec(
+        "repeated_frame_limit",
+        1,
+        "A pair whose colour and depth equal the previous pair's byte for byte is a repeat; after this many "
+        "repeats in a row the next are dropped as frozen until the image changes (sources topics and realsense: "
+        "a frozen driver re-sending one frame with new stamps; a real sensor's depth noise never repeats). "
+        "-1: off (a noise-free simulator showing a static scene).",
+        minimum=-1,
+        maximum=1000,
+    ),
     ParamSpec("input_color_topic", "/input/color/image_raw", "Colour input (source topics)."),
     ParamSpec("input_color_info_topic", "/input/color/camera_info", "Colour camera_info input (source topics)."),
     ParamSpec("input_depth_topic", "/input/depth/image_raw", "Depth input (source topics)."),
@@ -166,6 +185,8 @@ class CameraIngestNode(Node):
         self.last_error = ""
         self._last_log_ns: dict[str, int] = {}
         self._last_out_ns: int | None = None
+        self._prev_frame: tuple[np.ndarray, np.ndarray] | None = None  # the last pair's colour and depth
+        self._repeats = 0  # pairs in a row equal to their predecessor (a frozen driver)
         self.finished = False
         self._closing = threading.Event()
         self._thread: threading.Thread | None = None
@@ -262,6 +283,7 @@ class CameraIngestNode(Node):
         if self.need_depth_info:
             self.create_subscription(CameraInfo, p["input_depth_info_topic"], self._on_depth_info, SENSOR_QOS)
         self._last_in_stamp: int | None = None
+        self.clock_resets = 0
 
     def _on_color_info(self, msg: CameraInfo) -> None:
         try:
@@ -295,7 +317,16 @@ class CameraIngestNode(Node):
 
     def _handle_pairs(self, pairs: list[tuple[int, Image, int, Image]]) -> None:
         for cs, cmsg, _, dmsg in pairs:
-            if self._last_in_stamp is not None and cs <= self._last_in_stamp:
+            last = self._last_in_stamp
+            reset_ns = self.p["stamp_reset_threshold"] * 1e9
+            if last is not None and reset_ns > 0 and last - cs > reset_ns:
+                self.get_logger().warning(
+                    f"camera stamps jumped back by {(last - cs) * 1e-9:.3f} s: clock reset (bag loop?), "
+                    "the stamp order starts over"
+                )
+                self.clock_resets += 1
+                self._last_in_stamp = last = None
+            if last is not None and cs <= last:
                 self._drop("stamp_order", f"colour stamp {cs * 1e-9:.6f} s is not after the last pair's")
                 continue
             if self.color_info is None:
@@ -330,6 +361,22 @@ class CameraIngestNode(Node):
     def _process(self, frame: RGBDFrame, stamp_ns: int) -> bool:
         """Validate, register, filter and publish one pair. False (with a logged reason) if dropped."""
         cam = frame.color_camera
+        if not np.isfinite(frame.depth_m).any():  # a blind depth sensor: no frame rather than "nobody here"
+            h, w = frame.depth_m.shape[:2]
+            self._drop("no_depth", f"the {w}x{h} depth image has no valid pixel (all 0 or NaN)")
+            return False
+        limit = self.p["repeated_frame_limit"]
+        if limit >= 0 and self.source in ("topics", "realsense"):
+            prev, self._prev_frame = self._prev_frame, (frame.color, frame.depth_m)
+            same = (
+                prev is not None
+                and np.array_equal(prev[0], frame.color)
+                and np.array_equal(prev[1], frame.depth_m, equal_nan=True)
+            )
+            self._repeats = self._repeats + 1 if same else 0
+            if self._repeats > limit:  # a frozen camera shows a past scene: no frame rather than a stale one
+                self._drop("frozen", f"the same colour and depth {self._repeats + 1} pairs in a row (a frozen driver)")
+                return False
         if frame.color.shape[:2] != (cam.height, cam.width):
             self._drop(
                 "size_mismatch",
@@ -387,6 +434,7 @@ class CameraIngestNode(Node):
         values = {
             "source": self.source,
             "published": str(self.published),
+            "clock_resets": str(self.clock_resets),
             "last_output_age_s": f"{age:.3f}",
             "last_error": self.last_error,
         } | {f"dropped_{k}": str(v) for k, v in sorted(self.drops.items())}

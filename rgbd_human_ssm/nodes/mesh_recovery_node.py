@@ -14,12 +14,28 @@ Publishes, stamped with the image stamp, in ``world_frame``:
     ``human/markers`` (visualization_msgs/MarkerArray): the mesh (triangle list) and joints, at most
         ``marker_rate`` Hz and only while subscribed.
     ``/diagnostics``: detection state, depth-valid joints, fit residual, latency.
-No person (or a person lost for longer than ``max_gap``) publishes an empty ``human/mesh``.
+No person in view publishes an empty ``human/mesh`` (which the monitor takes as safe), so it is published
+only when the camera can account for the person: a person detected but not placed (status ``lost``: no usable
+depth on the body) or a tracked person who vanished inside the image (hidden behind something, or missed by
+the network, for longer than ``max_gap``; last placed clear of the image border, so not seen leaving)
+publishes nothing until placed again: the monitor's human data goes stale and it stops (``human_timeout``).
+In ``mode: skeleton`` (the baseline, which has no volume to measure a distance to) a person in view never
+gives a ``human/mesh`` either: only nobody in view does, so a monitor on a skeleton graph stops whenever a
+person is seen.
+
+Bad input publishes nothing (so the monitor's human data goes stale and it stops, rather than read "nobody
+here"): a pair whose image fails validation (encoding, step, size, truncated, empty), whose size differs
+from camera_info, whose depth has no valid pixel, that comes before a valid camera_info, whose stamp is not
+after the last processed one, or more than ``MAX_FUTURE_NS`` ahead of the node clock, is dropped with one
+warning per reason per second and counted in ``/diagnostics``. A stamp more than ``STAMP_RESET_NS`` before
+the last one is a clock reset (a bag loop): logged, and tracking starts over.
 """
 
 from __future__ import annotations
 
 import time
+import traceback
+from collections import Counter
 from typing import Any
 
 import numpy as np
@@ -35,7 +51,7 @@ from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError, StampPairer
 from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose
-from ..core.transforms import QuaternionError, pose_to_matrix, quat_xyzw_to_matrix
+from ..core.transforms import QuaternionError, pose_to_matrix
 from ..ros.conversions import (
     camera_from_info,
     decode_color_msg,
@@ -49,6 +65,12 @@ from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, LATEST_FRAME_QOS, MARKERS_QOS, ROBOT_STATE_QOS, SENSOR_QOS
 
 NODE_NAME = "mesh_recovery"
+#: Input stamps further ahead of the node clock are dropped, ns (camera_ingest's default max_future).
+MAX_FUTURE_NS = 1_000_000_000
+#: A pair this much (or more) before the last processed one is a clock reset, not an out-of-order pair, ns.
+STAMP_RESET_NS = 1_000_000_000
+#: A person placed this close to the image border (a fraction of its width) may leave the view unseen.
+BORDER_FRACTION = 0.02
 
 PARAMS = (
     ParamSpec(
@@ -137,23 +159,26 @@ class MeshRecoveryNode(Node):
         self._parts = self.body.part_of_vertex.astype(np.float64) if self.body is not None else np.zeros(0)
         self.processed = 0
         self.dropped = 0
+        self.drops: Counter[str] = Counter()  # bad input, by reason
         self.last_error = ""
+        self._last_log_ns: dict[str, int] = {}
+        self._last_stamp_ns: int | None = None  # of the last processed pair
         self.last: HumanEstimate | None = None
+        self.withheld = 0  # frames with no output: a person the camera cannot account for (see the docstring)
+        self.withheld_reason = ""
+        self._last_inside = False  # the last placed person lay inside the image, clear of its border
         self._latency_ms: list[float] = []
         self._last_marker = 0.0
         self.create_timer(p["diagnostics_period"], self._publish_diagnostics)
 
     # ------------------------------------------------------------------ inputs
     def _on_camera_pose(self, msg: PoseStamped) -> None:
-        q = msg.pose.orientation
+        q, t = msg.pose.orientation, msg.pose.position
         try:
-            R = quat_xyzw_to_matrix([q.x, q.y, q.z, q.w], strict=True)
-        except QuaternionError as exc:
-            self._drop(f"camera pose: {exc}")
+            T = pose_to_matrix([t.x, t.y, t.z], [q.x, q.y, q.z, q.w], strict=True)
+        except (QuaternionError, ValueError) as exc:
+            self._drop("bad_camera_pose", f"camera pose: {exc}")
             return
-        T = np.eye(4)
-        T[:3, :3] = R
-        T[:3, 3] = [msg.pose.position.x, msg.pose.position.y, msg.pose.position.z]
         self.T_world_camera = T
         if self.recovery is not None:
             self.recovery.T_world_camera = T
@@ -162,7 +187,7 @@ class MeshRecoveryNode(Node):
         try:
             cam = camera_from_info(msg)
         except ImageError as exc:
-            self._drop(f"camera_info: {exc}")
+            self._drop("bad_camera_info", f"camera_info: {exc}")
             return
         if cam != self.camera:
             self.camera = cam
@@ -174,10 +199,39 @@ class MeshRecoveryNode(Node):
     def _on_depth(self, msg: Image) -> None:
         self._handle(self.pairer.add_depth(stamp_to_ns(msg.header.stamp), msg))
 
-    def _drop(self, why: str) -> None:
+    def _drop(self, reason: str, detail: str) -> None:
+        """Count and log a dropped input: one warning per reason per second (a flood of one fault must not
+        hide another)."""
         self.dropped += 1
-        self.last_error = why
-        self.get_logger().warning(f"dropped a frame: {why}", throttle_duration_sec=1.0)
+        self.drops[reason] += 1
+        self.last_error = f"{reason}: {detail}"
+        now = time.monotonic_ns()
+        last = self._last_log_ns.get(reason)
+        if last is None or now - last >= 1_000_000_000:
+            self._last_log_ns[reason] = now
+            self.get_logger().warning(f"dropped a frame: {reason}: {detail}")
+
+    def _check_stamp(self, stamp: int) -> bool:
+        """False (dropped, logged) for a pair not after the last processed one or far in the future."""
+        now = self.get_clock().now().nanoseconds
+        if stamp - now > MAX_FUTURE_NS:
+            self._drop(
+                "future_stamp",
+                f"stamp {stamp * 1e-9:.3f} s is {(stamp - now) * 1e-9:.3f} s ahead of the clock "
+                f"(limit {MAX_FUTURE_NS * 1e-9:g} s)",
+            )
+            return False
+        last = self._last_stamp_ns
+        if last is not None and stamp <= last:
+            if last - stamp < STAMP_RESET_NS:
+                self._drop(
+                    "stamp_order", f"stamp {stamp * 1e-9:.6f} s is not after the last pair's {last * 1e-9:.6f} s"
+                )
+                return False
+            self.get_logger().warning(
+                f"image stamps jumped back by {(last - stamp) * 1e-9:.3f} s: clock reset, tracking starts over"
+            )
+        return True
 
     def _handle(self, pairs: list[tuple[int, Image, int, Image]]) -> None:
         if not pairs:
@@ -186,33 +240,86 @@ class MeshRecoveryNode(Node):
             self.dropped += len(pairs) - 1
         stamp, cmsg, _, dmsg = pairs[-1]
         if self.recovery is None:
-            self._drop("no valid camera_info yet")
+            self._drop("no_camera_info", "no valid camera_info received yet")
+            return
+        if not self._check_stamp(stamp):
             return
         try:
             rgb = decode_color_msg(cmsg)
             depth = decode_depth_msg(dmsg)
         except ImageError as exc:
-            self._drop(str(exc))
+            self._drop("bad_image", str(exc))
             return
         cam = self.recovery.camera
         if rgb.shape[:2] != (cam.height, cam.width) or depth.shape != (cam.height, cam.width):
             self._drop(
+                "size_mismatch",
                 f"image size {rgb.shape[1]}x{rgb.shape[0]} / depth {depth.shape[1]}x{depth.shape[0]} "
-                f"differs from camera_info {cam.width}x{cam.height}"
+                f"differs from camera_info {cam.width}x{cam.height}",
+            )
+            return
+        if not np.isfinite(depth).any():  # a blind depth sensor must not read as "nobody here"
+            self._drop(
+                "no_depth", f"the {depth.shape[1]}x{depth.shape[0]} depth image has no valid pixel (all 0 or NaN)"
             )
             return
         t0 = time.perf_counter()
-        est = self.recovery.process(rgb, depth, stamp)
+        try:
+            est = self.recovery.process(rgb, depth, stamp)
+        except Exception as exc:  # fail safe: nothing published for this frame (the monitor sees stale data)
+            self._drop("internal_error", f"{type(exc).__name__}: {exc}")
+            self.get_logger().error(traceback.format_exc(), throttle_duration_sec=5.0)
+            return
+        self._last_stamp_ns = stamp
         self.processed += 1
         self.last = est
-        self._publish(est)
+        why = self._unaccounted(est)
+        if why is None:
+            self._publish(est)
+        else:
+            self.withheld += 1
+            self.withheld_reason = why
+            if self.body is None:  # skeleton mode: its joints still go out, only the (empty) mesh does not
+                self._publish(est, mesh=False)
+            self.get_logger().warning(f"no human/mesh for this frame: {why}", throttle_duration_sec=1.0)
         self._latency_ms.append((time.perf_counter() - t0) * 1e3)
         self._latency_ms = self._latency_ms[-300:]
 
-    # ------------------------------------------------------------------ outputs
-    def _publish(self, est: HumanEstimate) -> None:
-        header = Header(stamp=ns_to_stamp(est.stamp_ns), frame_id=self.p["world_frame"])
+    def _unaccounted(self, est: HumanEstimate) -> str | None:
+        """Why no output may go out for ``est`` (None: publish it): the module docstring's rule."""
+        if self.recovery is None:
+            return None
         if est.vertices is not None and self.body is not None:
+            self._last_inside = self._inside(est.vertices)
+            return None
+        if self.body is None and est.keypoints is not None:  # skeleton mode, a person in view
+            ok = est.keypoint_valid if est.keypoint_valid is not None else np.ones(len(est.keypoints), bool)
+            self._last_inside = self._inside(est.keypoints[ok]) if ok.any() else True
+            return "skeleton mode: a person is in view, but a skeleton has no volume to measure a distance to"
+        if est.status == "lost":
+            return "a person is in view but cannot be placed (no usable depth on the body)"
+        if self._last_inside:
+            return "the person was lost inside the image (hidden or missed), not seen leaving it"
+        return None
+
+    def _inside(self, points_world: np.ndarray) -> bool:
+        """(N, 3) world points all in front of the camera and inside the image, off its border margin."""
+        assert self.recovery is not None
+        T, cam = self.recovery.T_world_camera, self.recovery.camera
+        Pc = (points_world - T[:3, 3]) @ T[:3, :3]
+        if not (Pc[:, 2] > 0.05).all():
+            return False
+        m = BORDER_FRACTION * cam.width
+        uv = cam.project(Pc)
+        u, v = uv[:, 0], uv[:, 1]
+        return bool(((u >= m) & (u <= cam.width - 1 - m) & (v >= m) & (v <= cam.height - 1 - m)).all())
+
+    # ------------------------------------------------------------------ outputs
+    def _publish(self, est: HumanEstimate, mesh: bool = True) -> None:
+        header = Header(stamp=ns_to_stamp(est.stamp_ns), frame_id=self.p["world_frame"])
+        if not mesh:
+            pass
+        elif est.vertices is not None and self.body is not None:
             self.pub_mesh.publish(point_cloud(est.vertices, header, {"part": self._parts}))
         else:
             self.pub_mesh.publish(point_cloud(np.zeros((0, 3)), header, {"part": np.zeros(0)}))
@@ -256,7 +363,9 @@ class MeshRecoveryNode(Node):
             "latency_median_ms": f"{np.nanmedian(lat):.1f}",
             "latency_p95_ms": f"{np.nanpercentile(lat, 95):.1f}",
             "last_error": self.last_error,
-        }
+            "withheld_frames": str(self.withheld),
+            "withheld_reason": self.withheld_reason,
+        } | {f"dropped_{k}": str(v) for k, v in sorted(self.drops.items())}
         st = DiagnosticStatus(
             level=level,
             name=f"{self.get_name()}: person",

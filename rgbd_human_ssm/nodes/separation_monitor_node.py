@@ -5,8 +5,8 @@
 Subscribes: ``robot_description`` (std_msgs/String, latched: the shapes' order), ``robot/collision_poses``
 (PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part], reliable; empty = no person),
 ``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped).
-Publishes (reliable, depth 10) on every new robot state, and from a ``rate`` Hz timer whenever no robot state
-came within the last period (so never slower than ``rate``):
+Publishes (reliable, depth 10, offering the QoS deadline ``output_deadline``) on every new robot state, and
+from a ``rate`` Hz timer whenever no robot state came within the last period (so never slower than ``rate``):
     ``ssm/speed_scale`` (std_msgs/Float64, 0..1), ``ssm/protective_stop`` (std_msgs/Bool),
     ``ssm/min_distance`` (std_msgs/Float64, m; +inf with no person), ``ssm/status``
     (diagnostic_msgs/DiagnosticArray, header stamp = the newest input used; keys in the README),
@@ -31,8 +31,10 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseArray, TwistStamped
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import PointCloud2
 from shape_msgs.msg import Mesh
 from std_msgs.msg import Bool, ColorRGBA, Float64, String
@@ -44,8 +46,7 @@ from ..core.distance import RobotGeometry, compile_kernels
 from ..core.robot_model import URDFError, load_robot_model
 from ..core.separation import SeparationEvaluator
 from ..core.ssm import SSMMonitor, SSMParams
-from ..core.transforms import QuaternionError, quat_xyzw_to_matrix
-from ..ros.conversions import cloud_fields, stamp_to_ns
+from ..ros.conversions import cloud_fields, stamp_to_ns, transforms_from_pose_array
 from ..ros.node_main import run_node
 from ..ros.params import ParameterError, ParamSpec, declare_parameters
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, ROBOT_STATE_QOS
@@ -104,6 +105,14 @@ PARAMS = (
         "human_timeout", 0.5, "Largest age of human data while the camera is expected, s.", minimum=0.01, maximum=10.0
     ),
     ParamSpec("robot_timeout", 0.1, "Largest age of the robot state, s.", minimum=0.005, maximum=10.0),
+    ParamSpec(
+        "output_deadline",
+        0.05,
+        "QoS deadline offered on the ssm/* outputs, s: a controller may request it or longer and is then told "
+        "(a deadline-missed event) when no message came within it; at least 2 / rate; 0: none offered.",
+        minimum=0.0,
+        maximum=10.0,
+    ),
     ParamSpec("camera_expected", True, "Human data must keep arriving (else: stop after human_timeout)."),
     ParamSpec(
         "link_padding",
@@ -120,6 +129,10 @@ PARAMS = (
     ),
     ParamSpec("world_frame", "world", "Frame of the inputs and outputs."),
 )
+
+
+#: Largest human mesh accepted, vertices (Anny: 13,718; SMPL: 6,890): bounds what a bad human/faces can cost.
+MAX_MESH_VERTICES = 1_000_000
 
 
 class SeparationMonitorNode(Node):
@@ -162,7 +175,16 @@ class SeparationMonitorNode(Node):
         self.last_eval_ms: list[float] = []
         self.evaluations = 0
         self.faults = 0
+        if 0 < p["output_deadline"] < 2.0 / p["rate"]:
+            raise ParameterError(f"output_deadline ({p['output_deadline']} s) must be 0 or at least 2 / rate")
         qos = ROBOT_STATE_QOS  # reliable: a lost safety message is a decision not taken
+        if p["output_deadline"] > 0:
+            # offered deadline: without one, a controller that requests a deadline (to learn that the monitor is
+            # gone) is incompatible and never matched (DDS: offered <= requested)
+            qos = QoSProfile(
+                history=qos.history, depth=qos.depth, reliability=qos.reliability, durability=qos.durability,
+                deadline=Duration(nanoseconds=int(p["output_deadline"] * 1e9)),
+            )  # fmt: skip
         self.pub_scale = self.create_publisher(Float64, "ssm/speed_scale", qos)
         self.pub_stop = self.create_publisher(Bool, "ssm/protective_stop", qos)
         self.pub_dist = self.create_publisher(Float64, "ssm/min_distance", qos)
@@ -193,6 +215,9 @@ class SeparationMonitorNode(Node):
         self.faults += 1
         self.input_faults[kind] = why
         self.get_logger().error(f"dropped input: {why}", throttle_duration_sec=1.0)
+        # evaluated at once, so the stop latches: the next valid message (a robot state 10 ms later) clears the
+        # input's fault, and without this evaluation the fault would be seen only if the timer ran in between
+        self.evaluate()
 
     def _on_description(self, msg: String) -> None:
         try:
@@ -208,6 +233,7 @@ class SeparationMonitorNode(Node):
         ev.monitor = self.monitor
         self.evaluator = ev
         self.poses = self.prev_poses = None
+        self._prepare_faces()
 
     def _on_poses(self, msg: PoseArray) -> None:
         if self.geometry is None:
@@ -217,17 +243,10 @@ class SeparationMonitorNode(Node):
         if len(msg.poses) != n:
             self._bad("poses", f"robot/collision_poses has {len(msg.poses)} poses, the robot has {n} shapes")
             return
-        T = np.tile(np.eye(4), (n, 1, 1))
         try:
-            for k, ps in enumerate(msg.poses):
-                q = ps.orientation
-                T[k, :3, :3] = quat_xyzw_to_matrix([q.x, q.y, q.z, q.w], strict=True)
-                T[k, :3, 3] = [ps.position.x, ps.position.y, ps.position.z]
-        except QuaternionError as exc:
+            T = transforms_from_pose_array(msg)
+        except ValueError as exc:  # (QuaternionError is one)
             self._bad("poses", f"robot/collision_poses: {exc}")
-            return
-        if not np.isfinite(T).all():
-            self._bad("poses", "robot/collision_poses: NaN/inf position")
             return
         st = stamp_to_ns(msg.header.stamp)
         if self.poses is not None and st < self.poses[0] - 1_000_000_000:
@@ -243,24 +262,25 @@ class SeparationMonitorNode(Node):
 
     def _on_mesh(self, msg: PointCloud2) -> None:
         st = stamp_to_ns(msg.header.stamp)
-        n = msg.width * msg.height
-        try:
-            if n == 0:
-                self.input_faults.pop("mesh", None)
-                self.mesh = (st, np.zeros((0, 3)), None)
-                self.human_rx = time.monotonic()
-                self.evaluate()
-                return
+        try:  # (an empty cloud too must be a point cloud: x, y, z fields; a bare message is not "nobody")
             has_part = any(f.name == "part" for f in msg.fields)
             cols = cloud_fields(msg, ("x", "y", "z", "part") if has_part else ("x", "y", "z")).astype(np.float64)
         except Exception as exc:
             self._bad("mesh", f"human/mesh: {exc}")
             return
+        if len(cols) == 0:  # nobody in view
+            self.input_faults.pop("mesh", None)
+            self.mesh = (st, np.zeros((0, 3)), None)
+            self.human_rx = time.monotonic()
+            self.evaluate()
+            return
         V = cols[:, :3]
         if not np.isfinite(V).all():
-            self._bad("mesh", "human/mesh: NaN/inf vertices")
+            bad = int((~np.isfinite(V).all(axis=1)).sum())
+            self._bad("mesh", f"human/mesh: NaN/inf vertices ({bad} of {len(V)})")
             return
-        if self.faces is not None and int(self.faces.max()) >= len(V):
+        if self.faces is not None and int(self.faces.max()) + 1 != len(V):
+            # fewer: the faces index beyond the mesh; more: points no face covers, left out of the distance
             self._bad("mesh", f"human/mesh has {len(V)} points, the faces index {int(self.faces.max()) + 1}")
             return
         parts = cols[:, 3].astype(np.int64) if cols.shape[1] == 4 else None
@@ -276,8 +296,17 @@ class SeparationMonitorNode(Node):
         if len(F) == 0 or F.min() < 0:
             self._bad("faces", "human/faces: empty or negative indices")
             return
+        if F.max() >= MAX_MESH_VERTICES:
+            self._bad("faces", f"human/faces index vertex {int(F.max())}, over {MAX_MESH_VERTICES} (not a body mesh)")
+            return
         self.input_faults.pop("faces", None)
         self.faces = F
+        self._prepare_faces()
+
+    def _prepare_faces(self) -> None:
+        """The mesh topology, built when the faces (or the robot) arrive rather than at the first person."""
+        if self.evaluator is not None and self.faces is not None:
+            self.evaluator.geometry.prepare(self.faces, int(self.faces.max()) + 1)
 
     def _on_velocity(self, msg: TwistStamped) -> None:
         v = np.array([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])

@@ -16,6 +16,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.camera import CameraIntrinsics, ImageError, decode_color, decode_depth, encode_depth
 from ..core.robot_model import CollisionShape, RobotModel
+from ..core.transforms import QuaternionError, quat_xyzw_to_matrix
 
 __all__ = [
     "camera_from_info",
@@ -31,6 +32,7 @@ __all__ = [
     "shape_markers",
     "stamp_to_ns",
     "ns_to_stamp",
+    "transforms_from_pose_array",
     "update_markers",
 ]
 
@@ -214,17 +216,70 @@ def points_from_cloud(msg: PointCloud2) -> NDArray[np.float32]:
 
 
 def cloud_fields(msg: PointCloud2, names: tuple[str, ...]) -> NDArray[np.float32]:
-    """(N, len(names)) float32 columns of the named float32 fields (raises ImageError if one is missing or
-    the data is short)."""
+    """(N, len(names)) float32 columns of the named float32 fields, N = width * height (rows of an organised
+    cloud in order, ``row_step`` padding skipped; big-endian clouds byte-swapped). The values are not
+    checked (NaN/inf pass through: the caller decides).
+
+    Raises:
+        ImageError: a field is missing or not float32, lies beyond ``point_step``, ``row_step`` is shorter
+            than a row, or the data is shorter than the layout needs.
+    """
     offsets = {f.name: f.offset for f in msg.fields if f.datatype == PointField.FLOAT32}
     missing = [c for c in names if c not in offsets]
     if missing:
         raise ImageError(f"the point cloud has no float32 field(s) {', '.join(missing)}")
-    if any(offsets[c] + 4 > msg.point_step for c in names):
-        raise ImageError(f"a field lies beyond the point step {msg.point_step}")
-    n = msg.width * msg.height
-    if msg.point_step < 12 or len(msg.data) < n * msg.point_step:
-        raise ImageError(f"the point cloud's data holds {len(msg.data)} bytes, need {n * msg.point_step}")
-    raw = np.frombuffer(bytes(msg.data), dtype=np.uint8)[: n * msg.point_step].reshape(n, msg.point_step)
-    cols = [raw[:, offsets[c] : offsets[c] + 4].copy().view("<f4")[:, 0] for c in names]
+    step = int(msg.point_step)
+    if any(offsets[c] + 4 > step for c in names):
+        raise ImageError(f"a field lies beyond the point step {step}")
+    if step < 12:
+        raise ImageError(f"the point cloud's point step {step} is less than 12 (x, y, z float32)")
+    width, height = int(msg.width), int(msg.height)
+    n = width * height
+    row = width * step
+    # row_step: 0 (unset) or the packed row length are taken as packed rows
+    row_step = int(msg.row_step) if height > 1 and msg.row_step not in (0, row) else row
+    if row_step < row:
+        raise ImageError(f"the point cloud's row step {row_step} is less than width*point_step = {row}")
+    need = row_step * (height - 1) + row if n else 0
+    if len(msg.data) < need:
+        raise ImageError(f"the point cloud's data holds {len(msg.data)} bytes, need {need}")
+    buf = np.frombuffer(bytes(msg.data), dtype=np.uint8)
+    if row_step == row:
+        raw = buf[: n * step].reshape(n, step)
+    else:
+        raw = np.concatenate([buf[r * row_step : r * row_step + row] for r in range(height)]).reshape(n, step)
+    dtype = ">f4" if msg.is_bigendian else "<f4"
+    cols = [raw[:, offsets[c] : offsets[c] + 4].copy().view(dtype)[:, 0].astype(np.float32) for c in names]
     return np.stack(cols, axis=1) if cols else np.zeros((n, 0), np.float32)
+
+
+def transforms_from_pose_array(msg: PoseArray) -> NDArray[np.float64]:
+    """(N, 4, 4) transforms of a PoseArray's poses.
+
+    Raises:
+        QuaternionError: an orientation that is not finite, zero, or further than
+            ``transforms.UNIT_QUATERNION_TOLERANCE`` from unit norm (a publisher bug, not rounding).
+        ValueError: a position that is not finite.
+    """
+    n = len(msg.poses)
+    P = np.array([[p.position.x, p.position.y, p.position.z] for p in msg.poses], dtype=np.float64).reshape(n, 3)
+    Q = np.array(
+        [[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] for p in msg.poses], dtype=np.float64
+    ).reshape(n, 4)
+    if not np.isfinite(P).all():
+        bad = int(np.flatnonzero(~np.isfinite(P).all(axis=1))[0])
+        raise ValueError(f"pose {bad} has a non-finite position {P[bad].tolist()}")
+    T = np.tile(np.eye(4), (n, 1, 1))
+    if n == 0:
+        return T
+    try:
+        T[:, :3, :3] = quat_xyzw_to_matrix(Q, strict=True)
+    except QuaternionError:
+        for k in range(n):  # find the bad pose, so the message names it
+            try:
+                quat_xyzw_to_matrix(Q[k], strict=True)
+            except QuaternionError as exc:
+                raise QuaternionError(f"pose {k}: {exc}") from exc
+        raise
+    T[:, :3, 3] = P
+    return T

@@ -6,6 +6,8 @@ Each topic is subscribed raw (CDR bytes, no decode) with the QoS its publishers 
 of them is, transient local if all are) and a deep keep-last history, and the bytes go to a writer thread
 through an unbounded queue, so a slow disk delays writing but never drops a message in the callback.
 Messages are stamped with their receive time on the node clock (bag time), as ros2 bag record does.
+``received`` counts what the subscriptions delivered, ``writer.counts`` what was written, ``peak_pending``
+the longest the writer queue got.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from __future__ import annotations
 import queue
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .bag_io import BagWriter
@@ -30,10 +32,16 @@ class BagRecorder:
         context: object | None = None,
         depth: int = 1000,
         discovery_period: float = 0.5,
+        compress: bool = False,
+        on_message: Callable[[str, int, bytes], None] | None = None,
     ) -> None:
+        """``compress``: zstd per message (as the generated bags); ``on_message(topic, receive time ns on the
+        node clock, bytes)`` is called in the subscription callback after the message is queued."""
         import rclpy
 
-        self.writer = BagWriter(path, storage)
+        self.writer = BagWriter(path, storage, compress=compress)
+        self.on_message = on_message
+        self.peak_pending = 0
         self.topics = list(topics) if topics is not None else None
         self.node = (
             rclpy.create_node("rgbd_ssm_recorder", context=context)
@@ -77,10 +85,27 @@ class BagRecorder:
             self.received[topic] = 0
 
             def callback(data: bytes, topic: str = topic) -> None:
-                self.received[topic] += 1
-                self._queue.put((topic, self.node.get_clock().now().nanoseconds, data))
+                self._take(topic, data)
+                # rclpy's executor hands a subscription one message per wait of the whole node: at 1 kHz on a
+                # busy machine that falls behind until the keep-last history overwrites messages (measured:
+                # 3,109 of 30,000 joint states lost in 30 s). So the messages already waiting are taken here.
+                sub = self._subs[topic]
+                for _ in range(self.depth):
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    self._take(topic, taken[0])
 
             self._subs[topic] = self.node.create_subscription(message_class(msgtype), topic, callback, qos, raw=True)
+
+    def _take(self, topic: str, data: bytes) -> None:
+        self.received[topic] += 1
+        t_ns = self.node.get_clock().now().nanoseconds
+        self._queue.put((topic, t_ns, data))
+        self.peak_pending = max(self.peak_pending, self._queue.qsize())
+        if self.on_message is not None:
+            self.on_message(topic, t_ns, data)
 
     def _write_loop(self) -> None:
         while True:

@@ -96,19 +96,44 @@ class Graph:
 
     def start(self) -> None:
         for spec in self.specs:
-            proc = subprocess.Popen(
-                self.command(spec),
-                env=self.env,
-                stdout=subprocess.PIPE,
-                stderr=subprocess.STDOUT,
-                text=True,
-                bufsize=1,
-            )
-            self.procs[spec.name] = proc
-            self.lines[spec.name] = []
-            t = threading.Thread(target=self._forward, args=(spec.name, proc), daemon=True)
-            t.start()
-            self._threads.append(t)
+            self._spawn(spec)
+
+    def _spawn(self, spec: NodeSpec) -> None:
+        proc = subprocess.Popen(
+            self.command(spec),
+            env=self.env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            bufsize=1,
+        )
+        self.procs[spec.name] = proc
+        self.lines.setdefault(spec.name, [])  # a restarted node's lines follow its earlier ones
+        t = threading.Thread(target=self._forward, args=(spec.name, proc), daemon=True)
+        t.start()
+        self._threads.append(t)
+
+    def kill(self, name: str, sig: int = signal.SIGKILL, timeout: float = 10.0) -> int:
+        """Send ``sig`` (default SIGKILL: no clean-up, as a crash) to the running node ``name`` and wait up to
+        ``timeout`` s for it to exit; return its exit code (-9 for SIGKILL)."""
+        proc = self.procs[name]
+        if proc.poll() is None:
+            proc.send_signal(sig)
+        try:
+            return proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            return proc.wait()
+
+    def restart(self, name: str) -> None:
+        """Start node ``name`` again with its spec (after it exited or was killed); a running node is an error."""
+        proc = self.procs.get(name)
+        if proc is not None and proc.poll() is None:
+            raise RuntimeError(f"{name} is still running (pid {proc.pid})")
+        spec = next((s for s in self.specs if s.name == name), None)
+        if spec is None:
+            raise KeyError(f"no node {name!r} in this graph")
+        self._spawn(spec)
 
     def _forward(self, name: str, proc: subprocess.Popen[str]) -> None:
         assert proc.stdout is not None
