@@ -130,4 +130,8 @@ def test_killed_monitor_is_seen_by_the_controller_deadline(rig):
     assert r.detail["messages_after_deadline_event"] == 0, r.detail
     assert r.detail["deadline_events"] >= 2, r.detail  # once a deadline, while the monitor is gone
     assert r.survived, rig.graph.dead()
-    _check_recovery(rig, r)
+    # started again, it starts stopped and clears by the restart rule; neither is checked from here: its first
+    # messages may go out before this controller is matched again (discovery can take longer than the test's
+    # 0.5 s clear time), so the start of the clear period, or all of it, goes unseen (the node tests check that
+    # a new monitor starts stopped)
+    assert r.recovered, r.how

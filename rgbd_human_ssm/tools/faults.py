@@ -791,6 +791,7 @@ def kill_monitor(rig: FaultRig, quiet: float = 1.0, restart_timeout: float = 60.
     t_restart = time.monotonic()
     rig.graph.restart("separation_monitor")
     recovered, how, _, held = rig.recover(t_restart, restart_timeout, since=t_restart)
+    first_after = d.stop_since(t_restart)
     return FaultResult(
         "kill separation_monitor (SIGKILL)",
         CONTROLLER_DEADLINE,
@@ -805,6 +806,8 @@ def kill_monitor(rig: FaultRig, quiet: float = 1.0, restart_timeout: float = 60.
             "messages_after_deadline_event": len(after),
             "deadline_events": events,
             "restart_clear_s": held,
+            # the restarted monitor's first message this controller received (True: it starts stopped)
+            "first_after_restart": first_after[0][1] if first_after else None,
         },
         "controller's QoS deadline",
     )
