@@ -59,19 +59,11 @@ from typing import Any
 
 import numpy as np
 
-NODE_OUTPUTS = (
-    "/robot/collision_poses",
-    "/ssm/speed_scale",
-    "/ssm/protective_stop",
-    "/ssm/min_distance",
-    "/ssm/status",
-    "/ssm/closest_points",
-    "/human/mesh",
-    "/human/joints",
-    "/human/velocity",
-    "/camera/color/camera_info",  # camera_ingest's output (small; the stamp and time of each frame it passed)
-    "/diagnostics",
-)
+from rgbd_human_ssm.tools.demo import RECORDED
+
+#: what the nodes output, as the demo records it, with camera_ingest's camera_info in place of its image (small;
+#: the stamp and time of each frame it passed)
+NODE_OUTPUTS = (*(t for t in RECORDED if t != "/camera/color/image_raw"), "/camera/color/camera_info")
 #: the bag's topics the player publishes (the camera contract goes out under /input/... for camera_ingest)
 PLAYED = (
     "/camera/color/image_raw",

@@ -36,6 +36,21 @@ def bag(tmp_path_factory, body):
     return out
 
 
+def _play_frames(ex, node, pubs, bag, count) -> None:
+    """The bag's camera_info, then each colour + depth pair, waiting (bounded) after each depth image until
+    ``count()`` (what the test counts: meshes received, frames handled) has grown."""
+    msgs = list(read_bag(bag, list(pubs)))
+    info = [m for m in msgs if m.topic.endswith("camera_info")][0]
+    pubs[info.topic].publish(deserialize_message(info.data, CameraInfo))
+    assert spin_until(ex, lambda: node.recovery is not None, 3.0)
+    for m in msgs:
+        before = count()
+        pubs[m.topic].publish(m.data)
+        ex.spin_once(timeout_sec=0.0)
+        if m.topic.endswith("depth_to_color/image_raw"):
+            spin_until(ex, lambda b=before: count() > b, 5.0)
+
+
 def test_meshes_at_image_stamps_in_world(rclpy_context, bag, body):
     calib = read_calibration(bag)
     node = MeshRecoveryNode(
@@ -67,16 +82,7 @@ def test_meshes_at_image_stamps_in_world(rclpy_context, bag, body):
             stamp_to_ns(m.decode().header.stamp): points_from_cloud(m.decode())
             for m in read_bag(bag, ["/ground_truth/human/mesh"])
         }
-        msgs = list(read_bag(bag, list(pubs)))
-        info = [m for m in msgs if m.topic.endswith("camera_info")][0]
-        pubs[info.topic].publish(deserialize_message(info.data, CameraInfo))
-        assert spin_until(ex, lambda: node.recovery is not None, 3.0)
-        for m in msgs:
-            pubs[m.topic].publish(m.data)
-            ex.spin_once(timeout_sec=0.0)
-            if m.topic.endswith("depth_to_color/image_raw"):
-                n = len(meshes)
-                spin_until(ex, lambda n=n: len(meshes) > n, 5.0)
+        _play_frames(ex, node, pubs, bag, lambda: len(meshes))
         assert len(meshes) >= 4, (node.processed, node.dropped, node.last_error)
         assert sum(m.width > 0 for m in meshes) >= 3  # the person was found and placed
         for msg in meshes:
@@ -157,16 +163,7 @@ def test_skeleton_mode_never_says_nobody_while_a_person_is_seen(rclpy_context, b
     ex.add_node(peer)
     try:
         assert spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 5.0)
-        msgs = list(read_bag(bag, list(pubs)))
-        info = [m for m in msgs if m.topic.endswith("camera_info")][0]
-        pubs[info.topic].publish(deserialize_message(info.data, CameraInfo))
-        assert spin_until(ex, lambda: node.recovery is not None, 3.0)
-        for m in msgs:
-            pubs[m.topic].publish(m.data)
-            ex.spin_once(timeout_sec=0.0)
-            if m.topic.endswith("depth_to_color/image_raw"):
-                n = node.processed + node.dropped
-                spin_until(ex, lambda n=n: node.processed + node.dropped > n, 5.0)
+        _play_frames(ex, node, pubs, bag, lambda: node.processed + node.dropped)
         spin_until(ex, lambda: False, 0.2)  # bounded: let anything published arrive
         assert len(joints) >= 3, (node.processed, node.last_error)  # the person was seen
         assert node.withheld >= len(joints) and "skeleton" in node.withheld_reason

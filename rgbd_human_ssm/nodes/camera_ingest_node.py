@@ -47,6 +47,7 @@ from ..ros.conversions import (
 from ..ros.node_main import run_node
 from ..ros.params import ParameterError, ParamSpec, declare_parameters, existing_path, finite, resolve_path
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, SENSOR_QOS
+from ..ros.throttle import PerReasonThrottle
 
 NODE_NAME = "camera_ingest"
 SOURCES = ("folder", "tum", "realsense", "topics")
@@ -183,7 +184,7 @@ class CameraIngestNode(Node):
         self.published = 0
         self.drops: Counter[str] = Counter()
         self.last_error = ""
-        self._last_log_ns: dict[str, int] = {}
+        self._log_throttle = PerReasonThrottle(1.0)
         self._last_out_ns: int | None = None
         self._prev_frame: tuple[np.ndarray, np.ndarray] | None = None  # the last pair's colour and depth
         self._repeats = 0  # pairs in a row equal to their predecessor (a frozen driver)
@@ -352,10 +353,7 @@ class CameraIngestNode(Node):
     def _drop(self, reason: str, detail: str) -> None:
         self.drops[reason] += 1
         self.last_error = f"{reason}: {detail}"
-        now = time.monotonic_ns()
-        last = self._last_log_ns.get(reason)
-        if last is None or now - last >= 1_000_000_000:
-            self._last_log_ns[reason] = now
+        if self._log_throttle.ready(reason):
             self.get_logger().warning(f"dropped a frame: {reason}: {detail}")
 
     def _process(self, frame: RGBDFrame, stamp_ns: int) -> bool:

@@ -63,6 +63,7 @@ from ..ros.conversions import (
 from ..ros.node_main import run_node
 from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, LATEST_FRAME_QOS, MARKERS_QOS, ROBOT_STATE_QOS, SENSOR_QOS
+from ..ros.throttle import PerReasonThrottle
 
 NODE_NAME = "mesh_recovery"
 #: Input stamps further ahead of the node clock are dropped, ns (camera_ingest's default max_future).
@@ -161,7 +162,7 @@ class MeshRecoveryNode(Node):
         self.dropped = 0
         self.drops: Counter[str] = Counter()  # bad input, by reason
         self.last_error = ""
-        self._last_log_ns: dict[str, int] = {}
+        self._log_throttle = PerReasonThrottle(1.0)
         self._last_stamp_ns: int | None = None  # of the last processed pair
         self.last: HumanEstimate | None = None
         self.withheld = 0  # frames with no output: a person the camera cannot account for (see the docstring)
@@ -205,10 +206,7 @@ class MeshRecoveryNode(Node):
         self.dropped += 1
         self.drops[reason] += 1
         self.last_error = f"{reason}: {detail}"
-        now = time.monotonic_ns()
-        last = self._last_log_ns.get(reason)
-        if last is None or now - last >= 1_000_000_000:
-            self._last_log_ns[reason] = now
+        if self._log_throttle.ready(reason):
             self.get_logger().warning(f"dropped a frame: {reason}: {detail}")
 
     def _check_stamp(self, stamp: int) -> bool:

@@ -52,6 +52,7 @@ from ..ros.params import (
     resolve_path,
 )
 from ..ros.qos import DIAGNOSTICS_QOS, JOINT_STATES_QOS, LATCHED_QOS, MARKERS_QOS, ROBOT_STATE_QOS
+from ..ros.throttle import PerReasonThrottle
 
 NODE_NAME = "robot_twin"
 
@@ -199,7 +200,7 @@ class RobotTwinNode(Node):
         self.coalesced = 0  # messages merged into a newer one's kinematics pass
         self.published = 0
         self.last_rejection = ""
-        self._last_reject_log_ns: dict[str, int] = {}
+        self._log_throttle = PerReasonThrottle(1.0)
         self._last_input_ns: int | None = None  # node clock time of the last accepted message
         self._costs_us: deque[float] = deque(maxlen=1000)
         self._accepted_window: deque[int] = deque(maxlen=5000)
@@ -259,9 +260,7 @@ class RobotTwinNode(Node):
             self.last_rejection = str(exc)
             # One line per reason and second: a flood of bad messages must not flood the log, but each
             # kind of fault is named.
-            last_log = self._last_reject_log_ns.get(exc.reason)
-            if last_log is None or now_ns - last_log >= 1_000_000_000 or now_ns < last_log:
-                self._last_reject_log_ns[exc.reason] = now_ns
+            if self._log_throttle.ready(exc.reason):
                 self.get_logger().warning(f"dropped a joint_states message: {exc}")
             return False
         self.accepted += 1
