@@ -325,7 +325,7 @@ def run_soak(
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
-    from rgbd_human_ssm.tools.bag_record import BagRecorder
+    from rgbd_human_ssm.tools.bag_record import BackgroundSpin, BagRecorder
 
     node_lines: Counter[str] = Counter()
     warnings: dict[str, list[str]] = {}
@@ -352,19 +352,13 @@ def run_soak(
     rec = BagRecorder(rec_path, rec_topics, compress=compress, on_message=probe.on_message, depth=recorder_depth)
     ex = SingleThreadedExecutor()
     ex.add_node(rec.node)
-    stop_spin = threading.Event()
-
-    def spin() -> None:
-        while not stop_spin.is_set():
-            ex.spin_once(timeout_sec=0.02)
 
     # the objects that exist now (modules; in a test, everything the test process made) go to the collector's
     # permanent generation: its full passes during the load then scan only what the load makes (shorter pauses
     # of this harness, which times every message)
     gc.collect()
     gc.freeze()
-    spinner = threading.Thread(target=spin, name="spin", daemon=True)
-    spinner.start()
+    spinner = BackgroundSpin(ex).start()
     sampler = Sampler(sample_period)
     sampler.add("harness (recorder)", os.getpid(), children=False)  # its children are the nodes
     pending: list[tuple[float, int]] = []
@@ -434,8 +428,7 @@ def run_soak(
         if player is not None and player.poll() is None:
             player.kill()
             player.wait()
-        stop_spin.set()
-        spinner.join(timeout=5)
+        spinner.stop()
         received = dict(rec.received)
         written = rec.close()
         ex.shutdown()

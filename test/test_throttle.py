@@ -1,6 +1,6 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""The per-reason log throttle of the nodes' dropped-input warnings."""
+"""The nodes' shared input rules: the per-reason log throttle, the stamp-order rule."""
 
 from __future__ import annotations
 
@@ -15,3 +15,15 @@ def test_one_line_per_reason_and_period():
     assert th.ready("stamp_order")  # another reason is not hidden by the first
     time.sleep(0.06)  # bounded: one period
     assert th.ready("bad_image") and th.ready("stamp_order")
+
+
+def test_stamp_step_rule():
+    from rgbd_human_ssm.core.stamps import stamp_step
+
+    s = 10**9
+    assert stamp_step(None, 5, s) == "new"
+    assert stamp_step(100, 101, s) == "new"
+    assert stamp_step(100, 100, s) == "old" and stamp_step(100, 50, s) == "old"  # repeat, out of order
+    assert stamp_step(3 * s, s - 1, s) == "reset"  # more than reset_ns back
+    assert stamp_step(3 * s, 2 * s, s) == "old"  # exactly reset_ns back: still out of order
+    assert stamp_step(3 * s, 0, 0) == "old"  # 0: never a reset

@@ -33,6 +33,7 @@ from std_msgs.msg import Header
 
 from ..core.camera import CameraIntrinsics, DepthFilter, ImageError, StampPairer, register_depth
 from ..core.rgbd_sources import FolderSequence, RealSenseSource, RGBDFrame, SourceError, TumSequence
+from ..core.stamps import stamp_step
 from ..core.transforms import QuaternionError, matrix_to_quat_xyzw, pose_to_matrix
 from ..ros.conversions import (
     camera_from_info,
@@ -318,16 +319,15 @@ class CameraIngestNode(Node):
 
     def _handle_pairs(self, pairs: list[tuple[int, Image, int, Image]]) -> None:
         for cs, cmsg, _, dmsg in pairs:
-            last = self._last_in_stamp
-            reset_ns = self.p["stamp_reset_threshold"] * 1e9
-            if last is not None and reset_ns > 0 and last - cs > reset_ns:
+            step = stamp_step(self._last_in_stamp, cs, int(self.p["stamp_reset_threshold"] * 1e9))
+            if step == "reset":
                 self.get_logger().warning(
-                    f"camera stamps jumped back by {(last - cs) * 1e-9:.3f} s: clock reset (bag loop?), "
-                    "the stamp order starts over"
+                    f"camera stamps jumped back by {(self._last_in_stamp - cs) * 1e-9:.3f} s: clock reset "
+                    "(bag loop?), the stamp order starts over"
                 )
                 self.clock_resets += 1
-                self._last_in_stamp = last = None
-            if last is not None and cs <= last:
+                self._last_in_stamp = None
+            elif step == "old":
                 self._drop("stamp_order", f"colour stamp {cs * 1e-9:.6f} s is not after the last pair's")
                 continue
             if self.color_info is None:

@@ -51,6 +51,7 @@ from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError, StampPairer
 from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose
+from ..core.stamps import stamp_step
 from ..core.transforms import QuaternionError, pose_to_matrix
 from ..ros.conversions import (
     camera_from_info,
@@ -68,7 +69,7 @@ from ..ros.throttle import PerReasonThrottle
 NODE_NAME = "mesh_recovery"
 #: Input stamps further ahead of the node clock are dropped, ns (camera_ingest's default max_future).
 MAX_FUTURE_NS = 1_000_000_000
-#: A pair this much (or more) before the last processed one is a clock reset, not an out-of-order pair, ns.
+#: A pair more than this before the last processed one is a clock reset, not an out-of-order pair, ns.
 STAMP_RESET_NS = 1_000_000_000
 #: A person placed this close to the image border (a fraction of its width) may leave the view unseen.
 BORDER_FRACTION = 0.02
@@ -220,12 +221,11 @@ class MeshRecoveryNode(Node):
             )
             return False
         last = self._last_stamp_ns
-        if last is not None and stamp <= last:
-            if last - stamp < STAMP_RESET_NS:
-                self._drop(
-                    "stamp_order", f"stamp {stamp * 1e-9:.6f} s is not after the last pair's {last * 1e-9:.6f} s"
-                )
-                return False
+        step = stamp_step(last, stamp, STAMP_RESET_NS)
+        if step == "old":
+            self._drop("stamp_order", f"stamp {stamp * 1e-9:.6f} s is not after the last pair's {last * 1e-9:.6f} s")
+            return False
+        if step == "reset":
             self.get_logger().warning(
                 f"image stamps jumped back by {(last - stamp) * 1e-9:.3f} s: clock reset, tracking starts over"
             )

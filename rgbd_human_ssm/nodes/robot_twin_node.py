@@ -38,6 +38,7 @@ from visualization_msgs.msg import MarkerArray
 from ..core.joint_state import JointStateRejected
 from ..core.robot_model import URDFError, load_robot_model, resolve_package_path
 from ..core.robot_twin import RobotTwin
+from ..core.stamps import stamp_step
 from ..core.transforms import QuaternionError, pose_to_matrix
 from ..ros.conversions import ns_to_stamp, pose_array, shape_markers, stamp_to_ns, update_markers
 from ..ros.node_main import run_node
@@ -247,7 +248,7 @@ class RobotTwinNode(Node):
         if stamp_ns == 0:  # unstamped publisher: use the receive time
             stamp_ns = now_ns
         last = self.twin.tracker.last_stamp_ns
-        if last is not None and self.stamp_reset_ns > 0 and last - stamp_ns > self.stamp_reset_ns:
+        if stamp_step(last, stamp_ns, self.stamp_reset_ns) == "reset":
             self.get_logger().warning(
                 f"joint-state stamps jumped back by {(last - stamp_ns) * 1e-9:.3f} s: clock reset, "
                 "restarting the stamp history"

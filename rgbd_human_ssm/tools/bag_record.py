@@ -163,3 +163,24 @@ def record(
         ex.shutdown()
         rclpy.try_shutdown()
     return counts
+
+
+class BackgroundSpin:
+    """Spins ``executor`` in a daemon thread (the tools' recorder and probes) until :meth:`stop`."""
+
+    def __init__(self, executor: object, period_s: float = 0.02) -> None:
+        self._stop = threading.Event()
+
+        def spin() -> None:
+            while not self._stop.is_set():
+                executor.spin_once(timeout_sec=period_s)  # type: ignore[attr-defined]
+
+        self._thread = threading.Thread(target=spin, name="spin", daemon=True)
+
+    def start(self) -> BackgroundSpin:
+        self._thread.start()
+        return self
+
+    def stop(self, timeout: float = 5.0) -> None:
+        self._stop.set()
+        self._thread.join(timeout=timeout)

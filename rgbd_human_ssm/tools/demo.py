@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import math
-import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -28,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .bag_io import BagError, bag_info, read_calibration
-from .bag_record import BagRecorder
+from .bag_record import BackgroundSpin, BagRecorder
 from .graph_env import isolated_ros_env
 from .graph_run import PLAYER_REMAP, Graph, bag_graph
 
@@ -100,14 +99,7 @@ def run_live(
     )
     ex = SingleThreadedExecutor()
     ex.add_node(rec.node)
-    stop_spin = threading.Event()
-
-    def spin() -> None:
-        while not stop_spin.is_set():
-            ex.spin_once(timeout_sec=0.02)
-
-    spinner = threading.Thread(target=spin, daemon=True)
-    spinner.start()
+    spinner = BackgroundSpin(ex).start()
     codes: dict[str, int] = {}
     play_stats = None
     cpu_pct: dict[str, float] = {}
@@ -138,8 +130,7 @@ def run_live(
     finally:
         dead_early = graph.dead()
         codes = graph.stop()
-        stop_spin.set()
-        spinner.join(timeout=5)
+        spinner.stop()
         counts = rec.close()
         ex.shutdown()
         rclpy.try_shutdown()
