@@ -324,8 +324,8 @@ def _demo(args: argparse.Namespace) -> int:
     from .tools.demo import run_demo
 
     try:
-        code, _ = run_demo(args.bag, args.out, log=(lambda s: None) if args.quiet else print)
-    except (BagError, URDFError, RuntimeError) as exc:
+        code, _ = run_demo(args.bag, args.out, log=(lambda s: None) if args.quiet else print, rate=args.rate)
+    except (BagError, URDFError, RuntimeError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     return code
@@ -456,6 +456,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bag", default=str(Path(__file__).resolve().parents[1] / "bags" / "demo_walk_past"))
     p.add_argument("-o", "--out", default="out/demo")
     p.add_argument("--quiet", action="store_true", help="do not forward the nodes' logs")
+    p.add_argument(
+        "--rate", type=float, default=1.0, help="playback speed (0.5 = half; for a machine slower than the bag)"
+    )
     p.set_defaults(func=_demo)
     p = sub.add_parser("run", help="start the four nodes as processes (the pip-world ssm.launch.py)")
     p.add_argument("--config-dir", default="", help="folder of <node>.yaml parameter files (default: config/)")

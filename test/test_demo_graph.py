@@ -22,14 +22,16 @@ def reach_bag(tmp_path_factory):
 
 
 def test_demo_on_a_short_bag(reach_bag, tmp_path):
-    code, m = run_demo(reach_bag, tmp_path / "out", log=lambda s: None)
+    # half speed: a loaded 2-core CI machine kept up with only 27 of 40 frames at 10 FPS; the graph is meant to
+    # drop frames it cannot keep up with, which is not what this test checks (bench_graph.py measures that)
+    code, m = run_demo(reach_bag, tmp_path / "out", log=lambda s: None, rate=0.5)
     live = m["live"]
     assert code == 0, live
     assert all(c == 0 for c in live["node_exit_codes"].values()), live["node_exit_codes"]
     for topic in ("/ssm/speed_scale", "/ssm/protective_stop", "/ssm/min_distance", "/ssm/status", "/human/mesh",
                   "/human/joints", "/robot/collision_poses"):  # fmt: skip
         assert live["recorded"].get(topic, 0) > 0, topic
-    assert live["camera_frames_in"] == 40 and live["meshes_out"] >= 30
+    assert live["rate"] == 0.5 and live["camera_frames_in"] == 40 and live["meshes_out"] >= 30
     # the person reaches toward the robot: the live monitor stops, as the offline evaluation of the truth says
     assert live["state_fractions"]["STOP"] > 0.1
     assert m["safety"]["unsafe_frames"] == 0

@@ -47,9 +47,16 @@ RECORDED = (
 
 
 def run_live(
-    bag: str | Path, out: str | Path, log: Callable[[str], None] = print, ready_timeout: float = 120.0
+    bag: str | Path,
+    out: str | Path,
+    log: Callable[[str], None] = print,
+    ready_timeout: float = 120.0,
+    rate: float = 1.0,
 ) -> dict[str, Any]:
-    """Steps 1-3 of the module docstring; returns the live figures (and ``node_exit_codes``)."""
+    """Steps 1-3 of the module docstring; returns the live figures (and ``node_exit_codes``).
+
+    ``rate`` is the playback speed (0.5 = half speed): below 1 a machine slower than the bag's frame rate
+    keeps up instead of dropping frames (the live latency figures then hold for that slower frame rate)."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import Image
@@ -59,6 +66,8 @@ def run_live(
     from .bag_play import play_bag
 
     bag, out = Path(bag), Path(out)
+    if not (math.isfinite(rate) and 0.05 <= rate <= 10.0):
+        raise ValueError(f"rate must be within [0.05, 10], got {rate}")
     calib = read_calibration(bag)
     if calib is None or not calib.robot_urdf:
         raise BagError(f"{bag}: needs a calibration.yaml with the camera pose and the robot urdf")
@@ -120,9 +129,12 @@ def run_live(
         if not graph.wait_ready(ready, ready_timeout):
             raise RuntimeError(f"the graph did not come up within {ready_timeout} s (exited: {graph.dead()})")
         time.sleep(1.0)  # let the recorder subscribe to every output
-        log(f"replaying {bag} in real time ({info.duration_s:.1f} s)")
+        speed = "in real time" if rate == 1.0 else f"at {rate:g}x real time"
+        log(f"replaying {bag} {speed} ({info.duration_s:.1f} s of bag)")
         cpu0, own0, wall0 = graph.cpu_seconds(), _own_cpu_s(), time.monotonic()
-        play_stats = play_bag(bag, topics=play_topics, remap=PLAYER_REMAP, should_stop=lambda: bool(graph.dead()))
+        play_stats = play_bag(
+            bag, topics=play_topics, remap=PLAYER_REMAP, rate=rate, should_stop=lambda: bool(graph.dead())
+        )
         cpu1, own1, wall1 = graph.cpu_seconds(), _own_cpu_s(), time.monotonic()
         cpu_pct = {n: 100 * (cpu1[n] - cpu0[n]) / (wall1 - wall0) for n in cpu1 if n in cpu0}
         cpu_pct["player + recorder"] = 100 * (own1 - own0) / (wall1 - wall0)
@@ -155,6 +167,7 @@ def run_live(
         "nodes_died_during_run": sorted(dead_early),
         "played": dict(play_stats.published) if play_stats else {},
         "play_wall_s": dur,
+        "rate": rate,
         "recorded": counts,
         "camera_frames_in": frames_in,
         "meshes_out": meshes,
@@ -219,12 +232,18 @@ def _stage_latencies(outputs: Path, arrivals_rec: dict[int, int]) -> dict[str, d
     return out
 
 
+def _rate_note(live: dict[str, Any]) -> str:
+    rate = live.get("rate", 1.0)
+    return "" if rate == 1.0 else f" (bag played at {rate:g}x real time)"
+
+
 def format_live(live: dict[str, Any]) -> str:
     lat = live["latency_camera_to_ssm_ms"]
     thr = ", ".join(f"{k.split(' ')[0]} {v:.1f} Hz" for k, v in live["throughput_hz"].items())
     return "\n".join(
         [
-            f"live graph over DDS: {live['camera_frames_in']} camera frames in, {live['meshes_out']} meshes out "
+            f"live graph over DDS{_rate_note(live)}: {live['camera_frames_in']} camera frames in, "
+            f"{live['meshes_out']} meshes out "
             f"({live['dropped_frames']} dropped); throughput: {thr}",
             f"latency camera frame -> /ssm/status: median {lat['median']:.1f} ms, p95 {lat['p95']:.1f} ms, "
             f"p99 {lat['p99']:.1f} ms ({lat['n']} frames)",
@@ -242,14 +261,16 @@ def format_live(live: dict[str, Any]) -> str:
     )
 
 
-def run_demo(bag: str | Path, out: str | Path, log: Callable[[str], None] = print) -> tuple[int, dict[str, Any]]:
-    """The main job: live run, then the report. Returns (exit code, metrics)."""
+def run_demo(
+    bag: str | Path, out: str | Path, log: Callable[[str], None] = print, rate: float = 1.0
+) -> tuple[int, dict[str, Any]]:
+    """The main job: live run (played at ``rate``), then the report. Returns (exit code, metrics)."""
     from .evaluate import run_bag
     from .ssm_report import format_run_summary, write_report
 
     out = Path(out)
     t0 = time.monotonic()
-    live = run_live(bag, out, log=log)
+    live = run_live(bag, out, log=log, rate=rate)
     log(f"live run done in {time.monotonic() - t0:.0f} s; evaluating the bag offline for the report")
     calib = read_calibration(bag)
     assert calib is not None
