@@ -282,16 +282,25 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _apply_settings(cfg, settings: list[str]):  # type: ignore[no-untyped-def]
-    """``mesh.<field>=v`` / ``ssm.<field>=v`` overrides of a RunConfig (numbers, true/false, strings)."""
+    """``mesh.<field>=v`` / ``ssm.<field>=v`` / ``monitor.human_timeout=v`` overrides of a RunConfig (numbers,
+    true/false, strings)."""
     from dataclasses import fields, replace
 
     mesh, ssm = cfg.mesh, cfg.ssm
     for item in settings:
         key, sep, raw = item.partition("=")
         group, _, name = key.partition(".")
+        if sep and group == "monitor" and name == "human_timeout":
+            timeout = float(raw)
+            if not (math.isfinite(timeout) and 0.01 <= timeout <= 10.0):
+                raise ValueError(f"--set {item!r}: human_timeout must be within [0.01, 10] s")
+            cfg = replace(cfg, human_timeout=timeout)
+            continue
         target = {"mesh": mesh, "ssm": ssm}.get(group)
         if not sep or target is None or name not in {f.name for f in fields(target)}:
-            raise ValueError(f"--set {item!r}: use mesh.<field>=value or ssm.<field>=value")
+            raise ValueError(
+                f"--set {item!r}: use mesh.<field>=value, ssm.<field>=value or monitor.human_timeout=value"
+            )
         cur = getattr(target, name)
         if isinstance(cur, bool):
             val: object = raw.lower() in ("1", "true", "yes")
@@ -445,7 +454,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--out", default="out/evaluate", help="report folder (index.html, metrics.json, figures)")
     p.add_argument("--urdf", default="", help="the robot (default: calibration.yaml's)")
     p.add_argument("--max-frames", type=int, default=None)
-    p.add_argument("--set", action="append", default=[], help="mesh.<field>=v or ssm.<field>=v (repeatable)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        help="mesh.<field>=v, ssm.<field>=v or monitor.human_timeout=v (repeatable)",
+    )
     p.add_argument("--compare", default="", help="another run's metrics.json, shown side by side")
     p.set_defaults(func=_evaluate)
     p = sub.add_parser("compare", help="two evaluation runs side by side (report folders or metrics.json)")

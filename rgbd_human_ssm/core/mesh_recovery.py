@@ -109,11 +109,15 @@ class HumanEstimate:
     valid_depth_joints: int = 0
     fit_residual: float = float("nan")
     timings_ms: dict[str, float] = field(default_factory=dict)
+    withheld: str = ""  # why no human/mesh may go out for this frame ("" = it may), see MeshRecovery.process
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
     n = np.linalg.norm(v)
     return v / n if n > 1e-9 else v
+
+
+BORDER_FRACTION = 0.02  # of the image width: a person last placed within this of the border may have left
 
 
 class MeshRecovery:
@@ -143,6 +147,9 @@ class MeshRecovery:
         self._last_ns: int | None = None
         self._idx_fit = [COCO_KEYPOINTS.index(n) for n in FIT_KEYPOINTS]
         self._bp_fit = [COCO_FROM_BLAZEPOSE[n] for n in FIT_KEYPOINTS]
+        # the last placed person lay inside the image, clear of its border (kept across tracking resets: a
+        # person dropped after max_gap is still unaccounted for)
+        self._last_inside = False
 
     # -------------------------------------------------------------------------------------- helpers
     def _orientation(self, lm: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -367,7 +374,52 @@ class MeshRecovery:
         detection: PoseDetection | None | bool = False,
     ) -> HumanEstimate:
         """Run one frame (see the module docstring). ``detection``: a network result computed elsewhere
-        (None = no person), or False to run the network here."""
+        (None = no person), or False to run the network here.
+
+        The result's ``withheld`` says why it must not go out as a person's mesh, or "nobody here" (the
+        separation monitor takes an empty mesh as safe), so that the monitor's human data goes stale and it
+        stops instead: a person detected but not placed (status ``lost``: no usable depth on the body); a
+        tracked person who vanished inside the image (hidden, or missed by the network, beyond ``max_gap``;
+        last placed clear of the image border, so not seen leaving); in skeleton mode, any person in view (a
+        skeleton has no volume to measure a distance to). The ``mesh_recovery`` node and ``rgbd-ssm
+        evaluate`` both apply it."""
+        est = self._process(rgb, depth_m, stamp_ns, detection)
+        est.withheld = self._unaccounted(est)
+        return est
+
+    def _unaccounted(self, est: HumanEstimate) -> str:
+        """The rule of :meth:`process`'s docstring ("" = the estimate may go out)."""
+        if est.vertices is not None and self.cfg.mode == "mesh":
+            self._last_inside = self._inside(est.vertices)
+            return ""
+        if self.cfg.mode == "skeleton" and est.keypoints is not None:
+            ok = est.keypoint_valid if est.keypoint_valid is not None else np.ones(len(est.keypoints), bool)
+            self._last_inside = self._inside(est.keypoints[ok]) if ok.any() else True
+            return "skeleton mode: a person is in view, but a skeleton has no volume to measure a distance to"
+        if est.status == "lost":
+            return "a person is in view but cannot be placed (no usable depth on the body)"
+        if self._last_inside:
+            return "the person was lost inside the image (hidden or missed), not seen leaving it"
+        return ""
+
+    def _inside(self, points_world: NDArray[np.float64]) -> bool:
+        """(N, 3) world points all in front of the camera and inside the image, off its border margin."""
+        T, cam = self.T_world_camera, self.camera
+        Pc = (points_world - T[:3, 3]) @ T[:3, :3]
+        if not (Pc[:, 2] > 0.05).all():
+            return False
+        m = BORDER_FRACTION * cam.width
+        uv = cam.project(Pc)
+        u, v = uv[:, 0], uv[:, 1]
+        return bool(((u >= m) & (u <= cam.width - 1 - m) & (v >= m) & (v <= cam.height - 1 - m)).all())
+
+    def _process(
+        self,
+        rgb: NDArray[np.uint8],
+        depth_m: NDArray[np.float32],
+        stamp_ns: int,
+        detection: PoseDetection | None | bool,
+    ) -> HumanEstimate:
         c = self.cfg
         timings: dict[str, float] = {}
         t0 = time.perf_counter()

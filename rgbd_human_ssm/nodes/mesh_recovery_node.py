@@ -72,7 +72,6 @@ MAX_FUTURE_NS = 1_000_000_000
 #: A pair more than this before the last processed one is a clock reset, not an out-of-order pair, ns.
 STAMP_RESET_NS = 1_000_000_000
 #: A person placed this close to the image border (a fraction of its width) may leave the view unseen.
-BORDER_FRACTION = 0.02
 
 PARAMS = (
     ParamSpec(
@@ -168,7 +167,6 @@ class MeshRecoveryNode(Node):
         self.last: HumanEstimate | None = None
         self.withheld = 0  # frames with no output: a person the camera cannot account for (see the docstring)
         self.withheld_reason = ""
-        self._last_inside = False  # the last placed person lay inside the image, clear of its border
         self._latency_ms: list[float] = []
         self._last_marker = 0.0
         self.create_timer(p["diagnostics_period"], self._publish_diagnostics)
@@ -271,8 +269,8 @@ class MeshRecoveryNode(Node):
         self._last_stamp_ns = stamp
         self.processed += 1
         self.last = est
-        why = self._unaccounted(est)
-        if why is None:
+        why = est.withheld  # the rule of the module docstring (core: MeshRecovery.process)
+        if not why:
             self._publish(est)
         else:
             self.withheld += 1
@@ -282,35 +280,6 @@ class MeshRecoveryNode(Node):
             self.get_logger().warning(f"no human/mesh for this frame: {why}", throttle_duration_sec=1.0)
         self._latency_ms.append((time.perf_counter() - t0) * 1e3)
         self._latency_ms = self._latency_ms[-300:]
-
-    def _unaccounted(self, est: HumanEstimate) -> str | None:
-        """Why no output may go out for ``est`` (None: publish it): the module docstring's rule."""
-        if self.recovery is None:
-            return None
-        if est.vertices is not None and self.body is not None:
-            self._last_inside = self._inside(est.vertices)
-            return None
-        if self.body is None and est.keypoints is not None:  # skeleton mode, a person in view
-            ok = est.keypoint_valid if est.keypoint_valid is not None else np.ones(len(est.keypoints), bool)
-            self._last_inside = self._inside(est.keypoints[ok]) if ok.any() else True
-            return "skeleton mode: a person is in view, but a skeleton has no volume to measure a distance to"
-        if est.status == "lost":
-            return "a person is in view but cannot be placed (no usable depth on the body)"
-        if self._last_inside:
-            return "the person was lost inside the image (hidden or missed), not seen leaving it"
-        return None
-
-    def _inside(self, points_world: np.ndarray) -> bool:
-        """(N, 3) world points all in front of the camera and inside the image, off its border margin."""
-        assert self.recovery is not None
-        T, cam = self.recovery.T_world_camera, self.recovery.camera
-        Pc = (points_world - T[:3, 3]) @ T[:3, :3]
-        if not (Pc[:, 2] > 0.05).all():
-            return False
-        m = BORDER_FRACTION * cam.width
-        uv = cam.project(Pc)
-        u, v = uv[:, 0], uv[:, 1]
-        return bool(((u >= m) & (u <= cam.width - 1 - m) & (v >= m) & (v <= cam.height - 1 - m)).all())
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, est: HumanEstimate, mesh: bool = True) -> None:

@@ -18,6 +18,11 @@ below the true S_p of a still robot (a stop is due whatever the robot's speed) t
 (0 when the stop was already on). *Distance error*: estimated minus true minimum distance at the frame
 (positive = overestimated, the dangerous side).
 
+As in the live graph, a frame whose estimate is ``withheld`` (a person in view who cannot be accounted for:
+see :meth:`MeshRecovery.process`) gives the monitor no new human data, so once the last published human data
+is older than ``human_timeout`` (the monitor's parameter, here on the bag's clock) every evaluation is a
+protective stop, as the live monitor's; the withheld frames are counted (``RunResult.withheld_frames``).
+
 Bad bags: missing topics (or topics of the wrong type) are named in one BagError before anything runs. A
 corrupt part of the bag is reported (``report``, default: a warning line on stderr) and skipped, and the
 run goes on with the rest: a corrupt mcap chunk loses its own messages (``RunResult.skipped_chunks``), a
@@ -77,6 +82,7 @@ class RunConfig:
     part_padding: dict[str, float] = field(default_factory=lambda: {"hand_left": 0.05, "hand_right": 0.05})
     max_frames: int | None = None
     urdf: str = ""  # overrides calibration.yaml's robot urdf
+    human_timeout: float = 0.5  # s, the separation monitor's: largest age of the human data before a stop
 
 
 @dataclass
@@ -108,6 +114,7 @@ class RunResult:
     wall_s: float = 0.0
     bag_s: float = 0.0
     rejected_joint_states: int = 0
+    withheld_frames: Counter[str] = field(default_factory=Counter)  # reason -> frames with no human/mesh
     has_truth: bool = False
     skipped_chunks: list[str] = field(default_factory=list)  # corrupt parts of the bag, one line each
     skipped_messages: dict[str, int] = field(default_factory=dict)  # topic -> messages that did not decode
@@ -253,7 +260,8 @@ def run_bag(
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
-    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None}
+    # "human_ns": the stamp of the last human data the monitor got (a mesh, or "nobody"); None before any
+    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None, "human_ns": None}
     ji = 0
     t0_ns: int | None = None
     wall0 = time.perf_counter()
@@ -263,7 +271,10 @@ def run_bag(
 
     def eval_at(stamp_ns: int) -> Any:
         t = time.perf_counter()
-        ev = sep.evaluate(stamp_ns * 1e-9, state["robot"], state["prev"], state["mesh"], faces, state["vel"])
+        fault = None
+        if state["human_ns"] is not None and (stamp_ns - state["human_ns"]) * 1e-9 > cfg.human_timeout:
+            fault = f"human data {(stamp_ns - state['human_ns']) * 1e-9:.3f} s old (timeout {cfg.human_timeout} s)"
+        ev = sep.evaluate(stamp_ns * 1e-9, state["robot"], state["prev"], state["mesh"], faces, state["vel"], fault)
         res.ms_ssm.append((time.perf_counter() - t) * 1e3)
         state["last"] = ev
         return ev
@@ -327,12 +338,16 @@ def run_bag(
             res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))
             res.frames += 1
             res.detected += int(det is not None)
-            if est.vertices is not None:
+            if est.withheld:  # no human/mesh goes out: the monitor keeps its last one, which ages
+                res.withheld_frames[est.withheld] += 1
+            elif est.vertices is not None:
                 state["mesh"] = (st, est.vertices, parts)
                 state["vel"] = (st, est.velocity) if est.velocity is not None else None
+                state["human_ns"] = st
             else:
                 state["mesh"] = (st, np.zeros((0, 3)), None)
                 state["vel"] = None
+                state["human_ns"] = st
             ev = eval_at(st) if state["robot"] is not None else None
             gt = truth.get(st, {})
             sepd = gt.get("separation", {})

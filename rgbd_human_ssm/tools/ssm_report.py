@@ -55,6 +55,8 @@ def run_metrics(r: RunResult) -> dict[str, Any]:
         "throughput_fps": r.frames / r.wall_s if r.wall_s > 0 else math.nan,
         "realtime_factor": r.bag_s / r.wall_s if r.wall_s > 0 else math.nan,
         "rejected_joint_states": r.rejected_joint_states,
+        "withheld_frames": sum(r.withheld_frames.values()),
+        "withheld_reasons": dict(r.withheld_frames),
         "safety": safety_metrics(r),
     }
     if r.mesh_eval is not None:
@@ -72,6 +74,12 @@ def format_run_summary(m: dict[str, Any]) -> str:
         "states: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in m["state_fractions"].items()),
         f"closest estimated approach {m['min_estimated_distance_m']:.3f} m",
     ]
+    if m.get("withheld_frames"):
+        lines.append(
+            f"no human/mesh for {m['withheld_frames']} frames (a person in view not accounted for; the monitor "
+            "stops once its human data is older than human_timeout): "
+            + "; ".join(f"{n} x {why}" for why, n in m.get("withheld_reasons", {}).items())
+        )
     if s:
         lines += [
             f"safety: unsafe frames (true separation < S_p at full speed) {s['unsafe_frames']} "
