@@ -84,6 +84,8 @@ def test_meshes_at_image_stamps_in_world(rclpy_context, bag, body):
         }
         _play_frames(ex, node, pubs, bag, lambda: len(meshes))
         assert len(meshes) >= 4, (node.processed, node.dropped, node.last_error)
+        colour = [m.data for m in read_bag(bag, ["/camera/color/image_raw"])]
+        assert (node.color_gaps.missed, node.color_gaps.taken) == (0, len(colour))  # each taken in turn
         assert sum(m.width > 0 for m in meshes) >= 3  # the person was found and placed
         for msg in meshes:
             assert msg.header.frame_id == "world"
@@ -103,6 +105,12 @@ def test_meshes_at_image_stamps_in_world(rclpy_context, bag, body):
         assert spin_until(ex, lambda: bool(faces), 3.0)
         assert len(faces[0].triangles) == len(body.faces)
         late.destroy_node()
+        # the frames published while the node does not spin: its keep-last-1 queue keeps only the newest
+        for data in colour:
+            pubs["/camera/color/image_raw"].publish(data)
+        assert spin_until(ex, lambda: node.color_gaps.taken > len(colour), 3.0)
+        assert node.color_gaps.missed == len(colour) - 1
+        assert node.color_gaps.diagnostics("frames", 1)["frames_missed"] == str(len(colour) - 1)
     finally:
         ex.shutdown()
         node.destroy_node()

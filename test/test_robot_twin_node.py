@@ -230,3 +230,19 @@ def test_robot_description_string_and_prefix(rclpy_context):
         assert np.all([s.link.startswith("r1_") for s in node.model.collision_shapes])
     finally:
         node.destroy_node()
+
+
+def test_joint_states_lost_in_the_queue_are_counted(harness):
+    # 30 messages published while the twin does not spin: its keep-last-10 queue keeps the newest 10
+    harness.send(NAMES, [0.0] * 6, 1)
+    for k in range(30):
+        msg = JointState(name=list(NAMES), position=[0.01 * k] * 6)
+        msg.header.stamp.sec = 2 + k
+        harness.pub.publish(msg)
+    assert spin_until(harness.ex, lambda: harness.twin.accepted >= 11)
+    harness.ex.spin_once(timeout_sec=0.05)
+    assert harness.twin.accepted == 11 and harness.twin.gaps.missed == 20
+    assert spin_until(
+        harness.ex, lambda: any(kv.key == "joint_states_missed" and kv.value == "20" for d in harness.diag
+                                for kv in d.status[0].values), timeout=5.0,
+    )  # fmt: skip

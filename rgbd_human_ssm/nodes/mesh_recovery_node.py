@@ -64,6 +64,7 @@ from ..ros.conversions import (
 from ..ros.node_main import run_node
 from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, LATEST_FRAME_QOS, MARKERS_QOS, ROBOT_STATE_QOS, SENSOR_QOS
+from ..ros.sequence import SequenceGaps
 from ..ros.throttle import PerReasonThrottle
 
 NODE_NAME = "mesh_recovery"
@@ -147,8 +148,10 @@ class MeshRecoveryNode(Node):
         self.pub_vel = self.create_publisher(TwistStamped, "human/velocity", ROBOT_STATE_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "human/markers", MARKERS_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
-        # the newest frame only: processing takes longer than a 30 FPS camera period on a 2-core machine
-        self.create_subscription(Image, "camera/color/image_raw", self._on_color, LATEST_FRAME_QOS)
+        # the newest frame only: processing takes longer than a 30 FPS camera period on a 2-core machine; the
+        # frames replaced in the queue while the node was busy are counted from sequence gaps (``frames_missed``)
+        self.color_gaps = SequenceGaps()
+        self.sub_color = self.create_subscription(Image, "camera/color/image_raw", self._on_color, LATEST_FRAME_QOS)
         self.create_subscription(Image, "camera/aligned_depth_to_color/image_raw", self._on_depth, LATEST_FRAME_QOS)
         self.create_subscription(CameraInfo, "camera/color/camera_info", self._on_info, SENSOR_QOS)
         if p["camera_pose_topic"]:
@@ -193,10 +196,11 @@ class MeshRecoveryNode(Node):
             self.camera = cam
             self.recovery = MeshRecovery(cam, self.T_world_camera, self.network, self.body, self.cfg)
 
-    def _on_color(self, msg: Image) -> None:
+    def _on_color(self, msg: Image, info: dict[str, Any]) -> None:
+        self.color_gaps.update(info)
         self._handle(self.pairer.add_color(stamp_to_ns(msg.header.stamp), msg))
 
-    def _on_depth(self, msg: Image) -> None:
+    def _on_depth(self, msg: Image, info: dict[str, Any]) -> None:
         self._handle(self.pairer.add_depth(stamp_to_ns(msg.header.stamp), msg))
 
     def _drop(self, reason: str, detail: str) -> None:
@@ -234,6 +238,7 @@ class MeshRecoveryNode(Node):
             return
         if len(pairs) > 1:  # behind: only the newest pair matters
             self.dropped += len(pairs) - 1
+            self.drops["superseded"] += len(pairs) - 1
         stamp, cmsg, _, dmsg = pairs[-1]
         if self.recovery is None:
             self._drop("no_camera_info", "no valid camera_info received yet")
@@ -332,6 +337,8 @@ class MeshRecoveryNode(Node):
             "last_error": self.last_error,
             "withheld_frames": str(self.withheld),
             "withheld_reason": self.withheld_reason,
+            # colour frames never taken: replaced in the keep-last-1 queue while the node was busy (or lost)
+            **self.color_gaps.diagnostics("frames", self.count_publishers(self.sub_color.topic_name)),
         } | {f"dropped_{k}": str(v) for k, v in sorted(self.drops.items())}
         st = DiagnosticStatus(
             level=level,

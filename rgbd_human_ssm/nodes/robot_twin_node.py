@@ -53,6 +53,7 @@ from ..ros.params import (
     resolve_path,
 )
 from ..ros.qos import DIAGNOSTICS_QOS, JOINT_STATES_QOS, LATCHED_QOS, MARKERS_QOS, ROBOT_STATE_QOS
+from ..ros.sequence import SequenceGaps
 from ..ros.throttle import PerReasonThrottle
 
 NODE_NAME = "robot_twin"
@@ -191,6 +192,7 @@ class RobotTwinNode(Node):
         self.pub_poses = self.create_publisher(PoseArray, "robot/collision_poses", ROBOT_STATE_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "robot/markers", MARKERS_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
+        self.gaps = SequenceGaps()  # joint states never taken (see ros/sequence.py)
         self.sub = self.create_subscription(JointState, "joint_states", self._on_joint_state, JOINT_STATES_QOS)
         self.pub_description.publish(String(data=model.urdf_xml))
 
@@ -240,6 +242,7 @@ class RobotTwinNode(Node):
             if taken is None:
                 break
             out.append(taken[0])
+            self.gaps.update(taken[1])
         return out
 
     def _merge(self, msg: JointState, now_ns: int) -> bool:
@@ -267,8 +270,9 @@ class RobotTwinNode(Node):
         self.accepted += 1
         return True
 
-    def _on_joint_state(self, msg: JointState) -> None:
+    def _on_joint_state(self, msg: JointState, info: dict[str, Any]) -> None:
         t0 = time.perf_counter()
+        self.gaps.update(info)
         now_ns = self.get_clock().now().nanoseconds
         pending = [msg, *self._take_pending()]
         self.coalesced += len(pending) - 1
@@ -316,6 +320,8 @@ class RobotTwinNode(Node):
             "rejected": str(self.rejected),
             "published": str(self.published),
             "coalesced": str(self.coalesced),
+            # joint states the subscription's queue lost before the twin took them (sequence gaps)
+            **self.gaps.diagnostics("joint_states", self.count_publishers(self.sub.topic_name)),
             "last_rejection": self.last_rejection,
             "cost_median_us": f"{float(np.median(costs)):.1f}",
             "cost_p95_us": f"{float(np.percentile(costs, 95)):.1f}",

@@ -174,6 +174,7 @@ def run_live(
         "dropped_frames": max(0, frames_in - meshes),
         "latency_camera_to_ssm_ms": {"median": pct(50), "p95": pct(95), "p99": pct(99), "n": len(lat)},
         "stage_latency_ms": _stage_latencies(rec_path, arrivals_rec),
+        "mesh_recovery_frames": _frame_accounting(rec_path),
         "cpu_percent_of_one_core": cpu_pct,
         "throughput_hz": {
             "camera_ingest (/camera/color/image_raw)": counts.get("/camera/color/image_raw", 0) / dur,
@@ -189,6 +190,20 @@ def run_live(
         "stop_events": sum(1 for a, b in zip(states, states[1:], strict=False) if b == "STOP" and a != "STOP"),
     }
     return live
+
+
+def _frame_accounting(outputs: Path) -> dict[str, str]:
+    """What became of the camera frames in mesh_recovery, from its last recorded ``/diagnostics``: taken,
+    missed (replaced in its keep-last-1 queue while it was busy), processed, withheld and dropped by reason."""
+    from .bag_io import read_bag
+
+    last: dict[str, str] = {}
+    for m in read_bag(outputs, ["/diagnostics"]):
+        for st in m.decode().status:
+            if st.name.startswith("mesh_recovery"):
+                last = {kv.key: kv.value for kv in st.values}
+    keys = ("frames_taken", "frames_missed", "processed", "withheld_frames")
+    return {k: last[k] for k in keys if k in last} | {k: v for k, v in last.items() if k.startswith("dropped_")}
 
 
 def _own_cpu_s() -> float:
@@ -232,6 +247,18 @@ def _stage_latencies(outputs: Path, arrivals_rec: dict[int, int]) -> dict[str, d
     return out
 
 
+def _drop_note(live: dict[str, Any]) -> str:
+    """Where the dropped frames went, from mesh_recovery's diagnostics (empty if it did not say)."""
+    a = live.get("mesh_recovery_frames", {})
+    parts = []
+    if a.get("frames_missed", "0") not in ("0", "unknown"):
+        parts.append(f"{a['frames_missed']} replaced in mesh_recovery's queue while it was busy")
+    parts += [f"{v} {k[8:]}" for k, v in a.items() if k.startswith("dropped_") and v != "0"]
+    if a.get("withheld_frames", "0") != "0":
+        parts.append(f"{a['withheld_frames']} withheld (a person not accounted for)")
+    return ": " + ", ".join(parts) if parts else ""
+
+
 def _rate_note(live: dict[str, Any]) -> str:
     rate = live.get("rate", 1.0)
     return "" if rate == 1.0 else f" (bag played at {rate:g}x real time)"
@@ -244,7 +271,7 @@ def format_live(live: dict[str, Any]) -> str:
         [
             f"live graph over DDS{_rate_note(live)}: {live['camera_frames_in']} camera frames in, "
             f"{live['meshes_out']} meshes out "
-            f"({live['dropped_frames']} dropped); throughput: {thr}",
+            f"({live['dropped_frames']} dropped{_drop_note(live)}); throughput: {thr}",
             f"latency camera frame -> /ssm/status: median {lat['median']:.1f} ms, p95 {lat['p95']:.1f} ms, "
             f"p99 {lat['p99']:.1f} ms ({lat['n']} frames)",
             "per node (input -> output, one DDS hop each): "
