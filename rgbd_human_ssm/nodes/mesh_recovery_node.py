@@ -323,7 +323,7 @@ class MeshRecoveryNode(Node):
 
     def _publish_diagnostics(self) -> None:
         est = self.last
-        lat = np.asarray(self._latency_ms) if self._latency_ms else np.array([np.nan])
+        lat = np.asarray(self._latency_ms)
         state = est.status if est is not None else "no_frames"
         level = DiagnosticStatus.OK if state in ("tracked", "no_person") else DiagnosticStatus.WARN
         values = {
@@ -332,8 +332,8 @@ class MeshRecoveryNode(Node):
             "dropped": str(self.dropped),
             "depth_valid_joints": str(est.valid_depth_joints if est else 0),
             "fit_residual_m": f"{est.fit_residual:.4f}" if est else "nan",
-            "latency_median_ms": f"{np.nanmedian(lat):.1f}",
-            "latency_p95_ms": f"{np.nanpercentile(lat, 95):.1f}",
+            "latency_median_ms": f"{np.median(lat):.1f}" if lat.size else "nan",  # none processed yet
+            "latency_p95_ms": f"{np.percentile(lat, 95):.1f}" if lat.size else "nan",
             "last_error": self.last_error,
             "withheld_frames": str(self.withheld),
             "withheld_reason": self.withheld_reason,
