@@ -15,8 +15,10 @@ callbacks also time the messages. Every ``--sample-period`` s the RSS and CPU of
 player and this harness are sampled with psutil.
 
 Printed (and written to ``--out`` as JSON): the duration and the rates achieved; RSS at the start of the
-load, after the first window (warm), at the end, the maximum, and the slope (a least-squares line over the
-samples after the first window, MB/min); CPU per process; latency camera frame -> ``/ssm/status`` (from the
+load, after the first window (warm), at the end, the maximum, the slope (a least-squares line over the
+samples after the first window, MB/min) and the largest RSS of the second half minus that of the first
+(after warm; a leak grows it with the run's length, settling allocator and DDS buffers do not); CPU per
+process; latency camera frame -> ``/ssm/status`` (from the
 player's publish of a colour frame to the first status that names its stamp in ``human_stamp_ns``) and
 joint state -> ``/robot/collision_poses`` (from the player's publish of a joint state to the pose array with
 its stamp; joint states merged into a newer one are not in it), median / p95 / p99 per window (``--window``
@@ -510,12 +512,18 @@ def _rss(samples: list[tuple[float, float, float]], t0: float, t1: float, window
     fit = warm if len(warm) >= 3 else s
     slope = float(np.polyfit((fit[:, 0] - fit[0, 0]) / 60.0, fit[:, 1], 1)[0]) if len(fit) >= 3 else math.nan
     wall = s[-1, 0] - s[0, 0]
+    # a leak keeps growing; allocator and DDS buffers settle in steps and then stay: the maximum of the
+    # run's second half minus that of its first (after the warm window) tells them apart, a slope does not
+    mid = (fit[0, 0] + fit[-1, 0]) / 2
+    first, second = fit[fit[:, 0] <= mid, 1], fit[fit[:, 0] > mid, 1]
+    halves = float(second.max() - first.max()) if len(first) and len(second) else math.nan
     return {
         "start_mb": float(s[0, 1]),
         "warm_mb": float(warm[0, 1]) if len(warm) else math.nan,
         "end_mb": float(s[-1, 1]),
         "max_mb": float(s[:, 1].max()),
         "slope_mb_per_min": slope,
+        "max_growth_second_half_mb": halves,
         "cpu_percent": float(100 * (s[-1, 2] - s[0, 2]) / wall) if wall > 0 else math.nan,
         "samples": len(s),
     }
@@ -725,14 +733,21 @@ def format_summary(m: dict[str, Any]) -> str:
         f"max {ji.get('max', math.nan):.1f} ms; player max lateness {m['player'].get('max_lateness_s', 0) * 1e3:.1f} ms"
     )
     lines.append("")
-    lines.append(f"{'process':<22}{'RSS start':>10}{'warm':>8}{'end':>8}{'max':>8}{'MB/min':>9}{'CPU %':>8}")
+    lines.append(
+        f"{'process':<22}{'RSS start':>10}{'warm':>8}{'end':>8}{'max':>8}{'MB/min':>9}{'max 2nd-1st':>12}{'CPU %':>8}"
+    )
     for name, r in m["rss"].items():
         if r:
             lines.append(
                 f"{name:<22}{r['start_mb']:>10.0f}{r['warm_mb']:>8.0f}{r['end_mb']:>8.0f}{r['max_mb']:>8.0f}"
-                f"{r['slope_mb_per_min']:>9.2f}{r['cpu_percent']:>8.0f}"
+                f"{r['slope_mb_per_min']:>9.2f}{r.get('max_growth_second_half_mb', math.nan):>12.1f}"
+                f"{r['cpu_percent']:>8.0f}"
             )
-    lines.append("  (MB; warm = after the first window; MB/min = least-squares slope after it; CPU % of one core)")
+    lines.append(
+        "  (MB; warm = after the first window; MB/min = least-squares slope after it; max 2nd-1st = the largest"
+        " RSS of the second half minus that of the first, after warm: a leak keeps it growing with the run's"
+        " length, settling buffers do not; CPU % of one core)"
+    )
     lines.append("")
     w = m["window_s"]
     for key, label in (("latency_camera_to_ssm_ms", "camera -> /ssm/status"),

@@ -179,3 +179,16 @@ def test_ssm_outputs_keep_coming(soak_run):
     assert g["n"] > 10 * LOAD_S, g
     assert g["max_while_harness_received_s"] < deadline, g
     assert g["max_s"] < 5.0, g
+
+
+def test_rss_figures_tell_a_leak_from_settling():
+    """``soak._rss`` on made-up samples (1 s apart, 10 minutes, 60 s warm window): a steady 3 MB/min leak grows
+    the second half's maximum by ~15 MB; a step that settles in minute 3 has the same order of slope early on
+    but no second-half growth."""
+    t = np.arange(0.0, 600.0, 1.0)
+    leak = [(x, 700.0 + 3.0 * x / 60.0, 0.0) for x in t]
+    step = [(x, 700.0 + (20.0 if x > 150 else 0.0), 0.0) for x in t]
+    r_leak, r_step = soak._rss(leak, 0.0, 599.0, 60.0), soak._rss(step, 0.0, 599.0, 60.0)
+    assert r_leak["slope_mb_per_min"] == pytest.approx(3.0, rel=1e-6)
+    assert r_leak["max_growth_second_half_mb"] == pytest.approx(13.5, abs=0.1)  # 270 s at 3 MB/min
+    assert r_step["slope_mb_per_min"] > 0.5 and r_step["max_growth_second_half_mb"] == 0.0
