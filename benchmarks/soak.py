@@ -455,6 +455,7 @@ def run_soak(
     metrics["recording_bytes"] = sum(p.stat().st_size for p in rec_path.rglob("*") if p.is_file())
     metrics["node_log_lines"] = dict(node_lines)
     metrics["node_warnings"] = {k: v[:10] for k, v in warnings.items()}
+    metrics["nodes_stuck_at_stop"] = dict(graph.stuck)  # the Python stacks of a node killed for not exiting
     metrics["node_warning_counts"] = {k: len(v) for k, v in warnings.items()}
     metrics["node_clock_jump_lines"] = dict(clock_jumps)
     metrics["record_images"] = record_images

@@ -48,3 +48,26 @@ def test_run_fails_when_a_node_dies(reach_bag, capsys):
     assert code == 1
     assert "robot_twin: exit 1 (died during the run)" in out
     assert "separation_monitor: exit 0" in out
+
+
+def test_a_node_that_does_not_exit_on_sigint_is_killed_with_its_stacks():
+    import signal
+
+    from rgbd_human_ssm.tools.graph_run import Graph, NodeSpec
+
+    logs: list[str] = []
+    g = Graph([NodeSpec("separation_monitor", {})], log=logs.append)
+    g.start()
+    try:
+        assert g.wait_ready(lambda: any("distance kernels ready" in s for s in logs), 60.0), logs[-5:]
+        proc = g.procs["separation_monitor"]
+        send = proc.send_signal
+        proc.send_signal = lambda sig: None if sig == signal.SIGINT else send(sig)  # the node never sees SIGINT
+        codes = g.stop(timeout=1.0)
+    finally:
+        for p in g.procs.values():
+            if p.poll() is None:
+                p.kill()
+    assert codes == {"separation_monitor": -9}
+    assert "run_node" in g.stuck["separation_monitor"] and "rclpy" in g.stuck["separation_monitor"]
+    assert any("did not exit within 1.0 s of SIGINT: killed" in s for s in logs)

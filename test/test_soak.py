@@ -101,7 +101,7 @@ def soak_run(tmp_path_factory):
 def test_every_node_stays_up_and_exits_0(soak_run):
     m, _ = soak_run
     assert m["nodes_died_during_run"] == [], m["node_warnings"]
-    assert m["node_exit_codes"] == dict.fromkeys(NODES, 0), m["node_warnings"]
+    assert m["node_exit_codes"] == dict.fromkeys(NODES, 0), (m["node_warnings"], m["nodes_stuck_at_stop"])
     assert m["player_exit_code"] == 0 and m["player"]["stopped_early"] is False
 
 

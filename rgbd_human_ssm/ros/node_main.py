@@ -4,6 +4,8 @@
 
 from __future__ import annotations
 
+import faulthandler
+import signal
 import sys
 from collections.abc import Callable
 
@@ -16,7 +18,12 @@ from .params import ParameterError
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
     """Init rclpy, build the node, spin until Ctrl-C or shutdown; exit code 1 with one line on bad
-    parameters (a broken URDF, a missing file, an out-of-range value), 0 on a clean stop."""
+    parameters (a broken URDF, a missing file, an out-of-range value), 0 on a clean stop.
+
+    SIGUSR1 prints every thread's Python stack to stderr (``faulthandler``) and the node goes on: the graph
+    runner sends it to a node that does not exit after SIGINT, before it kills it, to show where it hangs."""
+    if hasattr(signal, "SIGUSR1"):
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args)
     node = None
     try:

@@ -78,6 +78,7 @@ class Graph:
         self.log = log
         self.procs: dict[str, subprocess.Popen[str]] = {}
         self.lines: dict[str, list[str]] = {}
+        self.stuck: dict[str, str] = {}  # node -> its Python stacks when it was killed for not exiting on SIGINT
         self._threads: list[threading.Thread] = []
         self._lock = threading.Lock()
 
@@ -183,11 +184,24 @@ class Graph:
             try:
                 codes[n] = p.wait(timeout=max(0.1, timeout - (time.monotonic() - t0)))
             except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
-                codes[n] = -9
-                tail = " | ".join(self.lines.get(n, [])[-5:])
-                self.log(f"[{n}] did not exit within {timeout} s of SIGINT: killed (last lines: {tail})")
+                with self._lock:
+                    seen = len(self.lines.get(n, []))
+                p.send_signal(signal.SIGUSR1)  # the node's Python stacks (faulthandler, see node_main)
+                try:
+                    p.wait(timeout=2.0)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
+                codes[n] = -9 if p.returncode in (None, -signal.SIGKILL) else p.returncode
+                time.sleep(0.2)  # the forwarder thread reads the rest of its output
+                with self._lock:
+                    dump = self.lines.get(n, [])[seen:]
+                self.stuck[n] = "\n".join(dump[-200:])
+                tail = " | ".join(self.lines.get(n, [])[max(0, seen - 5) : seen])
+                self.log(
+                    f"[{n}] did not exit within {timeout} s of SIGINT: killed (last lines: {tail}); its stacks "
+                    f"when killed: {len(dump)} lines, in Graph.stuck"
+                )
         for t in self._threads:
             t.join(timeout=2.0)
         return codes
