@@ -98,14 +98,7 @@ def _cal_yaml(text: str) -> str:
 
 def _bag(data: st.DataObject) -> str:
     bag = Path(tempfile.mkdtemp(dir=TMP)) / "b"
-    raw = bytearray(P._seed_bag(bag))
-    for _ in range(data.draw(st.integers(1, 4))):
-        i = data.draw(st.integers(0, len(raw) - 1))
-        chunk = data.draw(st.binary(min_size=1, max_size=32))
-        raw[i : i + len(chunk)] = chunk
-    if data.draw(st.booleans()):
-        raw = raw[: data.draw(st.integers(0, len(raw)))]
-    next(bag.glob("*.mcap")).write_bytes(bytes(raw))
+    P.mutate_bag(data, bag, P._seed_bag(bag), edits=4, chunk=32)
     return P.check_bag(bag)
 
 

@@ -290,11 +290,8 @@ def _apply_settings(cfg, settings: list[str]):  # type: ignore[no-untyped-def]
     for item in settings:
         key, sep, raw = item.partition("=")
         group, _, name = key.partition(".")
-        if sep and group == "monitor" and name == "human_timeout":
-            timeout = float(raw)
-            if not (math.isfinite(timeout) and 0.01 <= timeout <= 10.0):
-                raise ValueError(f"--set {item!r}: human_timeout must be within [0.01, 10] s")
-            cfg = replace(cfg, human_timeout=timeout)
+        if sep and group == "monitor" and name == "human_timeout":  # RunConfig checks the range
+            cfg = replace(cfg, human_timeout=float(raw))
             continue
         target = {"mesh": mesh, "ssm": ssm}.get(group)
         if not sep or target is None or name not in {f.name for f in fields(target)}:

@@ -324,28 +324,41 @@ def _ready_monitor(graph):  # noqa: F811
     return mon, ex, got, pubs, V
 
 
+class _MonitorFeed:
+    """Robot poses and the person's mesh into the monitor, one pair per call, 10 ms apart from ``t``; a test
+    passes a broken message in place of either."""
+
+    def __init__(self, ex, got, pubs, V, t: int = 5_000_000_000) -> None:
+        self.ex, self.got, self.pubs, self.V, self.t, self.i = ex, got, pubs, V, t, 0
+
+    def next_stamp(self) -> int:
+        return self.t + (self.i + 1) * 10_000_000
+
+    def __call__(self, poses: PoseArray | None = None, mesh: PointCloud2 | None = None) -> None:
+        st = self.next_stamp()
+        self.i += 1
+        self.pubs["poses"].publish(poses or _robot_poses(st))
+        self.pubs["mesh"].publish(mesh or point_cloud(self.V, Header(stamp=ns_to_stamp(st), frame_id="world")))
+        self.ex.spin_once(timeout_sec=0.02)
+
+    def reason(self) -> str:
+        return _status(self.got["status"][-1])["reason"] if self.got["status"] else ""
+
+    def clear(self, moving: bool = False) -> None:
+        """Ten valid pairs, then wait for the stop to clear (``moving``: and the speed scale above 0)."""
+        got = self.got
+        for _ in range(10):
+            self()
+        assert spin_until(
+            self.ex, lambda: got["stop"] and got["stop"][-1] is False and (not moving or got["scale"][-1] > 0)
+        ), self.reason()
+
+
 def test_monitor_bad_meshes(graph):  # noqa: F811
     mon, ex, got, pubs, V = _ready_monitor(graph)
-    t = 5_000_000_000
-    i = 0
-
-    def feed(mesh: PointCloud2 | None = None) -> None:
-        nonlocal i
-        i += 1
-        st = t + i * 10_000_000
-        pubs["poses"].publish(_robot_poses(st))
-        pubs["mesh"].publish(mesh or point_cloud(V, Header(stamp=ns_to_stamp(st), frame_id="world")))
-        ex.spin_once(timeout_sec=0.02)
-
-    def reason() -> str:
-        return _status(got["status"][-1])["reason"] if got["status"] else ""
-
-    def clear() -> None:
-        for _ in range(10):
-            feed()
-        assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is False and got["scale"][-1] > 0), reason()
-
-    clear()
+    feed = _MonitorFeed(ex, got, pubs, V)
+    t, reason = feed.t, feed.reason
+    feed.clear(moving=True)
     hdr = Header(stamp=ns_to_stamp(t + 10**9), frame_id="world")
     extra = point_cloud(np.vstack([V, [[3.0, 0.0, 1.0]]]), hdr)
     inf = V.copy()
@@ -360,10 +373,10 @@ def test_monitor_bad_meshes(graph):  # noqa: F811
     ]
     for msg, text in cases:
         n = len(got["status"])
-        feed(msg)
+        feed(mesh=msg)
         assert spin_until(ex, lambda n=n, text=text: len(got["status"]) > n and text in reason()), (text, reason())
         assert got["stop"][-1] is True and got["scale"][-1] == 0.0
-        clear()  # and the node is alive: valid input clears it (restart_clear_time 0)
+        feed.clear(moving=True)  # and the node is alive: valid input clears it (restart_clear_time 0)
     # a big-endian cloud is decoded, not misread
     be = point_cloud(V, Header(stamp=ns_to_stamp(t + 2 * 10**9), frame_id="world"))
     be.is_bigendian = True
@@ -375,27 +388,11 @@ def test_monitor_bad_meshes(graph):  # noqa: F811
 
 def test_monitor_bad_robot_poses(graph):  # noqa: F811
     mon, ex, got, pubs, V = _ready_monitor(graph)
-    t = 5_000_000_000
-    i = 0
-
-    def feed(poses: PoseArray | None = None) -> None:
-        nonlocal i
-        i += 1
-        st = t + i * 10_000_000
-        pubs["poses"].publish(poses or _robot_poses(st))
-        pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(st), frame_id="world")))
-        ex.spin_once(timeout_sec=0.02)
-
-    def reason() -> str:
-        return _status(got["status"][-1])["reason"] if got["status"] else ""
-
-    def clear() -> None:
-        for _ in range(10):
-            feed()
-        assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is False), reason()
+    feed = _MonitorFeed(ex, got, pubs, V)
+    reason = feed.reason
 
     def broken(edit) -> PoseArray:
-        pa = _robot_poses(t + (i + 1) * 10_000_000)
+        pa = _robot_poses(feed.next_stamp())
         edit(pa)
         return pa
 
@@ -413,7 +410,7 @@ def test_monitor_bad_robot_poses(graph):  # noqa: F811
     def one_less(pa):
         pa.poses = pa.poses[:-1]
 
-    clear()
+    feed.clear()
     for edit, text in [
         (one_less, "poses, the robot has"),
         (nan_position, "pose 2 has a non-finite position"),
@@ -421,26 +418,16 @@ def test_monitor_bad_robot_poses(graph):  # noqa: F811
         (long_quaternion, "pose 3: quaternion is not of unit norm"),
     ]:
         n = len(got["status"])
-        feed(broken(edit))
+        feed(poses=broken(edit))
         assert spin_until(ex, lambda n=n, text=text: len(got["status"]) > n and text in reason()), (text, reason())
         assert got["stop"][-1] is True and got["scale"][-1] == 0.0
-        clear()
+        feed.clear()
 
 
 def test_monitor_broken_robot_description(graph, capfd):  # noqa: F811
     mon, ex, got, pubs, V = _ready_monitor(graph)
-    t = 5_000_000_000
-
-    def feed(k: int) -> None:
-        st = t + k * 10_000_000
-        pubs["poses"].publish(_robot_poses(st))
-        pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(st), frame_id="world")))
-        ex.spin_once(timeout_sec=0.02)
-
-    def reason() -> str:
-        return _status(got["status"][-1])["reason"] if got["status"] else ""
-
-    k = 0
+    feed = _MonitorFeed(ex, got, pubs, V)
+    reason = feed.reason
     for text, xml in [
         ("not valid XML", "<robot name='x'><link name='a'>"),
         (
@@ -449,10 +436,7 @@ def test_monitor_broken_robot_description(graph, capfd):  # noqa: F811
             "</collision></link></robot>",
         ),
     ]:
-        for _ in range(10):
-            k += 1
-            feed(k)
-        assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is False), reason()
+        feed.clear()
         pubs["desc"].publish(String(data=xml))
         assert spin_until(ex, lambda text=text: "robot_description" in reason() and text in reason()), reason()
         assert got["stop"][-1] is True

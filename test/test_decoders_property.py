@@ -682,6 +682,19 @@ def test_robot_descriptions(xml):
     check_urdf(xml)
 
 
+def mutate_bag(data: st.DataObject, bag: Path, raw: bytes, edits: int, chunk: int) -> None:
+    """Overwrite 1..``edits`` spans (1..``chunk`` bytes each) of the bag's mcap file ``raw`` with drawn bytes,
+    maybe truncate it, and write it back."""
+    out = bytearray(raw)
+    for _ in range(data.draw(st.integers(1, edits))):
+        i = data.draw(st.integers(0, len(out) - 1))
+        span = data.draw(st.binary(min_size=1, max_size=chunk))
+        out[i : i + len(span)] = span
+    if data.draw(st.booleans()):
+        out = out[: data.draw(st.integers(0, len(out)))]
+    next(bag.glob("*.mcap")).write_bytes(bytes(out))
+
+
 def _seed_bag(path: Path) -> bytes:
     from rgbd_human_ssm.ros.conversions import color_msg, ns_to_stamp
     from rgbd_human_ssm.tools.bag_io import BagWriter
@@ -698,12 +711,5 @@ def _seed_bag(path: Path) -> bytes:
 @given(st.data())
 def test_mutated_bags(tmp_path_factory, data):
     bag = tmp_path_factory.mktemp("bag", numbered=True) / "b"
-    raw = bytearray(_seed_bag(bag))
-    for _ in range(data.draw(st.integers(1, 3))):
-        i = data.draw(st.integers(0, len(raw) - 1))
-        chunk = data.draw(st.binary(min_size=1, max_size=16))
-        raw[i : i + len(chunk)] = chunk
-    if data.draw(st.booleans()):
-        raw = raw[: data.draw(st.integers(0, len(raw)))]
-    next(bag.glob("*.mcap")).write_bytes(bytes(raw))
+    mutate_bag(data, bag, _seed_bag(bag), edits=3, chunk=16)
     check_bag(bag)

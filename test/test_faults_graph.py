@@ -37,6 +37,15 @@ def _log(rig: F.FaultRig, node: str) -> str:
     return "\n".join(rig.graph.lines.get(node, []))
 
 
+def _stopped_in_time_safe_and_recovered(rig: F.FaultRig, r: F.FaultResult, node: str, logged: str) -> None:
+    """Stopped within the fault's timeout plus the margin, ``node`` logged ``logged``, never a false SAFE, the
+    graph survived, and it recovered by the restart rule."""
+    assert r.time_to_stop_s is not None and r.time_to_stop_s <= r.timeout_s + F.DETECTION_MARGIN, r
+    assert logged in _log(rig, node)
+    assert r.false_safe == 0 and r.survived, r
+    _check_recovery(rig, r)
+
+
 def _check_recovery(rig: F.FaultRig, r: F.FaultResult) -> None:
     assert r.recovered, r.how
     clear = r.detail.get("restart_clear_s")
@@ -63,28 +72,19 @@ def test_killed_input_node_stops_within_its_timeout_and_recovers(rig, node, caus
 @pytest.mark.parametrize(("mode", "drop"), [("freeze_stamp", "stamp_order"), ("freeze_image", "frozen")])
 def test_frozen_camera_stops_on_human_timeout(rig, mode, drop):
     r = F.camera_freeze(rig, mode)
-    assert r.time_to_stop_s is not None and r.time_to_stop_s <= r.timeout_s + F.DETECTION_MARGIN, r
     assert any(x.startswith("human data") for x in r.detail["reasons"]), r.detail["reasons"]
-    assert f"dropped a frame: {drop}" in _log(rig, "camera_ingest")
-    assert r.false_safe == 0 and r.survived, r
-    _check_recovery(rig, r)
+    _stopped_in_time_safe_and_recovered(rig, r, "camera_ingest", f"dropped a frame: {drop}")
 
 
 def test_depth_all_invalid_stops_on_human_timeout(rig):
     r = F.depth_all_invalid(rig)
-    assert r.time_to_stop_s is not None and r.time_to_stop_s <= r.timeout_s + F.DETECTION_MARGIN, r
-    assert "dropped a frame: no_depth" in _log(rig, "camera_ingest")
-    assert r.false_safe == 0 and r.survived, r
-    _check_recovery(rig, r)
+    _stopped_in_time_safe_and_recovered(rig, r, "camera_ingest", "dropped a frame: no_depth")
 
 
 def test_person_without_depth_is_not_nobody(rig):
     """A person detected but never placed (no valid depth on the body) must not read as an empty cell."""
     r = F.no_depth_on_person(rig)
-    assert r.time_to_stop_s is not None and r.time_to_stop_s <= r.timeout_s + F.DETECTION_MARGIN, r
-    assert "cannot be placed" in _log(rig, "mesh_recovery")
-    assert r.false_safe == 0 and r.survived, r
-    _check_recovery(rig, r)
+    _stopped_in_time_safe_and_recovered(rig, r, "mesh_recovery", "cannot be placed")
 
 
 def test_occluded_person_near_the_robot_keeps_the_stop(rig):

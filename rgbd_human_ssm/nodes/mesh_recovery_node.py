@@ -162,8 +162,7 @@ class MeshRecoveryNode(Node):
             )
         self._parts = self.body.part_of_vertex.astype(np.float64) if self.body is not None else np.zeros(0)
         self.processed = 0
-        self.dropped = 0
-        self.drops: Counter[str] = Counter()  # bad input, by reason
+        self.drops: Counter[str] = Counter()  # dropped input, by reason
         self.last_error = ""
         self._log_throttle = PerReasonThrottle(1.0)
         self._last_stamp_ns: int | None = None  # of the last processed pair
@@ -200,13 +199,17 @@ class MeshRecoveryNode(Node):
         self.color_gaps.update(info)
         self._handle(self.pairer.add_color(stamp_to_ns(msg.header.stamp), msg))
 
-    def _on_depth(self, msg: Image, info: dict[str, Any]) -> None:
+    def _on_depth(self, msg: Image) -> None:
         self._handle(self.pairer.add_depth(stamp_to_ns(msg.header.stamp), msg))
+
+    @property
+    def dropped(self) -> int:
+        """Frames dropped, all reasons."""
+        return sum(self.drops.values())
 
     def _drop(self, reason: str, detail: str) -> None:
         """Count and log a dropped input: one warning per reason per second (a flood of one fault must not
         hide another)."""
-        self.dropped += 1
         self.drops[reason] += 1
         self.last_error = f"{reason}: {detail}"
         if self._log_throttle.ready(reason):
@@ -237,7 +240,6 @@ class MeshRecoveryNode(Node):
         if not pairs:
             return
         if len(pairs) > 1:  # behind: only the newest pair matters
-            self.dropped += len(pairs) - 1
             self.drops["superseded"] += len(pairs) - 1
         stamp, cmsg, _, dmsg = pairs[-1]
         if self.recovery is None:

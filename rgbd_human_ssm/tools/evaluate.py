@@ -84,6 +84,10 @@ class RunConfig:
     urdf: str = ""  # overrides calibration.yaml's robot urdf
     human_timeout: float = 0.5  # s, the separation monitor's: largest age of the human data before a stop
 
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.human_timeout) and 0.01 <= self.human_timeout <= 10.0):  # the node's range
+            raise ValueError(f"human_timeout must be within [0.01, 10] s, got {self.human_timeout}")
+
 
 @dataclass
 class RunResult:
@@ -340,13 +344,10 @@ def run_bag(
             res.detected += int(det is not None)
             if est.withheld:  # no human/mesh goes out: the monitor keeps its last one, which ages
                 res.withheld_frames[est.withheld] += 1
-            elif est.vertices is not None:
-                state["mesh"] = (st, est.vertices, parts)
-                state["vel"] = (st, est.velocity) if est.velocity is not None else None
-                state["human_ns"] = st
             else:
-                state["mesh"] = (st, np.zeros((0, 3)), None)
-                state["vel"] = None
+                found = est.vertices is not None
+                state["mesh"] = (st, est.vertices, parts) if found else (st, np.zeros((0, 3)), None)
+                state["vel"] = (st, est.velocity) if found and est.velocity is not None else None
                 state["human_ns"] = st
             ev = eval_at(st) if state["robot"] is not None else None
             gt = truth.get(st, {})

@@ -79,7 +79,7 @@ class Graph:
         self.procs: dict[str, subprocess.Popen[str]] = {}
         self.lines: dict[str, list[str]] = {}
         self.stuck: dict[str, str] = {}  # node -> its Python stacks when it was killed for not exiting on SIGINT
-        self._threads: list[threading.Thread] = []
+        self._threads: dict[str, threading.Thread] = {}  # node -> the thread forwarding its output
         self._lock = threading.Lock()
 
     def command(self, spec: NodeSpec) -> list[str]:
@@ -112,7 +112,7 @@ class Graph:
         self.lines.setdefault(spec.name, [])  # a restarted node's lines follow its earlier ones
         t = threading.Thread(target=self._forward, args=(spec.name, proc), daemon=True)
         t.start()
-        self._threads.append(t)
+        self._threads[spec.name] = t
 
     def kill(self, name: str, sig: int = signal.SIGKILL, timeout: float = 10.0) -> int:
         """Send ``sig`` (default SIGKILL: no clean-up, as a crash) to the running node ``name`` and wait up to
@@ -192,8 +192,8 @@ class Graph:
                 except subprocess.TimeoutExpired:
                     p.kill()
                     p.wait()
-                codes[n] = -9 if p.returncode in (None, -signal.SIGKILL) else p.returncode
-                time.sleep(0.2)  # the forwarder thread reads the rest of its output
+                codes[n] = -9
+                self._threads[n].join(timeout=2.0)  # it has read the rest of the node's output
                 with self._lock:
                     dump = self.lines.get(n, [])[seen:]
                 self.stuck[n] = "\n".join(dump[-200:])
@@ -202,7 +202,7 @@ class Graph:
                     f"[{n}] did not exit within {timeout} s of SIGINT: killed (last lines: {tail}); its stacks "
                     f"when killed: {len(dump)} lines, in Graph.stuck"
                 )
-        for t in self._threads:
+        for t in self._threads.values():
             t.join(timeout=2.0)
         return codes
 
