@@ -21,6 +21,10 @@ mesh_recovery:
     min_visibility: 0.5
     # Predict through missing frames up to this long, then drop the person, s.
     max_gap: 0.5
+    # The person's velocity is published once its standard deviation is at most this, m/s; until then (a new
+    # or coasting track) the monitor uses the unknown speed, 1.6 m/s. The filter reaches 0.25 m/s after 4
+    # frames at 15 FPS; its velocity follows a step to 63 % in 0.20 s, 90 % in 0.27 s. Range [0.01, 5.0].
+    velocity_trust_std: 0.3
     # A seen wrist reaches its measured depth point by two-bone IK (hands 9.6 -> 4.5 cm median on the walk past
     # the robot, +3.8 ms a frame; false = the arm chain only).
     snap_hands: true

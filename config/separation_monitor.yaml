@@ -33,8 +33,6 @@ separation_monitor:
     hysteresis: 0.05
     # Largest rise of the speed scale, 1/s. Range [0.001, 1000000.0].
     ramp_up: 0.5
-    # Largest fall of the speed scale, 1/s (1e9: at once). Range [0.001, 1000000000.0].
-    ramp_down: 1000000000.0
     # auto (after restart_clear_time clear) or manual (ssm/restart).
     restart_mode: "auto"
     # Clear time before an automatic restart, s. Range [0.0, 600.0].

@@ -34,7 +34,7 @@ def test_demo_on_a_short_bag(reach_bag, tmp_path):
     assert live["rate"] == 0.5 and live["camera_frames_in"] == 40 and live["meshes_out"] >= 30
     # the person reaches toward the robot: the live monitor stops, as the offline evaluation of the truth says
     assert live["state_fractions"]["STOP"] > 0.1
-    assert m["safety"]["unsafe_frames"] == 0
+    assert m["safety"]["unsafe_evaluations"] == 0
     assert live["latency_camera_to_ssm_ms"]["n"] >= 30
     report = tmp_path / "out" / "report"
     assert "Live graph over DDS" in (report / "index.html").read_text()

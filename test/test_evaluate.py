@@ -6,6 +6,7 @@ the measured accuracy, reports zero unsafe frames, stops when a stop is due, and
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -35,7 +36,13 @@ def test_offline_run_matches_the_truth_and_is_safe(reach_bag, body):
     assert r.frames == 30 and r.detected >= 25
     assert len(r.eval_t) > 250  # every joint state (100 Hz) is evaluated
     s = safety_metrics(r)
-    assert s["unsafe_frames"] == 0
+    # strict: the published scale never exceeded what the true distance and true speed allow, at any speed
+    assert s["evaluations_judged"] == 30 and s["unsafe_evaluations"] == 0, s["unsafe_events"]
+    assert s["unsafe_between_frames"] == 0
+    # the raw scale (before the latch) is judged too; the mesh alone still lets it exceed the safe scale
+    assert s["unsafe_raw_evaluations"] >= 0
+    # productivity beside the same state machine fed the true geometry
+    assert 0 <= s["stop_fraction_truth_fed"] <= s["stop_fraction_frames"] <= 1
     # the person comes within a stop: every frame where a stop is due has it
     assert s["frames_stop_due"] > 0 and s["frames_stop_due_but_moving"] == 0
     # the estimated minimum distance follows the truth within the mesh's measured accuracy: the closest
@@ -49,18 +56,36 @@ def test_offline_run_matches_the_truth_and_is_safe(reach_bag, body):
 def test_cli_report_and_compare(reach_bag, tmp_path, capsys):
     assert main(["evaluate", str(reach_bag), "-o", str(tmp_path / "a"), "--max-frames", "12"]) == 0
     out = capsys.readouterr().out
-    assert "unsafe frames" in out and "index.html" in out
-    for f in ("index.html", "metrics.json", "distance.png", "speed_scale.png", "views.png", "pelvis_trajectory.png"):
+    assert "unsafe evaluations" in out and "index.html" in out and "fed the true geometry" in out
+    for f in (
+        "index.html",
+        "metrics.json",
+        "timeline.csv",
+        "distance.png",
+        "speed_scale.png",
+        "views.png",
+        "pelvis_trajectory.png",
+    ):
         assert (tmp_path / "a" / f).stat().st_size > 0, f
     m = json.loads((tmp_path / "a" / "metrics.json").read_text())
     assert m["frames"] == 12 and "safety" in m and "accuracy" in m
+    import csv
+
+    from rgbd_human_ssm.tools.evaluate import TIMELINE_COLUMNS
+
+    with (tmp_path / "a" / "timeline.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == list(TIMELINE_COLUMNS) and len(rows) == m["evaluations"] + 12
+    frames = [r for r in rows if r["kind"] == "frame"]
+    assert len(frames) == 12 and all(r["true_safe_scale"] != "" for r in frames)
+    assert sum(int(r["unsafe"]) for r in frames) == m["safety"]["unsafe_evaluations"]
     # a second parameter set, compared side by side
     args = ["evaluate", str(reach_bag), "-o", str(tmp_path / "b"), "--max-frames", "12", "--set", "ssm.Z_d=0.5"]
     assert main(args) == 0
     capsys.readouterr()
     assert main(["compare", str(tmp_path / "a"), str(tmp_path / "b")]) == 0
     table = capsys.readouterr().out
-    assert "safety.unsafe_frames" in table and "detection_rate" in table
+    assert "safety.unsafe_evaluations" in table and "detection_rate" in table
 
 
 def test_bad_settings_and_bags_exit_1(reach_bag, tmp_path, capsys):
@@ -116,4 +141,64 @@ def test_a_person_lost_inside_the_image_stops_as_in_the_live_graph(reach_bag, bo
     et = np.asarray(r.eval_t)  # the joint-state evaluations in that time stop too
     in_gap = (et > last_mesh + cfg.human_timeout + 0.01) & (et < 2.65)
     assert in_gap.sum() >= 20 and np.asarray(r.eval_stop)[in_gap].all()
-    assert safety_metrics(r)["unsafe_frames"] == 0
+    assert safety_metrics(r)["unsafe_evaluations"] == 0
+
+
+def _row(t, scale, raw, true_d, kind="frame"):
+    return {
+        "t_s": t,
+        "kind": kind,
+        "scale": scale,
+        "raw_scale": raw,
+        "true_distance_m": true_d,
+        "stop": int(scale == 0),
+    }
+
+
+def test_the_unsafe_rule_on_hand_built_timelines():
+    """Any published scale above the true safe scale is unsafe, not only full speed; raw scales are judged
+    too; robot-state evaluations between frames against the smaller bound of the two frames."""
+    from rgbd_human_ssm.core.ssm import SSMParams, safe_scale
+    from rgbd_human_ssm.tools.evaluate import RunResult, _judge
+
+    p = SSMParams()
+    # hand-computed: at v_h = 0.3 (the floor), a still robot needs S_p = 0.3 * 0.4 + 0.1 + 0.3 + 0.02 = 0.54 m,
+    # so at 0.6 m the budget is 0.06 m: v = 0.06 / (0.1 + 0.15) = 0.24 m/s (linear branch) = scale 0.24
+    assert safe_scale(0.6, 0.3, p) == pytest.approx(0.24)
+    assert safe_scale(0.54, 0.3, p) == 0.0 and safe_scale(float("inf"), 1.6, p) == 1.0
+
+    def run(rows):
+        r = RunResult("hand-built", has_truth=True)
+        judged = []
+        for i, row in enumerate(rows):
+            r.timeline.append(dict(row))
+            if row["kind"] == "frame":
+                st = int(row["t_s"] * 1e9)
+                sep = {"min_distance": str(row["true_distance_m"]), "point_human": "1 0 1", "point_robot": "0 0 1"}
+                # the pelvis still: the true speed is the floor
+                judged.append((st, {"separation": sep, "pelvis": np.zeros(3), "_stamp_ns": st}, i, 0.0))
+                r.frame_t.append(row["t_s"])
+                r.frame_true_distance.append(row["true_distance_m"])
+                r.frame_est_distance.append(row["true_distance_m"])
+                r.frame_scale.append(row["scale"])
+                r.frame_stop.append(row["scale"] == 0.0)
+                r.eval_stop.append(row["scale"] == 0.0)
+        _judge(r, judged, p)
+        return safety_metrics(r)
+
+    safe = [_row(0.0, 0.0, 0.0, 0.5), _row(0.1, 0.2, 0.24, 0.6), _row(0.2, 1.0, 1.0, 3.0)]
+    s = run(safe)
+    assert s["unsafe_evaluations"] == 0 and s["unsafe_raw_evaluations"] == 0 and s["evaluations_judged"] == 3
+    # a scale of 0.25 at 0.6 m is above the safe 0.24: unsafe though far from full speed
+    s = run([*safe[:1], _row(0.1, 0.25, 0.25, 0.6), safe[2]])
+    assert s["unsafe_evaluations"] == 1 and s["unsafe_events"][0]["t_s"] == 0.1
+    assert s["unsafe_full_speed_frames"] == 0  # the old figure could not see it
+    # a raw scale above the safe one while the latch held the published scale at 0
+    s = run([*safe[:1], _row(0.1, 0.0, 0.5, 0.6), safe[2]])
+    assert s["unsafe_evaluations"] == 0 and s["unsafe_raw_evaluations"] == 1
+    # between frames: a robot-state evaluation at 0.3 while the frames around it allow 0.24 and 1.0
+    s = run([*safe[:2], _row(0.15, 0.3, 0.3, float("nan"), kind="robot"), safe[2]])
+    assert s["unsafe_between_frames"] == 1
+    # every entry into the true stop zone is timed: two entries here, the second never stopped
+    s = run([_row(0.0, 0.0, 0.0, 0.5), _row(0.1, 1.0, 1.0, 3.0), _row(0.2, 0.5, 0.5, 0.5), _row(0.3, 0.5, 0.5, 0.5)])
+    assert s["crossings"] == 2 and s["time_to_stop_s"] == [0.0, math.inf]

@@ -273,3 +273,25 @@ def test_aim_pose_matches_a_torch_reference():
             V[c] = V[p] @ D[c]
         ours = body.aim_pose(targets, ph)[0, :, :3, :3].double()
         assert torch.allclose(ours, D, atol=1e-5)
+
+
+def test_a_new_track_has_no_velocity_until_it_is_trusted():
+    """A new (or long-coasting) track publishes no velocity, so the monitor uses the unknown speed (1.6 m/s);
+    the velocity goes out once its standard deviation is at most velocity_trust_std (4 frames at 15 FPS)."""
+    from rgbd_human_ssm.core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
+
+    mr = MeshRecovery(CAM, np.eye(4), network=None, body=None, config=MeshRecoveryConfig(mode="skeleton"))
+    model = {"vertices": np.zeros((4, 3)), "keypoints": np.zeros((23, 3)), "joints": np.zeros((2, 3))}
+    mr.kf_shape.update([1.0])
+    got = []
+    for k in range(8):
+        mr.kf_pos.predict(1 / 15)
+        mr.kf_pos.update([0.8 * k / 15, 0.0, 3.0])  # walking at 0.8 m/s along x
+        got.append(mr._output(k, model, "tracked", {}).velocity)
+    assert got[0] is None and got[1] is None  # the first frames: the velocity is not established
+    first = next(k for k, v in enumerate(got) if v is not None)
+    assert 2 <= first <= 4
+    assert mr.kf_pos.velocity_std.max() <= 0.3 and all(v is not None for v in got[first:])
+    for _ in range(10):  # coasting: the uncertainty grows and the velocity is withheld again
+        mr.kf_pos.predict(1 / 15)
+    assert mr._output(99, model, "predicted", {}).velocity is None

@@ -75,7 +75,7 @@ def test_zones_ramp_and_auto_restart():
     # the scale rose at most ramp_up = 1/s: step to step by at most 0.01
     scales = [x.speed_scale for x in out]
     assert max(b - a for a, b in zip(scales, scales[1:], strict=False)) <= 0.01 + 1e-12
-    # approach: REDUCED with the scale from the solve, at once (ramp_down inf)
+    # approach: REDUCED with the scale from the solve, at once
     o = mon.step(t, distance=1.0, v_h_toward=1.6)
     assert o.state == REDUCED and o.speed_scale == pytest.approx(allowed_speed(1.0, 1.6, mon.p) / mon.p.v_max)
     assert 0 < o.speed_scale < 1

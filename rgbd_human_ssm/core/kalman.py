@@ -60,6 +60,11 @@ class ConstantVelocityKalman:
         assert self.P is not None
         return np.sqrt(np.diag(self.P)[: self.n])
 
+    @property
+    def velocity_std(self) -> NDArray[np.float64]:
+        assert self.P is not None
+        return np.sqrt(np.diag(self.P)[self.n :])
+
     def reset(self) -> None:
         self.x, self.P, self.age = None, None, 0.0
 

@@ -82,6 +82,9 @@ class MeshRecoveryConfig:
     snap_hands: bool = True  # a seen wrist reaches its measured depth point (two-bone IK, output only)
     snap_max: float = 0.5  # m, farther than this from the model's wrist: not snapped
     max_gap: float = 0.5  # predict through gaps up to this long, then drop the person
+    # m/s: the person's velocity goes out only once its standard deviation (largest axis) is at most this; a new
+    # or coasting track has none, and the monitor then uses the unknown speed (1.6 m/s, ISO 13855)
+    velocity_trust_std: float = 0.3
     max_fit_residual: float = 0.12  # m, an alignment whose inlier RMS exceeds this is not trusted
     q_position: float = 0.5  # m²/s³
     r_position: float = 0.03**2
@@ -95,7 +98,8 @@ class MeshRecoveryConfig:
 @dataclass
 class HumanEstimate:
     """One frame's result. ``vertices`` (V, 3) and ``keypoints`` (23, 3) in world (None in skeleton mode
-    for vertices); ``keypoint_valid`` (23,); ``velocity`` (3,) m/s in world; ``status``: tracked /
+    for vertices); ``keypoint_valid`` (23,); ``velocity`` (3,) m/s in world, None until the track's velocity is
+    trusted (``velocity_trust_std``); ``status``: tracked /
     predicted / lost / no_person; timings in ms."""
 
     stamp_ns: int
@@ -562,7 +566,8 @@ class MeshRecovery:
         V = (s * model["vertices"] + t) @ T[:3, :3].T + T[:3, 3]
         kp = (s * model["keypoints"] + t) @ T[:3, :3].T + T[:3, 3]
         pelvis = (s * model["joints"][0] + t) @ T[:3, :3].T + T[:3, 3]
-        vel = T[:3, :3] @ self.kf_pos.velocity
+        trusted = float(self.kf_pos.velocity_std.max()) <= self.cfg.velocity_trust_std
+        vel = T[:3, :3] @ self.kf_pos.velocity if trusted else None
         return HumanEstimate(stamp_ns, status, V, kp, np.ones(len(kp), bool), pelvis, vel, s, timings_ms=timings)
 
     def reset(self) -> None:

@@ -35,6 +35,7 @@ class Evaluation:
     closest_link: str = ""
     closest_body_part: str = ""
     human_age_s: float = float("nan")
+    layer: str = "mesh"  # the layer that was closest (mesh, person_points, unknown_points)
     detail: dict[str, Any] = field(default_factory=dict)
 
 
@@ -80,7 +81,7 @@ class SeparationEvaluator:
         st_robot, T = robot
         age = max(0.0, (st_robot - st_mesh) * 1e-9)
         vel = None
-        if velocity is not None and abs(velocity[0] - st_mesh) < 200_000_000:
+        if velocity is not None and velocity[0] == st_mesh:  # this frame's (a new track has none yet)
             vel = velocity[1]
             V = V + vel * age  # the mesh predicted to the robot state's time
         face_pad = None

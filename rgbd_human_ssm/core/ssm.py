@@ -25,8 +25,9 @@ root wins). Published SSM controllers solve the same inequality (Marvel & Norcro
 
 The **state machine** (:class:`SSMMonitor`): CLEAR (scale 1), WARNING (d within ``warning_margin`` of S_p at
 full speed; scale 1), REDUCED (scale < 1), STOP (protective stop: d at or below S_p at zero robot speed, a
-contact, or a fault). The scale leaves a zone only past ``hysteresis``; it falls at most ``ramp_down`` /s
-(default: at once) and rises at most ``ramp_up`` /s. A stop latches: it clears after the separation has
+contact, or a fault). The scale leaves a zone only past ``hysteresis``; it falls to the safe value at once
+(there is no down ramp: a scale above the one the separation allows is never published) and rises at most
+``ramp_up`` /s. A stop latches: it clears after the separation has
 stayed clear of the stop zone for ``restart_clear_time`` s (``restart_mode="auto"``), or on a manual
 restart request while clear (``"manual"``). Faults stop the same way.
 """
@@ -36,7 +37,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["SSMParams", "SeparationTerms", "protective_separation", "allowed_speed", "SSMMonitor", "SSMOutput"]
+__all__ = [
+    "SSMParams",
+    "SeparationTerms",
+    "protective_separation",
+    "allowed_speed",
+    "safe_scale",
+    "SSMMonitor",
+    "SSMOutput",
+]
 
 ISO13855_WALKING_SPEED = 1.6  # m/s, the speed of an approaching person when it is not measured
 
@@ -61,7 +70,6 @@ class SSMParams:
     warning_margin: float = 0.3  # WARNING while d < S_p(v_max) + this
     hysteresis: float = 0.05  # a zone is left only this far past its boundary
     ramp_up: float = 0.5  # largest rise of the scale, 1/s
-    ramp_down: float = math.inf  # largest fall of the scale, 1/s (inf: at once)
     restart_mode: str = "auto"  # auto | manual
     restart_clear_time: float = 1.0  # s clear of the stop zone before an automatic restart
 
@@ -71,7 +79,7 @@ class SSMParams:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {v}")
-        for name in ("a_max", "v_max", "v_h_unknown", "ramp_up", "ramp_down"):
+        for name in ("a_max", "v_max", "v_h_unknown", "ramp_up"):
             v = getattr(self, name)
             if not v > 0 or math.isnan(v):
                 raise ValueError(f"{name} must be > 0, got {v}")
@@ -113,25 +121,28 @@ def human_speed(v_toward: float | None, p: SSMParams) -> float:
     return max(p.v_h_floor, v_toward)
 
 
-def protective_separation(v_h: float, v_r: float, p: SSMParams, age: float = 0.0) -> SeparationTerms:
+def protective_separation(
+    v_h: float, v_r: float, p: SSMParams, age: float = 0.0, z_d: float | None = None
+) -> SeparationTerms:
     """S_p's terms for human speed ``v_h`` and robot speed ``v_r`` (toward each other, m/s, >= 0) and a
-    human estimate ``age`` s old."""
+    human estimate ``age`` s old. ``z_d`` (m) replaces ``p.Z_d``: the margin of the layer that measured ``d``
+    (the mesh, the measured person points, unknown occupancy), before the age term."""
     v_r = max(0.0, v_r)
     return SeparationTerms(
         S_h=v_h * (p.T_r + p.T_s),
         S_r=v_r * p.T_r,
         S_s=v_r * stopping_time(v_r, p) / 2.0,
         C=p.C,
-        Z_d=p.Z_d + 0.5 * p.a_h * max(0.0, age) ** 2,
+        Z_d=(p.Z_d if z_d is None else z_d) + 0.5 * p.a_h * max(0.0, age) ** 2,
         Z_r=p.Z_r,
         v_h=v_h,
         v_r=v_r,
     )
 
 
-def allowed_speed(d: float, v_h: float, p: SSMParams, age: float = 0.0) -> float:
+def allowed_speed(d: float, v_h: float, p: SSMParams, age: float = 0.0, z_d: float | None = None) -> float:
     """The largest robot speed v (m/s, >= 0) with S_p(v_h, v) <= d; 0 when even a still robot is too close."""
-    fixed = protective_separation(v_h, 0.0, p, age).S_p
+    fixed = protective_separation(v_h, 0.0, p, age, z_d).S_p
     budget = d - fixed
     if budget <= 0:
         return 0.0
@@ -141,6 +152,15 @@ def allowed_speed(d: float, v_h: float, p: SSMParams, age: float = 0.0) -> float
     a = p.a_max
     v_quad = a * (-p.T_r + math.sqrt(p.T_r**2 + 2.0 * budget / a))
     return min(v_lin, v_quad)
+
+
+def safe_scale(d: float, v_h: float, p: SSMParams, age: float = 0.0, z_d: float | None = None) -> float:
+    """The largest speed scale in [0, 1] that S_p allows at separation ``d`` (m) and human speed ``v_h``
+    (m/s, as used: see :func:`human_speed`): the monitor's raw scale, and the offline evaluation's bound on
+    the published scale at the true distance and speed."""
+    if not math.isfinite(d):
+        return 1.0 if d > 0 else 0.0
+    return min(1.0, allowed_speed(d, v_h, p, age, z_d) / p.v_max)
 
 
 @dataclass
@@ -204,10 +224,12 @@ class SSMMonitor:
         age: float = 0.0,
         fault: str | None = None,
         no_person: bool = False,
+        z_d: float | None = None,
     ) -> SSMOutput:
         """Evaluate at time ``t``: ``distance`` m between person and robot (None with ``no_person``: nobody
         in view, which is safe), speeds toward each other (m/s), the human estimate's ``age`` (s), or a
-        ``fault`` (stop, with that reason)."""
+        ``fault`` (stop, with that reason). ``z_d``: the perception margin of the layer that gave
+        ``distance`` (m; default ``p.Z_d``)."""
         p = self.p
         dt = 0.0 if self._t is None else max(0.0, t - self._t)
         self._t = t
@@ -221,9 +243,9 @@ class SSMMonitor:
             zone, raw, reason = CLEAR, 1.0, "no person in view"
         else:
             v_h = human_speed(v_h_toward, p)
-            still = protective_separation(v_h, 0.0, p, age)
-            v_allowed = allowed_speed(d, v_h, p, age)
-            terms = protective_separation(v_h, v_r_toward, p, age)
+            still = protective_separation(v_h, 0.0, p, age, z_d)
+            v_allowed = allowed_speed(d, v_h, p, age, z_d)
+            terms = protective_separation(v_h, v_r_toward, p, age, z_d)
             zone = self._zone_of(d, still, v_allowed)
             raw = 0.0 if zone == STOP else min(1.0, v_allowed / p.v_max)
             reason = (
@@ -247,9 +269,9 @@ class SSMMonitor:
                 self.latched = False
                 self._restart_requested = False
         target = 0.0 if self.latched else raw
-        # ramps: fall at most ramp_down/s (default at once), rise at most ramp_up/s
+        # the scale falls at once (never above the safe one) and rises at most ramp_up/s
         if target < self.scale:
-            self.scale = max(target, self.scale - p.ramp_down * dt) if math.isfinite(p.ramp_down) else target
+            self.scale = target
         else:
             self.scale = min(target, self.scale + p.ramp_up * dt)
         if self.latched:

@@ -10,7 +10,9 @@ Publishes, stamped with the image stamp, in ``world_frame``:
     ``human/faces`` (shape_msgs/Mesh, latched): the triangles over those vertices (published once).
     ``human/joints`` (sensor_msgs/PointCloud2): the 23 keypoints in COCO(+feet) order (README) with fields
         x, y, z and ``valid`` (1.0 / 0.0).
-    ``human/velocity`` (geometry_msgs/TwistStamped): the person's linear velocity, m/s (mesh mode).
+    ``human/velocity`` (geometry_msgs/TwistStamped): the person's linear velocity, m/s (mesh mode), stamped
+    with the frame, published just before its mesh, and only once the track's velocity is trusted (its
+    standard deviation at most ``velocity_trust_std``): until then the monitor uses the unknown speed.
     ``human/markers`` (visualization_msgs/MarkerArray): the mesh (triangle list) and joints, at most
         ``marker_rate`` Hz and only while subscribed.
     ``/diagnostics``: detection state, depth-valid joints, fit residual, latency.
@@ -107,6 +109,14 @@ PARAMS = (
         maximum=10.0,
     ),
     ParamSpec(
+        "velocity_trust_std",
+        0.3,
+        "The person's velocity is published once its standard deviation is at most this (until then the "
+        "monitor uses the unknown speed), m/s.",
+        minimum=0.01,
+        maximum=5.0,
+    ),
+    ParamSpec(
         "snap_hands",
         True,
         "A seen wrist reaches its measured depth point (hands 9.6 -> 4.5 cm median, +3.8 ms a frame).",
@@ -135,6 +145,7 @@ class MeshRecoveryNode(Node):
             depth_range=(p["depth_min"], p["depth_max"]),
             min_visibility=p["min_visibility"],
             max_gap=p["max_gap"],
+            velocity_trust_std=p["velocity_trust_std"],
             snap_hands=p["snap_hands"],
         )
         self.body = body if body is not None or p["mode"] == "skeleton" else AnnyBody(threads=1)
@@ -291,6 +302,10 @@ class MeshRecoveryNode(Node):
     # ------------------------------------------------------------------ outputs
     def _publish(self, est: HumanEstimate, mesh: bool = True) -> None:
         header = Header(stamp=ns_to_stamp(est.stamp_ns), frame_id=self.p["world_frame"])
+        if est.velocity is not None:  # before the mesh: the monitor evaluates on the mesh's arrival
+            tw = TwistStamped(header=header)
+            tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z = (float(v) for v in est.velocity)
+            self.pub_vel.publish(tw)
         if not mesh:
             pass
         elif est.vertices is not None and self.body is not None:
@@ -303,10 +318,6 @@ class MeshRecoveryNode(Node):
                     np.nan_to_num(est.keypoints, nan=0.0), header, {"valid": est.keypoint_valid.astype(np.float64)}
                 )
             )
-        if est.velocity is not None:
-            tw = TwistStamped(header=header)
-            tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z = (float(v) for v in est.velocity)
-            self.pub_vel.publish(tw)
         now = time.monotonic()
         rate = self.p["marker_rate"]
         if (

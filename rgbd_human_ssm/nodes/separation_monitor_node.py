@@ -43,6 +43,7 @@ from visualization_msgs.msg import Marker
 
 from ..core.body_model import BODY_PARTS
 from ..core.distance import RobotGeometry, compile_kernels
+from ..core.freshness import FreshnessLimits, InputFreshness
 from ..core.robot_model import URDFError, load_robot_model
 from ..core.separation import SeparationEvaluator
 from ..core.ssm import SSMMonitor, SSMParams
@@ -93,7 +94,6 @@ PARAMS = (
     ParamSpec("warning_margin", 0.3, "WARNING within this of S_p at full speed, m.", minimum=0.0, maximum=5.0),
     ParamSpec("hysteresis", 0.05, "A zone is left only this far past its edge, m.", minimum=0.0, maximum=0.99),
     ParamSpec("ramp_up", 0.5, "Largest rise of the speed scale, 1/s.", minimum=1e-3, maximum=1e6),
-    ParamSpec("ramp_down", 1e9, "Largest fall of the speed scale, 1/s (1e9: at once).", minimum=1e-3, maximum=1e9),
     ParamSpec(
         "restart_mode",
         "auto",
@@ -142,11 +142,16 @@ class SeparationMonitorNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         p = declare_parameters(self, PARAMS)
         self.p = p
+        if "ramp_down" in getattr(self, "_parameter_overrides", {}):
+            self.get_logger().warning(
+                "ramp_down is ignored (removed): the speed scale falls to the safe value at once, since a slower "
+                "fall would publish a scale above the one the separation allows"
+            )
         ssm = SSMParams(
             T_r=p["T_r"], T_s=p["T_s"], a_max=p["a_max"], v_max=p["v_max"], C=p["C"], Z_d=p["Z_d"], Z_r=p["Z_r"],
             a_h=p["a_h"], v_h_floor=p["v_h_floor"], v_h_unknown=p["v_h_unknown"],
             contact_distance=p["contact_distance"], warning_margin=p["warning_margin"], hysteresis=p["hysteresis"],
-            ramp_up=p["ramp_up"], ramp_down=math.inf if p["ramp_down"] >= 1e9 else p["ramp_down"],
+            ramp_up=p["ramp_up"],
             restart_mode=p["restart_mode"], restart_clear_time=p["restart_clear_time"],
         )  # fmt: skip
         try:
@@ -169,8 +174,8 @@ class SeparationMonitorNode(Node):
         self.mesh: tuple[int, np.ndarray, np.ndarray | None] | None = None  # (stamp, (V, 3), parts (V,))
         self.faces: np.ndarray | None = None
         self.velocity: tuple[int, np.ndarray] | None = None
-        self.robot_rx: float | None = None  # monotonic receive times
-        self.human_rx: float | None = None
+        # input freshness by stamps and by arrival (monotonic), the rule shared with rgbd-ssm evaluate
+        self.fresh = InputFreshness(FreshnessLimits(p["robot_timeout"], p["human_timeout"], p["camera_expected"]))
         self.input_faults: dict[str, str] = {}  # input kind -> why its last message was dropped
         self.last_eval_ms: list[float] = []
         self.evaluations = 0
@@ -233,6 +238,7 @@ class SeparationMonitorNode(Node):
         ev.monitor = self.monitor
         self.evaluator = ev
         self.poses = self.prev_poses = None
+        self.fresh.reset_robot()
         self._prepare_faces()
 
     def _on_poses(self, msg: PoseArray) -> None:
@@ -249,15 +255,16 @@ class SeparationMonitorNode(Node):
             self._bad("poses", f"robot/collision_poses: {exc}")
             return
         st = stamp_to_ns(msg.header.stamp)
-        if self.poses is not None and st < self.poses[0] - 1_000_000_000:
-            self._bad("poses", f"robot state stamp jumped back {(self.poses[0] - st) * 1e-9:.2f} s (clock jump)")
+        last = self.poses[0] if self.poses is not None else None
+        if not self.fresh.robot(st, time.monotonic()):
+            assert last is not None
             self.poses = self.prev_poses = None
+            self._bad("poses", f"robot state stamp jumped back {(last - st) * 1e-9:.2f} s (clock jump)")
             return
-        if self.poses is not None and st <= self.poses[0]:
+        if last is not None and st <= last:
             return  # a duplicate or late message: nothing new
         self.input_faults.pop("poses", None)
         self.prev_poses, self.poses = self.poses, (st, T)
-        self.robot_rx = time.monotonic()
         self.evaluate()
 
     def _on_mesh(self, msg: PointCloud2) -> None:
@@ -271,7 +278,7 @@ class SeparationMonitorNode(Node):
         if len(cols) == 0:  # nobody in view
             self.input_faults.pop("mesh", None)
             self.mesh = (st, np.zeros((0, 3)), None)
-            self.human_rx = time.monotonic()
+            self.fresh.human(st, time.monotonic())
             self.evaluate()
             return
         V = cols[:, :3]
@@ -288,7 +295,7 @@ class SeparationMonitorNode(Node):
             parts = None
         self.input_faults.pop("mesh", None)
         self.mesh = (st, V, parts)
-        self.human_rx = time.monotonic()
+        self.fresh.human(st, time.monotonic())
         self.evaluate()  # a new person estimate is acted on at once, not at the next robot state or tick
 
     def _on_faces(self, msg: Mesh) -> None:
@@ -328,16 +335,9 @@ class SeparationMonitorNode(Node):
             return "; ".join(self.input_faults.values())
         if self.geometry is None:
             return "no robot_description"
-        if self.poses is None or self.robot_rx is None:
+        if self.poses is None:
             return "no robot state"
-        if now - self.robot_rx > self.p["robot_timeout"]:
-            return f"robot state {now - self.robot_rx:.3f} s old (timeout {self.p['robot_timeout']} s)"
-        if self.p["camera_expected"]:
-            if self.human_rx is None:
-                return "no human data yet"
-            if now - self.human_rx > self.p["human_timeout"]:
-                return f"human data {now - self.human_rx:.3f} s old (timeout {self.p['human_timeout']} s)"
-        return None  # (a mesh without faces is the evaluator's fault to report)
+        return self.fresh.fault(now)  # (a mesh without faces is the evaluator's fault to report)
 
     def _on_timer(self) -> None:
         if time.monotonic() - self._last_eval >= 0.9 * self._period:
@@ -405,8 +405,8 @@ class SeparationMonitorNode(Node):
                 }
         values["robot_stamp_ns"] = str(self.poses[0]) if self.poses else ""
         values["human_stamp_ns"] = str(self.mesh[0]) if self.mesh else ""  # the camera frame it used
-        values["robot_state_age_s"] = f"{now - self.robot_rx:.3f}" if self.robot_rx else "inf"
-        values["human_data_age_s"] = f"{now - self.human_rx:.3f}" if self.human_rx else "inf"
+        values["robot_state_age_s"] = f"{self.fresh.robot_age(now):.3f}"
+        values["human_data_age_s"] = f"{self.fresh.human_age(now):.3f}"
         level = (
             DiagnosticStatus.ERROR
             if out.protective_stop

@@ -10,13 +10,23 @@ bag needs the camera contract, ``/joint_states`` and a ``calibration.yaml`` (cam
 base); ground truth (``/ground_truth/*`` from ``rgbd-ssm synth``) is optional and enables the accuracy and
 safety figures.
 
-Safety figures (with ground truth), per camera frame. The true S_p uses the person's true speed toward
-the robot (the ground-truth pelvis velocity along the true closest-point direction, floored like the
-monitor's), the monitor's robot speed and no age. An *unsafe frame* is one where the true separation is below
-it while the published speed scale is 1 (must be 0). *Time to stop*: from each time the true separation falls
-below the true S_p of a still robot (a stop is due whatever the robot's speed) to the first protective stop
-(0 when the stop was already on). *Distance error*: estimated minus true minimum distance at the frame
-(positive = overestimated, the dangerous side).
+Safety figures (with ground truth). Every camera frame is evaluated at its stamp, where the truth is exact.
+The **true safe scale** is the largest scale the same S_p rule (:func:`~rgbd_human_ssm.core.ssm.safe_scale`,
+the monitor's parameters, its ``Z_d``, no age) allows at the TRUE separation and the TRUE human speed toward
+the robot: the velocity of the true body keypoint nearest the true closest point, along the true
+closest-point direction, floored like the monitor's; 1.6 m/s (the unknown speed) when the closest entity is
+not the first person (a second person, a carried object) or the speed cannot be formed. An evaluation is
+**unsafe** when the published scale exceeds the true safe scale, at any speed, not only at full speed; the
+raw scale (before the stop latch and the ramp) is judged the same way. Robot-state evaluations between two
+frames have no exact truth: they are judged against the smaller true safe scale of the two frames around
+them (``unsafe_between_frames``, an approximation reported on its own). *Time to stop*: for every entry into
+the true stop zone (the true separation below the true S_p of a still robot), the time to the first
+protective stop (0 when it was already on; inf when it never came). *Distance error*: estimated minus true
+minimum distance at the frame (positive = overestimated, the dangerous side). *Productivity*: the stop
+fraction beside that of the same state machine fed the true separation and speed with no perception margin
+(``Z_d`` = 0), stepped at the camera frames.
+
+``timeline.csv`` (:func:`write_timeline`) has one row per evaluation; its columns are :data:`TIMELINE_COLUMNS`.
 
 As in the live graph, a frame whose estimate is ``withheld`` (a person in view who cannot be accounted for:
 see :meth:`MeshRecovery.process`) gives the monitor no new human data, so once the last published human data
@@ -39,7 +49,7 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -48,13 +58,14 @@ from numpy.typing import NDArray
 
 from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError
+from ..core.freshness import FreshnessLimits, InputFreshness
 from ..core.joint_state import JointStateRejected
 from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose
 from ..core.robot_model import load_robot_model
 from ..core.robot_twin import RobotTwin
 from ..core.separation import SeparationEvaluator
-from ..core.ssm import SSMParams, human_speed, protective_separation
+from ..core.ssm import ISO13855_WALKING_SPEED, SSMMonitor, SSMParams, human_speed, protective_separation, safe_scale
 from .bag_frames import TOPICS, decode_part
 from .bag_io import BagError, BagMessage, BagSkip, bag_info, read_bag, read_calibration
 from .evaluate_mesh import Evaluation as MeshEvaluation
@@ -72,6 +83,47 @@ REQUIRED_TOPICS = {
 }
 
 
+#: ``timeline.csv``'s columns: name -> meaning (units). Truth columns are empty where there is no truth
+#: (robot-state evaluations between frames, or a bag without ground truth).
+TIMELINE_COLUMNS: dict[str, str] = {
+    "t_s": "evaluation time, s from the first camera frame (the bag's clock)",
+    "kind": "frame (at a camera frame's stamp: the truth is exact) or robot (at a joint state's stamp)",
+    "robot_stamp_ns": "stamp of the robot state used, ns",
+    "human_stamp_ns": "stamp of the camera frame whose human data was used, ns (empty: none yet)",
+    "est_distance_m": "the monitor's minimum distance, m (inf: nobody; empty: a fault)",
+    "true_distance_m": "the true minimum distance (ground truth), m",
+    "S_p_m": "protective separation distance used, m",
+    "S_h_m": "S_p term: the person's travel, m",
+    "S_r_m": "S_p term: the robot's travel while it reacts, m",
+    "S_s_m": "S_p term: the robot's stopping distance, m",
+    "C_m": "S_p term: intrusion distance, m",
+    "Z_d_m": "S_p term: perception uncertainty of the closest layer incl. the age term, m",
+    "Z_r_m": "S_p term: robot position uncertainty, m",
+    "v_h_mps": "human speed toward the robot used, m/s",
+    "v_r_mps": "robot speed toward the person, m/s",
+    "human_age_s": "age of the human data at the evaluation, s",
+    "raw_scale": "speed scale S_p allows before the stop latch and the ramp, 0..1",
+    "scale": "published speed scale, 0..1",
+    "true_safe_scale": "largest scale the same S_p rule allows at the true distance and true human speed",
+    "unsafe": "1 when the published scale exceeds the true safe scale",
+    "unsafe_raw": "1 when the raw scale exceeds the true safe scale",
+    "stop": "1 when the protective stop is asserted",
+    "state": "CLEAR, WARNING, REDUCED or STOP",
+    "reason": "why (the state machine's text, or the fault)",
+    "layer": "the layer that was closest: mesh (more layers in later releases), or empty",
+    "closest_part": "the estimate's closest body part",
+    "closest_link": "the estimate's closest robot link",
+    "true_part": "the truth's closest body part",
+    "true_link": "the truth's closest robot link",
+    "true_entity": "the truth's closest entity (person0, person1, object0, ...), when the bag names it",
+    "true_v_h_mps": "the true human speed toward the robot used for true_safe_scale, m/s",
+    "truth_fed_stop": "1 when the same state machine fed the true geometry (Z_d = 0) stops, at frames",
+}
+
+#: A published scale above the true safe scale by more than this is unsafe (rounding only).
+UNSAFE_TOLERANCE = 1e-9
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """What to run: the mesh-recovery and SSM parameters, paddings (m), and an optional frame limit."""
@@ -83,10 +135,13 @@ class RunConfig:
     max_frames: int | None = None
     urdf: str = ""  # overrides calibration.yaml's robot urdf
     human_timeout: float = 0.5  # s, the separation monitor's: largest age of the human data before a stop
+    robot_timeout: float = 0.1  # s, the separation monitor's: largest age of the robot state before a stop
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.human_timeout) and 0.01 <= self.human_timeout <= 10.0):  # the node's range
             raise ValueError(f"human_timeout must be within [0.01, 10] s, got {self.human_timeout}")
+        if not (math.isfinite(self.robot_timeout) and 0.005 <= self.robot_timeout <= 10.0):
+            raise ValueError(f"robot_timeout must be within [0.005, 10] s, got {self.robot_timeout}")
 
 
 @dataclass
@@ -122,6 +177,7 @@ class RunResult:
     has_truth: bool = False
     skipped_chunks: list[str] = field(default_factory=list)  # corrupt parts of the bag, one line each
     skipped_messages: dict[str, int] = field(default_factory=dict)  # topic -> messages that did not decode
+    timeline: list[dict[str, Any]] = field(default_factory=list)  # one row per evaluation (TIMELINE_COLUMNS)
 
 
 def check_topics(bag: str | Path) -> None:
@@ -264,23 +320,24 @@ def run_bag(
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
-    # "human_ns": the stamp of the last human data the monitor got (a mesh, or "nobody"); None before any
-    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None, "human_ns": None}
+    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None}
+    # the live monitor's freshness rules on the bag's clock (arrival = stamp: nothing queues offline)
+    fresh = InputFreshness(FreshnessLimits(cfg.robot_timeout, cfg.human_timeout, camera_expected=True))
     ji = 0
     t0_ns: int | None = None
     wall0 = time.perf_counter()
     pending: dict[int, dict[str, Any]] = {}
-    prev_gt: tuple[int, dict[str, Any]] | None = None
+    judged: list[tuple[int, dict[str, Any], int, float]] = []  # (stamp, truth, timeline row or -1, v_r) a frame
     view_every = max(1, total // max(1, n_views))
 
-    def eval_at(stamp_ns: int) -> Any:
+    def eval_at(stamp_ns: int, kind: str) -> Any:
         t = time.perf_counter()
-        fault = None
-        if state["human_ns"] is not None and (stamp_ns - state["human_ns"]) * 1e-9 > cfg.human_timeout:
-            fault = f"human data {(stamp_ns - state['human_ns']) * 1e-9:.3f} s old (timeout {cfg.human_timeout} s)"
+        fault = fresh.fault(stamp_ns * 1e-9)
         ev = sep.evaluate(stamp_ns * 1e-9, state["robot"], state["prev"], state["mesh"], faces, state["vel"], fault)
         res.ms_ssm.append((time.perf_counter() - t) * 1e3)
         state["last"] = ev
+        assert t0_ns is not None
+        res.timeline.append(_timeline_row(ev, kind, (stamp_ns - t0_ns) * 1e-9, state, fresh.human_stamp_ns))
         return ev
 
     def advance_joints(until_ns: int) -> None:
@@ -296,8 +353,9 @@ def run_bag(
             if ts is None:
                 continue
             state["prev"], state["robot"] = state["robot"], (st, ts.shape_poses)
+            fresh.robot(st, st * 1e-9)
             if t0_ns is not None:
-                ev = eval_at(st)
+                ev = eval_at(st, "robot")
                 res.eval_t.append((st - t0_ns) * 1e-9)
                 res.eval_distance.append(ev.result.distance if ev.result is not None else math.inf)
                 res.eval_sp.append(ev.out.terms.S_p if ev.out.terms is not None else math.nan)
@@ -348,24 +406,17 @@ def run_bag(
                 found = est.vertices is not None
                 state["mesh"] = (st, est.vertices, parts) if found else (st, np.zeros((0, 3)), None)
                 state["vel"] = (st, est.velocity) if found and est.velocity is not None else None
-                state["human_ns"] = st
-            ev = eval_at(st) if state["robot"] is not None else None
+                fresh.human(st, st * 1e-9)
+            ev = eval_at(st, "frame") if state["robot"] is not None else None
             gt = truth.get(st, {})
             sepd = gt.get("separation", {})
             true_d = float(sepd["min_distance"]) if "min_distance" in sepd else math.nan
             v_r = ev.out.terms.v_r if ev is not None and ev.out.terms is not None else 0.0
-            vh_true = human_speed(_true_speed_toward(gt, prev_gt), cfg.ssm)
-            if "pelvis" in gt:
-                prev_gt = (st, gt)
-            sp_true = protective_separation(vh_true, v_r, cfg.ssm).S_p if math.isfinite(true_d) else math.nan
-            res.frame_true_sp_still.append(
-                protective_separation(vh_true, 0.0, cfg.ssm).S_p if math.isfinite(true_d) else math.nan
-            )
+            judged.append((st, gt, len(res.timeline) - 1 if ev is not None else -1, v_r))
             res.frame_t.append((st - t0_ns) * 1e-9)
             res.frame_status.append(est.status)
             res.frame_est_distance.append(ev.result.distance if ev is not None and ev.result is not None else math.inf)
             res.frame_true_distance.append(true_d)
-            res.frame_true_sp.append(sp_true)
             res.frame_scale.append(ev.out.speed_scale if ev is not None else 0.0)
             res.frame_stop.append(ev.out.protective_stop if ev is not None else True)
             if (res.frames - 1) % view_every == 0 and len(res.views) < n_views and state["robot"] is not None:
@@ -396,6 +447,7 @@ def run_bag(
         )
     if t0_ns is not None:
         advance_joints(t0_ns + int((res.frame_t[-1] if res.frame_t else 0.0) * 1e9))
+    _judge(res, judged, cfg.ssm)
     mev.visible = np.array(vis)
     mev.in_view = np.array(in_view)
     res.mesh_eval = mev if mev.frames else None
@@ -404,23 +456,112 @@ def run_bag(
     return res
 
 
-def _true_speed_toward(gt: dict[str, Any], prev: tuple[int, dict[str, Any]] | None) -> float | None:
-    """The person's true speed toward the robot (m/s): the pelvis velocity between two ground-truth frames
-    along the true closest-point direction; None when it cannot be formed (S_p then uses 1.6 m/s)."""
+def _true_speed_toward(judged: list[tuple[int, dict[str, Any], int, float]], i: int, horizon_s: float) -> float:
+    """The true human speed toward the robot at judged frame ``i`` (m/s, before the floor): the approach of
+    the true keypoint nearest the true closest point (the pelvis when the bag has no keypoints) along the true
+    closest-point direction, averaged over the next ``horizon_s`` (T_r + T_s: the travel S_h stands for; up to
+    the last frame near the end, the previous frame at the last). The unknown speed (1.6 m/s) when the
+    closest entity is not the first person (its keypoints are not in the bag) or the speed cannot be formed."""
+    st, gt, _, _ = judged[i]
     sepd = gt.get("separation", {})
-    if prev is None or "pelvis" not in gt or "pelvis" not in prev[1] or "point_human" not in sepd:
-        return None
-    if "point_robot" not in sepd:
-        return None
-    dt = (gt["_stamp_ns"] - prev[0]) * 1e-9
-    n = np.array([float(v) for v in sepd["point_human"].split()]) - np.array(
-        [float(v) for v in sepd["point_robot"].split()]
-    )
+    if sepd.get("entity", "person0") not in ("", "person0") or "point_human" not in sepd or "point_robot" not in sepd:
+        return ISO13855_WALKING_SPEED
+    ph = np.array([float(v) for v in sepd["point_human"].split()])
+    n = ph - np.array([float(v) for v in sepd["point_robot"].split()])
     norm = float(np.linalg.norm(n))
-    if norm < 1e-9 or dt <= 0:
-        return None
-    v = (gt["pelvis"] - prev[1]["pelvis"]) / dt
-    return float(-(v @ (n / norm)))
+    j = i
+    while j + 1 < len(judged) and (judged[j + 1][0] - st) * 1e-9 <= horizon_s + 1e-6:
+        j += 1
+    a_i, b_i = (i, j) if j > i else (i - 1, i)
+    if norm < 1e-9 or a_i < 0:
+        return ISO13855_WALKING_SPEED
+    dt = (judged[b_i][0] - judged[a_i][0]) * 1e-9
+    for key in ("keypoints", "pelvis"):
+        a, b = judged[a_i][1].get(key), judged[b_i][1].get(key)
+        if a is None or b is None or np.shape(a) != np.shape(b) or dt <= 0:
+            continue
+        a, b = np.atleast_2d(a), np.atleast_2d(b)
+        here = np.atleast_2d(gt.get(key, a))
+        ok = np.isfinite(here).all(axis=1) & np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+        if not ok.any() or here.shape != a.shape:
+            continue
+        k = int(np.argmin(np.where(ok, np.linalg.norm(here - ph, axis=1), np.inf)))
+        return float(-(((b[k] - a[k]) / dt) @ (n / norm)))
+    return ISO13855_WALKING_SPEED
+
+
+def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]], p: SSMParams) -> None:
+    """The truth columns of the frame evaluations (see the module docstring), the true S_p per frame, and the
+    truth-fed monitor (the same state machine with Z_d = 0), stepped at the frames in order."""
+    truth_mon = SSMMonitor(replace(p, Z_d=0.0))
+    for i, (st, gt, row_i, v_r) in enumerate(judged):
+        sepd = gt.get("separation", {})
+        true_d = float(sepd["min_distance"]) if "min_distance" in sepd else math.nan
+        vh_true = human_speed(_true_speed_toward(judged, i, p.T_r + p.T_s), p)
+        res.frame_true_sp.append(protective_separation(vh_true, v_r, p).S_p if math.isfinite(true_d) else math.nan)
+        res.frame_true_sp_still.append(
+            protective_separation(vh_true, 0.0, p).S_p if math.isfinite(true_d) else math.nan
+        )
+        if row_i < 0 or math.isnan(true_d):
+            continue
+        row = res.timeline[row_i]
+        safe = safe_scale(true_d, vh_true, p)
+        nobody = math.isinf(true_d)
+        tm = truth_mon.step(
+            st * 1e-9, distance=None if nobody else true_d, v_h_toward=vh_true, v_r_toward=v_r, no_person=nobody
+        )
+        row |= {
+            "true_distance_m": true_d,
+            "true_safe_scale": safe,
+            "unsafe": int(row["scale"] > safe + UNSAFE_TOLERANCE),
+            "unsafe_raw": int(row["raw_scale"] > safe + UNSAFE_TOLERANCE),
+            "true_part": sepd.get("body_part", ""),
+            "true_link": sepd.get("robot_link", ""),
+            "true_entity": sepd.get("entity", ""),
+            "true_v_h_mps": vh_true,
+            "truth_fed_stop": int(tm.protective_stop),
+        }
+
+
+def _timeline_row(ev: Any, kind: str, t_s: float, state: dict[str, Any], human_ns: int | None) -> dict[str, Any]:
+    """One :data:`TIMELINE_COLUMNS` row of an evaluation (truth columns filled by the caller)."""
+    out, terms = ev.out, ev.out.terms
+    row: dict[str, Any] = {
+        "t_s": t_s,
+        "kind": kind,
+        "robot_stamp_ns": state["robot"][0] if state["robot"] is not None else "",
+        "human_stamp_ns": human_ns if human_ns is not None else "",
+        "est_distance_m": out.distance if (ev.result is not None or math.isinf(out.distance)) else "",
+        "raw_scale": out.raw_scale,
+        "scale": out.speed_scale,
+        "stop": int(out.protective_stop),
+        "state": out.state,
+        "reason": out.reason,
+        "layer": ev.layer if ev.result is not None else "",
+        "closest_part": ev.closest_body_part,
+        "closest_link": ev.closest_link,
+        "human_age_s": ev.human_age_s,
+    }
+    if terms is not None:
+        row |= {
+            "S_p_m": terms.S_p, "S_h_m": terms.S_h, "S_r_m": terms.S_r, "S_s_m": terms.S_s, "C_m": terms.C,
+            "Z_d_m": terms.Z_d, "Z_r_m": terms.Z_r, "v_h_mps": terms.v_h, "v_r_mps": terms.v_r,
+        }  # fmt: skip
+    return row
+
+
+def write_timeline(r: RunResult, path: str | Path) -> Path:
+    """Write ``r.timeline`` as CSV with the :data:`TIMELINE_COLUMNS` header (floats with 6 significant
+    digits; empty cells where a value does not apply)."""
+    import csv
+
+    path = Path(path)
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(TIMELINE_COLUMNS), restval="", extrasaction="ignore")
+        w.writeheader()
+        for row in r.timeline:
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    return path
 
 
 def _pct(a: NDArray[np.float64], q: float) -> float:
@@ -428,42 +569,71 @@ def _pct(a: NDArray[np.float64], q: float) -> float:
 
 
 def safety_metrics(r: RunResult) -> dict[str, Any]:
-    """The safety figures of the module docstring (metres, seconds)."""
+    """The safety and productivity figures of the module docstring (metres, seconds), from the timeline."""
     td = np.asarray(r.frame_true_distance)
-    sp = np.asarray(r.frame_true_sp)
-    scale = np.asarray(r.frame_scale)
     stop = np.asarray(r.frame_stop, dtype=bool)
     est = np.asarray(r.frame_est_distance)
     t = np.asarray(r.frame_t)
     out: dict[str, Any] = {}
-    if not r.has_truth or not np.isfinite(td).any():
+    if not r.has_truth or not (np.isfinite(td) | np.isinf(td)).any():
         return out
+    judged = [row for row in r.timeline if row["kind"] == "frame" and "true_safe_scale" in row]
+    unsafe = [row for row in judged if row["unsafe"]]
+    out["evaluations_judged"] = len(judged)
+    out["unsafe_evaluations"] = len(unsafe)
+    out["unsafe_raw_evaluations"] = sum(row["unsafe_raw"] for row in judged)
+    out["unsafe_max_excess_scale"] = max((row["scale"] - row["true_safe_scale"] for row in unsafe), default=0.0)
+    out["unsafe_events"] = [
+        {
+            k: row.get(k, "")
+            for k in (
+                "t_s", "scale", "raw_scale", "true_safe_scale", "est_distance_m", "true_distance_m", "true_part",
+                "true_link", "true_entity", "closest_part", "closest_link", "layer", "state",
+            )
+        }
+        for row in unsafe[:100]
+    ]  # fmt: skip
+    # robot-state evaluations between two judged frames, against the smaller true safe scale of the two
+    between = 0
+    frames_idx = [i for i, row in enumerate(r.timeline) if row["kind"] == "frame" and "true_safe_scale" in row]
+    for a, b in zip(frames_idx, frames_idx[1:], strict=False):
+        bound = min(r.timeline[a]["true_safe_scale"], r.timeline[b]["true_safe_scale"])
+        between += sum(
+            1 for row in r.timeline[a + 1 : b] if row["kind"] == "robot" and row["scale"] > bound + UNSAFE_TOLERANCE
+        )
+    out["unsafe_between_frames"] = between
+    sp = np.asarray(r.frame_true_sp)
+    scale = np.asarray(r.frame_scale)
     below = np.isfinite(td) & (td < sp)
     out["frames_below_true_sp"] = int(below.sum())
-    out["unsafe_frames"] = int((below & (scale >= 1.0 - 1e-12)).sum())
+    out["unsafe_full_speed_frames"] = int((below & (scale >= 1.0 - 1e-12)).sum())  # the old, weaker figure
     # a stop is due once the true separation is below S_p even with a still robot
     due = np.isfinite(td) & (td < np.asarray(r.frame_true_sp_still))
     out["frames_stop_due"] = int(due.sum())
     out["frames_stop_due_but_moving"] = int((due & ~stop).sum())
-    times = []
-    i = 0
-    while i < len(td):
+    entries = []
+    for i in range(len(td)):
         if due[i] and (i == 0 or not due[i - 1]):
             j = i
             while j < len(td) and not stop[j]:
                 j += 1
-            times.append(float(t[j] - t[i]) if j < len(td) else math.inf)
-        i += 1
+            entries.append({"t_s": float(t[i]), "time_to_stop_s": float(t[j] - t[i]) if j < len(td) else math.inf})
+    times = [e["time_to_stop_s"] for e in entries]
     out["crossings"] = len(times)
+    out["stop_zone_entries"] = entries
     out["time_to_stop_s"] = times
     out["time_to_stop_max_s"] = max(times) if times else math.nan
     both = np.isfinite(td) & np.isfinite(est)
     err = est[both] - td[both]
     out["distance_error_median_abs_m"] = _pct(np.abs(err), 50)
     out["distance_error_p95_abs_m"] = _pct(np.abs(err), 95)
+    out["distance_overestimate_p95_m"] = _pct(np.maximum(err, 0.0), 95)
     out["distance_error_bias_m"] = float(np.mean(err)) if err.size else math.nan
     out["distance_overestimated_fraction"] = float(np.mean(err > 0)) if err.size else math.nan
     out["distance_error_frames"] = int(both.sum())
     out["stop_fraction"] = float(np.mean(np.asarray(r.eval_stop))) if r.eval_stop else math.nan
-    out["min_true_distance_m"] = float(np.nanmin(td))
+    out["stop_fraction_frames"] = float(np.mean([row["stop"] for row in judged])) if judged else math.nan
+    out["stop_fraction_truth_fed"] = float(np.mean([row["truth_fed_stop"] for row in judged])) if judged else math.nan
+    finite = td[np.isfinite(td)]
+    out["min_true_distance_m"] = float(finite.min()) if finite.size else math.inf
     return out

@@ -2,6 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """The evaluation report of a run: ``index.html`` with PNG figures, and ``metrics.json``.
 
+Beside them ``timeline.csv``: one row per evaluation (columns: ``evaluate.TIMELINE_COLUMNS``).
 Figures: ``distance.png`` (the minimum distance over time, estimate vs ground truth, with S_p and the stop
 events), ``speed_scale.png`` (the speed scale and the SSM state over time), ``views.png`` (top and front views
 of the human mesh and the robot at a few frames with the closest-point line), and, with ground truth, the
@@ -21,7 +22,7 @@ import numpy as np
 
 from ..core.render import primitive_mesh
 from ..core.robot_model import load_robot_model
-from .evaluate import RunResult, safety_metrics
+from .evaluate import RunResult, safety_metrics, write_timeline
 from .mesh_report import mesh_metrics, write_mesh_report
 
 __all__ = ["run_metrics", "write_report", "format_run_summary", "compare_metrics"]
@@ -81,10 +82,21 @@ def format_run_summary(m: dict[str, Any]) -> str:
             + "; ".join(f"{n} x {why}" for why, n in m.get("withheld_reasons", {}).items())
         )
     if s:
+        first = s["unsafe_events"][0] if s["unsafe_events"] else None
+        where = (
+            f" (first at t = {first['t_s']:.2f} s: scale {first['scale']:.2f} > safe {first['true_safe_scale']:.2f}, "
+            f"{first['true_part'] or '?'} - {first['true_link'] or '?'})"
+            if first
+            else ""
+        )
         lines += [
-            f"safety: unsafe frames (true separation < S_p at full speed) {s['unsafe_frames']} "
-            f"of {s['frames_below_true_sp']} below S_p; crossings {s['crossings']}, "
-            f"longest time to stop {s['time_to_stop_max_s']:.3f} s",
+            f"safety: unsafe evaluations {s['unsafe_evaluations']} of {s['evaluations_judged']} (published scale "
+            f"above what the true distance allows, at any speed){where}; raw scale {s['unsafe_raw_evaluations']}; "
+            f"between frames {s['unsafe_between_frames']}",
+            f"stop zone: {s['crossings']} entries, longest time to stop {s['time_to_stop_max_s']:.3f} s, "
+            f"{s['frames_stop_due_but_moving']} frames moving while a stop was due",
+            f"productivity: stopped {100 * s['stop_fraction_frames']:.0f} % of the time; the same monitor fed the "
+            f"true geometry (Z_d = 0) {100 * s['stop_fraction_truth_fed']:.0f} %",
             f"min-distance error: median |e| {s['distance_error_median_abs_m'] * 100:.1f} cm, p95 "
             f"{s['distance_error_p95_abs_m'] * 100:.1f} cm, bias {s['distance_error_bias_m'] * 100:+.1f} cm "
             f"(overestimated in {100 * s['distance_overestimated_fraction']:.0f} % of {s['distance_error_frames']})",
@@ -145,6 +157,7 @@ def write_report(r: RunResult, out_dir: str | Path, urdf: str) -> dict[str, Any]
             ("joint_errors.png", "Joint error per joint, mesh vs skeleton"),
         ]
     (out / "metrics.json").write_text(json.dumps(m, indent=2, allow_nan=True) + "\n")
+    write_timeline(r, out / "timeline.csv")
     # distance over time
     fig, ax = plt.subplots(figsize=(11, 4))
     et = np.asarray(r.eval_t)
