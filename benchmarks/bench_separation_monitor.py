@@ -10,7 +10,11 @@
    against every shape, no clusters) and a python-fcl BVH of the whole mesh built per frame plus its
    distance query (what the issue warns costs ~160 ms).
 2. One whole evaluation of the SSM rule (speeds, S_p, solve, state machine) on top.
-3. With --dds-seconds > 0: robot_twin and separation_monitor as processes; joint states at 100 Hz stamped
+3. The exact distance from measured points with the body hidden behind each (``points_distance``): 1000,
+   3000 and 6000 points of the person's surface that face a camera 2.5 m away behind and beside the person
+   (its rays reach toward the robot), each with a 0.3 m segment along its ray, 0.2, 0.5 and 1 m from each
+   robot; median / p95 in ms, the distance with and without the hidden body, and the error bound.
+4. With --dds-seconds > 0: robot_twin and separation_monitor as processes; joint states at 100 Hz stamped
    with the wall clock, a person mesh at 30 Hz; latency from a joint state's stamp to the ``ssm/status``
    carrying that stamp (published right after ``ssm/speed_scale`` by the same call), median / p95 / p99.
 """
@@ -77,6 +81,40 @@ def bench_distance(iters: int) -> None:
         mon.step(t[0], distance=1.2, v_h_toward=0.8, v_r_toward=0.3, age=0.02)
 
     print(f"  {'SSM rule alone (S_p, solve, states)':<34} {fmt(measure(ssm_step, iters))}")
+
+
+def bench_points(iters: int, extent: float = 0.3) -> None:
+    """Measured points (the person's camera-facing vertices) with a segment of ``extent`` behind each."""
+    import trimesh
+
+    from rgbd_human_ssm.core.distance import compile_kernels
+
+    compile_kernels()
+    body = AnnyBody()
+    ph = Phenotype()
+    posed = body.forward(body.aim_pose(gait_targets(0.7), ph), ph)
+    rng = np.random.default_rng(0)
+    print(f"exact distance, points + the hidden body ({extent:g} m along each camera ray), ms")
+    print(f"  {'robot / person from the base / points':<40} {'median':>9} {'p95':>9}   d points / + body / bound")
+    for name, urdf in ROBOTS.items():
+        model = load_robot_model(urdf)
+        kin = RobotKinematics(model)
+        T = np.asarray(kin.shape_transforms(np.zeros(len(model.actuated_joint_names)))).reshape(-1, 4, 4)
+        geo = RobotGeometry(model.collision_shapes)
+        for gap in (0.2, 0.5, 1.0):
+            V = _placed(body, posed, geo, T, gap)
+            centre = V.mean(axis=0)
+            cam = np.array([centre[0] + 1.8, centre[1] - 1.7, 1.6])  # behind and beside the person
+            normals = trimesh.Trimesh(V, body.faces, process=False).vertex_normals
+            visible = np.flatnonzero(np.einsum("ij,ij->i", normals, cam - V) > 0)
+            for n in (1000, 3000, 6000):
+                P = V[rng.choice(visible, n, replace=n > len(visible))]
+                rays = P - cam
+                call = lambda P=P, rays=rays, geo=geo, T=T: geo.points_distance(P, T, rays=rays, extent=extent)  # noqa: E731
+                ours = measure(call, iters, warmup=5)
+                r, r0 = call(), geo.points_distance(P, T)
+                label = f"{name}, {gap:g} m, {n} points"
+                print(f"  {label:<40} {fmt(ours)}  {r0.distance:.3f} / {r.distance:.3f} / {r.bound:.0e}")
 
 
 def _placed(body: AnnyBody, posed: dict, geo: RobotGeometry, T: np.ndarray, gap: float) -> np.ndarray:
@@ -212,8 +250,13 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--iters", type=int, default=300)
     ap.add_argument("--dds-seconds", type=float, default=10.0)
+    ap.add_argument("--points-only", action="store_true", help="only the points + hidden body case")
     args = ap.parse_args()
+    if args.points_only:
+        bench_points(args.iters)
+        return
     bench_distance(args.iters)
+    bench_points(args.iters)
     if args.dds_seconds > 0:
         bench_dds(args.dds_seconds)
 

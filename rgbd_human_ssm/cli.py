@@ -260,7 +260,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         bar.update(done - bar.n)
 
     try:
-        cfg = RunConfig(max_frames=args.max_frames, urdf=args.urdf)
+        layers = tuple(x.strip() for x in args.layers.split(",") if x.strip())
+        cfg = RunConfig(max_frames=args.max_frames, urdf=args.urdf, layers=layers, background=args.background)
         if args.set:
             cfg = _apply_settings(cfg, args.set)
         res = run_bag(args.bag, cfg, progress=progress)
@@ -458,6 +459,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="mesh.<field>=v, ssm.<field>=v or monitor.human_timeout=v (repeatable)",
     )
     p.add_argument("--compare", default="", help="another run's metrics.json, shown side by side")
+    p.add_argument(
+        "--layers",
+        default="mesh",
+        help="separation layers, comma-separated: mesh (always), person_points, unknown_points (needs a background)",
+    )
+    p.add_argument("--background", default="", help="background.npz of the empty cell (default: beside the bag)")
     p.set_defaults(func=_evaluate)
     p = sub.add_parser("compare", help="two evaluation runs side by side (report folders or metrics.json)")
     p.add_argument("a")
@@ -484,7 +491,26 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="describe a bag")
     p.add_argument("bag")
     p.set_defaults(func=_info)
+    p = sub.add_parser("background", help="learn the empty cell's depth background from a bag (background.npz)")
+    p.add_argument("bag")
+    p.add_argument("--seconds", type=float, default=None, help="only the first S seconds of depth (default: all)")
+    p.add_argument("--decimation", type=int, default=4, help="analysis grid step, px (the monitor's must match)")
+    p.add_argument("-o", "--output", default=None, help="file to write (default: BAG/background.npz)")
+    p.set_defaults(func=_background)
     return parser
+
+
+def _background(args: argparse.Namespace) -> int:
+    from .core.robot_model import URDFError
+    from .tools.background import learn_from_bag
+    from .tools.bag_io import BagError
+
+    try:
+        learn_from_bag(args.bag, args.seconds, args.decimation, args.output)
+    except (BagError, URDFError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from .robot_model import CollisionShape
 
-__all__ = ["DistanceResult", "RobotGeometry", "compile_kernels", "point_shape_distance"]
+__all__ = ["DistanceResult", "PointsDistanceResult", "RobotGeometry", "compile_kernels", "point_shape_distance"]
 
 
 def point_shape_distance(shape: CollisionShape, points_local: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -166,6 +166,293 @@ def closest_point_on_triangle(p, a, b, c):  # pragma: no cover - compiled
     return a + ab * (vb * denom) + ac * (vc * denom)
 
 
+_GOLD = 0.6180339887498949  # 1 / golden ratio
+_SEGMENT_TOL = 1e-9  # m: a box or cylinder segment search stops once its distance is known within this
+_THIN = 1e-6  # m: half-width of the thin triangles that stand for segments against robot meshes (fcl)
+
+
+@njit(cache=True, nogil=True)
+def _columns(P, V, normalise, X, Y, Z, UX, UY, UZ):  # pragma: no cover - compiled
+    """The columns of the points P (N, 3) and, if ``normalise``, of the unit rays V (N, 3) (else zeros).
+    Returns 0, or 1 if a point is not finite, 2 if a ray is not finite or is zero."""
+    for i in range(P.shape[0]):
+        x, y, z = P[i, 0], P[i, 1], P[i, 2]
+        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+            return 1
+        X[i], Y[i], Z[i] = x, y, z
+        if normalise:
+            a, b, c = V[i, 0], V[i, 1], V[i, 2]
+            n = np.sqrt(a * a + b * b + c * c)
+            if not (np.isfinite(n) and n > 1e-12):
+                return 2
+            UX[i], UY[i], UZ[i] = a / n, b / n, c / n
+        else:
+            UX[i], UY[i], UZ[i] = 0.0, 0.0, 0.0
+    return 0
+
+
+@njit(cache=True, nogil=True)
+def _local_sdf(c, a0, a1, a2, x, y, z):  # pragma: no cover - compiled
+    """Signed distance of the shape-frame point (x, y, z) to primitive kind ``c`` with parameters ``a``."""
+    if c == 0:
+        return np.sqrt(x * x + y * y + z * z) - a0
+    if c == 1:
+        qx, qy, qz = abs(x) - a0, abs(y) - a1, abs(z) - a2
+        ox, oy, oz = max(qx, 0.0), max(qy, 0.0), max(qz, 0.0)
+        return np.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0)
+    if c == 2:
+        qr = np.sqrt(x * x + y * y) - a0
+        qa = abs(z) - a1
+        orr, oa = max(qr, 0.0), max(qa, 0.0)
+        return np.sqrt(orr * orr + oa * oa) + min(max(qr, qa), 0.0)
+    dz = z - min(max(z, -a1), a1)
+    return np.sqrt(x * x + y * y + dz * dz) - a0
+
+
+@njit(cache=True, nogil=True)
+def _segment_axis(px, py, pz, ux, uy, uz, L, h):  # pragma: no cover - compiled
+    """Closest points of the segment p + s u, s in [0, L] (|u| = 1, L > 0) and the axis segment (0, 0, z),
+    z in [-h, h] (Ericson, Real-Time Collision Detection, 5.1.9): returns (distance, s)."""
+    # segment 1: p + s' d1 with d1 = L u, s' in [0, 1]; segment 2: (0, 0, -h) + t' d2, d2 = (0, 0, 2h)
+    rx, ry, rz = px, py, pz + h
+    a = L * L
+    e = 4.0 * h * h
+    f = 2.0 * h * rz
+    c = L * (ux * rx + uy * ry + uz * rz)
+    if e <= 1e-300:
+        s = min(max(-c / a, 0.0), 1.0)
+        tt = 0.0
+    else:
+        b = L * 2.0 * h * uz
+        den = a * e - b * b
+        s = min(max((b * f - c * e) / den, 0.0), 1.0) if den > 1e-300 else 0.0
+        tt = (b * s + f) / e
+        if tt < 0.0:
+            tt = 0.0
+            s = min(max(-c / a, 0.0), 1.0)
+        elif tt > 1.0:
+            tt = 1.0
+            s = min(max((b - c) / a, 0.0), 1.0)
+    dx = px + s * L * ux
+    dy = py + s * L * uy
+    dz = pz + s * L * uz - (-h + 2.0 * h * tt)
+    return np.sqrt(dx * dx + dy * dy + dz * dz), s * L
+
+
+@njit(cache=True, nogil=True)
+def _convex_lower(a, fa, x1, f1, x2, f2, b, fb):  # pragma: no cover - compiled
+    """A lower bound of min f over [a, b] for a convex, 1-Lipschitz f sampled at a < x1 < x2 < b, given that
+    a minimiser lies in [a, b]: the larger of the Lipschitz bound and the secant (convexity) bound."""
+    lip = 0.5 * (fa + fb - (b - a))
+    m12 = (f2 - f1) / (x2 - x1)
+    i1 = min(f1 + m12 * (a - x1), f1)  # on [a, x1]: above the secant through x1, x2 extended left
+    i3 = min(f2, f2 + m12 * (b - x2))  # on [x2, b]: ... extended right
+    ma = (f1 - fa) / (x1 - a)  # on [x1, x2]: above both outer secants extended inwards
+    mb = (fb - f2) / (b - x2)
+    i2 = max(f1, f2 + mb * (x1 - x2))
+    i2 = min(i2, max(f1 + ma * (x2 - x1), f2))
+    if ma < mb:
+        xs = (f2 - mb * x2 - f1 + ma * x1) / (ma - mb)
+        if x1 < xs < x2:
+            i2 = min(i2, f1 + ma * (xs - x1))
+    return max(lip, min(i1, min(i2, i3)))
+
+
+@njit(cache=True, nogil=True)
+def _slope(c, a0, a1, a2, x, y, z, ux, uy, uz):  # pragma: no cover - compiled
+    """The derivative of the distance to primitive ``c`` at the shape-frame point (x, y, z) in the unit
+    direction u (the gradient, the unit vector from the closest point, dotted with u); -1 (the least a
+    1-Lipschitz function can have) where the point is not outside."""
+    if c == 0:
+        gx, gy, gz = x, y, z
+    elif c == 1:
+        gx = max(abs(x) - a0, 0.0) * (1.0 if x >= 0.0 else -1.0)
+        gy = max(abs(y) - a1, 0.0) * (1.0 if y >= 0.0 else -1.0)
+        gz = max(abs(z) - a2, 0.0) * (1.0 if z >= 0.0 else -1.0)
+    elif c == 2:
+        rho = np.sqrt(x * x + y * y)
+        orr = max(rho - a0, 0.0) / rho if rho > 0.0 else 0.0
+        gx, gy = x * orr, y * orr
+        gz = max(abs(z) - a1, 0.0) * (1.0 if z >= 0.0 else -1.0)
+    else:
+        gx, gy, gz = x, y, z - min(max(z, -a1), a1)
+    n = np.sqrt(gx * gx + gy * gy + gz * gz)
+    if c == 0 or c == 3:
+        if n <= a0:
+            return -1.0
+    elif n <= 0.0:
+        return -1.0
+    return (gx * ux + gy * uy + gz * uz) / n
+
+
+@njit(cache=True, nogil=True)
+def _interval_gap(x, u, L, a):  # pragma: no cover - compiled
+    """min over s in [0, L] of max(|x + s u| - a, 0)."""
+    lo, hi = min(x, x + L * u), max(x, x + L * u)
+    m = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))
+    return max(m - a, 0.0)
+
+
+@njit(cache=True, nogil=True)
+def _segment_bounds(c, a0, a1, a2, x, y, z, ux, uy, uz, L, f0, pad):  # pragma: no cover - compiled
+    """Bounds of min over s in [0, L] of the distance of p + s u (shape frame) to a primitive, minus pad:
+    returns (lower bound, value attained, its s). Sphere and capsule: exact (closed form). Cylinder: exact
+    when the closest point of its enclosing capsule lies on its side (the usual case); else, like the box,
+    the best of the bound from the two ends (1-Lipschitz), the per-axis gaps (the minimum of a sum of
+    squares is at least the sum of the minima) and, for the cylinder, the enclosing capsule."""
+    if c == 0 or c == 3:
+        d, s = _segment_axis(x, y, z, ux, uy, uz, L, a1 if c == 3 else 0.0)
+        v = d - a0 - pad
+        return v, v, s
+    fl = _local_sdf(c, a0, a1, a2, x + L * ux, y + L * uy, z + L * uz) - pad
+    ub, s = (f0, 0.0) if f0 <= fl else (fl, L)
+    lb = 0.5 * (f0 + fl - L)
+    if c == 1:
+        gx, gy, gz = _interval_gap(x, ux, L, a0), _interval_gap(y, uy, L, a1), _interval_gap(z, uz, L, a2)
+        return max(lb, np.sqrt(gx * gx + gy * gy + gz * gz) - pad), ub, s
+    d, sc = _segment_axis(x, y, z, ux, uy, uz, L, a1)  # the capsule (a0, a1) encloses the cylinder
+    lb = max(lb, d - a0 - pad)
+    vc = _local_sdf(c, a0, a1, a2, x + sc * ux, y + sc * uy, z + sc * uz) - pad
+    if vc < ub:
+        ub, s = vc, sc
+    # radial gap: the 2D segment (x, y) + s (ux, uy) to the origin; axial gap along z
+    uu = ux * ux + uy * uy
+    sr = min(max(-(x * ux + y * uy) / uu, 0.0), L) if uu > 1e-300 else 0.0
+    gr = max(np.sqrt((x + sr * ux) ** 2 + (y + sr * uy) ** 2) - a0, 0.0)
+    ga = _interval_gap(z, uz, L, a1)
+    return max(lb, np.sqrt(gr * gr + ga * ga) - pad), ub, s
+
+
+@njit(cache=True, nogil=True)
+def _segment_convex(c, a0, a1, a2, px, py, pz, ux, uy, uz, L, f0, fL, pad, lb, cutoff, tol):  # pragma: no cover
+    """Golden-section search of the convex, 1-Lipschitz f(s) = sdf(p + s u) - pad on [0, L] (box, cylinder;
+    shape frame), f(0) = f0 and f(L) = fL known, ``lb`` a lower bound already known. Stops when the minimum
+    is known within ``tol`` or its lower bound reaches ``cutoff`` (it cannot win). Returns (lower bound,
+    best value found, its s)."""
+    a, b, fa, fb = 0.0, L, f0, fL
+    ub, s = (fa, 0.0) if fa <= fb else (fb, L)
+    if ub - lb <= tol or lb >= cutoff:
+        return min(lb, ub), ub, s
+    x1 = b - _GOLD * (b - a)
+    x2 = a + _GOLD * (b - a)
+    f1 = _local_sdf(c, a0, a1, a2, px + x1 * ux, py + x1 * uy, pz + x1 * uz) - pad
+    f2 = _local_sdf(c, a0, a1, a2, px + x2 * ux, py + x2 * uy, pz + x2 * uz) - pad
+    if f1 < ub:
+        ub, s = f1, x1
+    if f2 < ub:
+        ub, s = f2, x2
+    for _ in range(200):
+        lb = max(lb, _convex_lower(a, fa, x1, f1, x2, f2, b, fb))
+        if ub - lb <= tol or lb >= cutoff or b - a <= 1e-12:
+            break
+        if f1 < f2:
+            b, fb, x2, f2 = x2, f2, x1, f1
+            x1 = b - _GOLD * (b - a)
+            f1 = _local_sdf(c, a0, a1, a2, px + x1 * ux, py + x1 * uy, pz + x1 * uz) - pad
+            if f1 < ub:
+                ub, s = f1, x1
+        else:
+            a, fa, x1, f1 = x1, f1, x2, f2
+            x2 = a + _GOLD * (b - a)
+            f2 = _local_sdf(c, a0, a1, a2, px + x2 * ux, py + x2 * uy, pz + x2 * uz) - pad
+            if f2 < ub:
+                ub, s = f2, x2
+    return min(lb, ub), ub, s
+
+
+@njit(cache=True, nogil=True)
+def _to_frame(R, t, k, X, Y, Z, UX, UY, UZ, i):  # pragma: no cover - compiled
+    """Point i and its ray in the frame of shape k."""
+    px, py, pz = X[i] - t[k, 0], Y[i] - t[k, 1], Z[i] - t[k, 2]
+    x = px * R[k, 0, 0] + py * R[k, 1, 0] + pz * R[k, 2, 0]
+    y = px * R[k, 0, 1] + py * R[k, 1, 1] + pz * R[k, 2, 1]
+    z = px * R[k, 0, 2] + py * R[k, 1, 2] + pz * R[k, 2, 2]
+    ux = UX[i] * R[k, 0, 0] + UY[i] * R[k, 1, 0] + UZ[i] * R[k, 2, 0]
+    uy = UX[i] * R[k, 0, 1] + UY[i] * R[k, 1, 1] + UZ[i] * R[k, 2, 1]
+    uz = UX[i] * R[k, 0, 2] + UY[i] * R[k, 1, 2] + UZ[i] * R[k, 2, 2]
+    return x, y, z, ux, uy, uz
+
+
+@njit(cache=True, nogil=True)
+def _segments_min(
+    X, Y, Z, UX, UY, UZ, L, R, t, kind, par, pad_s, d0, rowmin, tol, prune, out_i, out_f
+):  # pragma: no cover
+    """Minimum over primitives k (kind >= 0) and points i of the distance of the segment
+    p_i + s u_i, s in [0, L], to shape k minus pad_s[k]; ``d0[k, i]`` is the point's own (s = 0) value,
+    ``rowmin[k]`` the smallest of shape k's (inf for a mesh).
+
+    Lossless pruning (``prune``): the points give an upper bound (the best value); a segment whose lower
+    bound (d0 - L, then :func:`_segment_bounds`) is not below the best value cannot hold the minimum; the
+    rest are searched (:func:`_segment_convex`) in the order of their lower bounds, each search stopping
+    once it cannot win. On entry out_i[:2] and out_f[1] hold the points' own minimum (its shape and point,
+    shape -1 if there is no primitive, and value); on return out_i = (shape, point, segments bounded),
+    out_f = (lower bound of the minimum, best value attained, its s). Lower bounds are of the unsigned
+    distance minus pad, values are signed (inside < 0): either way the clamped result is the same."""
+    S, N = d0.shape
+    bk, bi, best, bs = out_i[0], out_i[1], out_f[1], 0.0
+    low = best  # the points alone are exact: lower bound = value
+    nb = 0
+    if L > 0.0 and bk >= 0 and (best > 0.0 or not prune):
+        # pass 1: bound every segment that its point's distance does not rule out, the shapes nearest first
+        # (the best value comes down early); a shape whose nearest point is L or more beyond it is skipped
+        cap = 256
+        ck = np.empty(cap, np.int64)
+        ci = np.empty(cap, np.int64)
+        clb = np.empty(cap)
+        m = 0
+        for k in np.argsort(rowmin):
+            c = kind[k]
+            if c < 0 or (prune and (rowmin[k] - L >= best or best <= 0.0)):
+                continue
+            row = d0[k]
+            for i in range(N):
+                if prune and row[i] - L >= best:
+                    continue
+                x, y, z, ux, uy, uz = _to_frame(R, t, k, X, Y, Z, UX, UY, UZ, i)
+                # a convex function lies above its tangent: f(s) >= f(0) + s f'(0) (a ray that leaves the
+                # shape behind cannot come closer)
+                if prune and row[i] + L * min(_slope(c, par[k, 0], par[k, 1], par[k, 2], x, y, z, ux, uy, uz),
+                                              0.0) >= best:  # fmt: skip
+                    continue
+                lb, ub, s = _segment_bounds(c, par[k, 0], par[k, 1], par[k, 2], x, y, z, ux, uy, uz, L, row[i],
+                                            pad_s[k])  # fmt: skip
+                nb += 1
+                if ub < best:
+                    best, bk, bi, bs = ub, k, i, s
+                if ub - lb <= tol:  # exact
+                    low = min(low, lb)
+                elif lb < best or not prune:
+                    if m == cap:
+                        cap *= 2
+                        ck2, ci2, clb2 = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap)
+                        ck2[:m], ci2[:m], clb2[:m] = ck, ci, clb
+                        ck, ci, clb = ck2, ci2, clb2
+                    ck[m], ci[m], clb[m] = k, i, lb
+                    m += 1
+        if prune and best <= 0.0:
+            m = 0
+        # pass 2: search the segments that can still win, the most promising first
+        if prune:
+            keep = np.flatnonzero(clb[:m] < best)
+            order = keep[np.argsort(clb[keep])]
+        else:
+            order = np.arange(m)
+        for j in order:
+            if prune and (clb[j] >= best or best <= 0.0):
+                break  # sorted: no later segment can win either
+            k, i = ck[j], ci[j]
+            x, y, z, ux, uy, uz = _to_frame(R, t, k, X, Y, Z, UX, UY, UZ, i)
+            a0, a1, a2, pad = par[k, 0], par[k, 1], par[k, 2], pad_s[k]
+            fl = _local_sdf(kind[k], a0, a1, a2, x + L * ux, y + L * uy, z + L * uz) - pad
+            lb, ub, s = _segment_convex(kind[k], a0, a1, a2, x, y, z, ux, uy, uz, L, d0[k, i], fl, pad, clb[j],
+                                        best if prune else np.inf, tol)  # fmt: skip
+            low = min(low, lb)
+            if ub < best:
+                best, bk, bi, bs = ub, k, i, s
+    out_i[0], out_i[1], out_i[2] = bk, bi, nb
+    out_f[0], out_f[1], out_f[2] = min(low, best), best, bs
+
+
 def compile_kernels() -> None:
     """Compile (or load from numba's cache) the broad phase's kernels, so that the first real evaluation
     does not wait for the JIT (a few seconds without a cache). Call it at start-up."""
@@ -176,6 +463,12 @@ def compile_kernels() -> None:
     _primitive_distances(
         z, z, z, np.eye(3)[None], np.zeros((1, 3)), np.zeros(1, np.int64), np.zeros((1, 3)), z, z, np.zeros((1, 1))
     )
+    u = np.ones(1)
+    _columns(np.zeros((1, 3)), np.ones((1, 3)), True, *np.empty((6, 1)))
+    _segments_min(
+        z, z, z, u, z, z, 0.1, np.eye(3)[None], np.zeros((1, 3)), np.zeros(1, np.int64), np.zeros((1, 3)), z,
+        np.ones((1, 1)), np.ones(1), _SEGMENT_TOL, True, np.zeros(3, np.int64), np.array([0.0, 1.0, 0.0]),
+    )  # fmt: skip
 
 
 def closest_point_on_shape(shape: CollisionShape, p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -196,6 +489,27 @@ def closest_point_on_shape(shape: CollisionShape, p: NDArray[np.float64]) -> NDA
         n = np.linalg.norm(d)
         return axis + (d * (shape.radius / n) if n > 0 else np.array([shape.radius, 0.0, 0.0]))
     raise ValueError("closest_point_on_shape is for primitives")
+
+
+def _segment_triangle(p, u, L, tri, iters: int = 100):
+    """The points of the segment p + s u, s in [0, L], and of the triangle (3, 3) closest to each other (the
+    distance to a triangle is convex along the segment: golden-section search)."""
+    a, b = 0.0, L
+
+    def gap(s):
+        q = p + s * u
+        return float(np.linalg.norm(closest_point_on_triangle(q, tri[0], tri[1], tri[2]) - q))
+
+    for _ in range(iters if L > 0 else 0):
+        x1, x2 = b - _GOLD * (b - a), a + _GOLD * (b - a)
+        if gap(x1) < gap(x2):
+            b = x2
+        else:
+            a = x1
+        if b - a < 1e-13:
+            break
+    q = p + 0.5 * (a + b) * u
+    return q, closest_point_on_triangle(q, tri[0], tri[1], tri[2])
 
 
 def _fcl_geometry(shape: CollisionShape) -> fcl.CollisionGeometry:
@@ -242,6 +556,32 @@ class DistanceResult:
 
 
 @dataclass(frozen=True)
+class PointsDistanceResult:
+    """The closest occupied point to the robot, for measured points and the body hidden behind each.
+
+    Attributes:
+        distance: m, >= 0 (0 on contact or penetration): a lower bound of the true minimum distance
+            between the (padded) shapes and the occupied segments, never more than it and at most ``bound``
+            less.
+        point: (3,) world, m: the occupied point found closest, ``points[point_index] + s * ray`` for some
+            s in [0, extent]; its own (padded) distance to shape ``shape_index`` is at most
+            ``distance + bound``.
+        point_robot: (3,) world, m: the point of the (unpadded) shape closest to ``point`` (``point`` itself
+            on penetration).
+        shape_index: index of the robot collision shape (RobotModel.collision_shapes order).
+        point_index: index of the measured point whose segment holds ``point``.
+        bound: m, >= 0: the true minimum lies in [distance, distance + bound].
+    """
+
+    distance: float
+    point: NDArray[np.float64]
+    point_robot: NDArray[np.float64]
+    shape_index: int
+    point_index: int
+    bound: float
+
+
+@dataclass(frozen=True)
 class _Topology:
     """A triangle mesh's connectivity: unique edges (E0, E1), vertex -> edge and vertex -> face CSR."""
 
@@ -272,6 +612,17 @@ class RobotGeometry:
                 self._par[k] = np.asarray(sh.size) / 2.0
             elif sh.kind in ("sphere", "cylinder", "capsule"):
                 self._par[k, :2] = (sh.radius, sh.length / 2.0)
+        # for points_distance: a robot mesh is stood for by its bounding box (shape frame, centre _box_c)
+        # in the compiled broad phase, a lower bound of the distance to the mesh
+        self._box_kind = np.where(self._kind < 0, 1, self._kind)
+        self._box_par = self._par.copy()
+        self._box_c = np.zeros((len(self.shapes), 3))
+        for k in np.flatnonzero(self._kind < 0):
+            v = self.shapes[k].vertices
+            assert v is not None
+            lo, hi = v.min(axis=0), v.max(axis=0)
+            self._box_c[k], self._box_par[k] = (lo + hi) / 2.0, (hi - lo) / 2.0
+        self._mesh_shapes = np.flatnonzero(self._kind < 0)
 
     def distance(
         self,
@@ -390,6 +741,167 @@ class RobotGeometry:
                 # fcl's nearest points are unreliable for some shape pairs: recover them on the known triangle
                 ph, pr = self._refine(k, T[k], V[F[face]], ph)
         return DistanceResult(dist, ph, pr, k, face, candidates)
+
+    def points_distance(
+        self,
+        points: NDArray[np.float64],
+        T_world_shapes: NDArray[np.float64],
+        shape_padding: NDArray[np.float64] | None = None,
+        rays: NDArray[np.float64] | None = None,
+        extent: float = 0.0,
+        step: float = 0.05,
+        *,
+        prune: bool = True,
+    ) -> PointsDistanceResult:
+        """Minimum distance between the shapes and measured points with the body hidden behind each.
+
+        The occupied set is the union of the segments ``points[i] + s * rays[i]``, s in [0, extent]
+        (``rays`` (N, 3): the viewing directions camera -> point, normalised here; ``extent`` m, the body's
+        thickness behind its visible surface; ``extent = 0``: the points alone, ``rays`` not needed).
+        ``points`` (N, 3) world, m; ``shape_padding`` (S,) m inflates the shapes (the result is the smallest
+        ``d(segment, shape) - pad``, clamped at 0).
+
+        Guarantee: ``distance <= true minimum <= distance + bound``. Primitives are exact: the points' own
+        distances by the compiled broad phase; sphere and capsule segments in closed form (bound 0);
+        box and cylinder segments by a golden-section search of their convex distance along the segment,
+        certified by the secant and Lipschitz lower bounds and stopped within 1e-9 m. Robot mesh shapes:
+        fcl's exact triangle distance to thin triangles (width 1e-6 m) that contain the segments, a lower
+        bound within 1e-6 m; a mesh is its triangle surface, as in :meth:`distance`. ``bound`` is at most
+        ``step / 2`` in every case (``step``: the resolution asked for along a segment, m; the searches
+        above are much finer, so it is a ceiling, not a working parameter).
+
+        Pruning is lossless: a segment whose lower bound (its point's distance minus ``extent``, then the
+        bound from both its ends) is not below the best value found cannot hold the minimum; ``prune=False``
+        evaluates every segment against every shape (for tests; results agree within 1e-9 m).
+        """
+        P = np.ascontiguousarray(points, dtype=np.float64)
+        T = np.asarray(T_world_shapes, dtype=np.float64)
+        S = len(self.shapes)
+        if T.shape != (S, 4, 4):
+            raise ValueError(f"expected {S} shape poses, got {T.shape}")
+        if P.ndim != 2 or P.shape[1] != 3:
+            raise ValueError(f"points must be (N, 3), got {P.shape}")
+        if len(P) == 0:
+            raise ValueError("no points")
+        L = float(extent)
+        if not (np.isfinite(L) and L >= 0.0):
+            raise ValueError(f"extent must be finite and >= 0, got {extent}")
+        if not (np.isfinite(step) and step > 0.0):
+            raise ValueError(f"step must be finite and > 0, got {step}")
+        pad_s = np.zeros(S) if shape_padding is None else np.asarray(shape_padding, dtype=np.float64)
+        if pad_s.shape != (S,):
+            raise ValueError(f"expected {S} shape paddings, got {pad_s.shape}")
+        Vr = P
+        if L > 0.0:
+            if rays is None:
+                raise ValueError("extent > 0 needs the rays")
+            Vr = np.ascontiguousarray(rays, dtype=np.float64)
+            if Vr.shape != P.shape:
+                raise ValueError(f"rays must be {P.shape}, got {Vr.shape}")
+        X, Y, Z, UX, UY, UZ = np.empty((6, len(P)))
+        bad = _columns(P, Vr, L > 0.0, X, Y, Z, UX, UY, UZ)
+        if bad:
+            raise ValueError("points must be finite" if bad == 1 else "rays must be finite and non-zero")
+        R = np.ascontiguousarray(T[:, :3, :3])
+        t = T[:, :3, 3].copy()
+        meshes = self._mesh_shapes
+        if len(meshes):  # the bounding box of a robot mesh, in the broad phase
+            t[meshes] += np.einsum("kij,kj->ki", R[meshes], self._box_c[meshes])
+        d0 = np.empty((S, len(P)))
+        _primitive_distances(X, Y, Z, R, t, self._box_kind, self._box_par, pad_s, np.zeros(len(P)), d0)
+        # the points' own minimum over the primitives
+        rowmin = d0.min(axis=1)
+        rowmin[meshes] = np.inf
+        k0 = int(np.argmin(rowmin))
+        out_i = np.array([k0, int(np.argmin(d0[k0])), 0] if np.isfinite(rowmin[k0]) else [-1, -1, 0], np.int64)
+        out_f = np.array([0.0, rowmin[k0], 0.0])
+        _segments_min(X, Y, Z, UX, UY, UZ, L, R, t, self._kind, self._par, pad_s, d0, rowmin, _SEGMENT_TOL,
+                      bool(prune), out_i, out_f)  # fmt: skip
+        k, i = int(out_i[0]), int(out_i[1])
+        low, best, s = float(out_f[0]), float(out_f[1]), float(out_f[2])
+        robot_pt = None
+        Ur = np.stack([UX, UY, UZ], axis=1) if len(meshes) else None
+        for km in meshes[np.argsort(d0[meshes].min(axis=1))] if len(meshes) else ():
+            found = self._mesh_segments(int(km), T[km], P, Ur, L, d0[km] - L, pad_s[km], best, prune)
+            if found is None:
+                continue
+            lb, ub, im, pt, rp = found
+            low = min(low, lb)
+            if ub < best:
+                best, k, i, robot_pt = ub, int(km), im, (pt, rp)
+        if k < 0:  # pragma: no cover - every shape contributes a finite value
+            raise RuntimeError("no distance found")
+        dist = max(0.0, min(low, best))
+        bound = max(0.0, best) - dist
+        if robot_pt is not None:
+            point, point_robot = robot_pt
+        else:
+            point = P[i] + s * np.array([UX[i], UY[i], UZ[i]])
+            if best <= 0.0:
+                point_robot = point.copy()
+            else:
+                Rk, tk = T[k, :3, :3], T[k, :3, 3]
+                point_robot = closest_point_on_shape(self.shapes[k], (point - tk) @ Rk) @ Rk.T + tk
+        return PointsDistanceResult(dist, point, point_robot, k, i, bound)
+
+    def _mesh_segments(self, k, T, P, U, L, lower, pad, best, prune, chunk: int = 256):
+        """The segments against robot mesh k (fcl, exact triangle distances): the segments in the order of
+        their lower bounds ``lower`` (distance to the mesh's bounding box minus pad and L), ``chunk`` at a
+        time, each chunk one BVH of thin triangles containing its segments, until no lower bound is below
+        ``best``. Returns (lower bound, best value, point index, point, robot point), or None if no chunk ran."""
+        cand = np.flatnonzero(lower < best) if prune else np.arange(len(P))
+        if len(cand) == 0:
+            return None
+        cand = cand[np.argsort(lower[cand], kind="stable")]
+        # unit vectors across each segment: w1 (and w2 for a point alone) orthogonal to the ray
+        axis = np.zeros_like(P)
+        if L > 0.0:
+            axis[np.arange(len(P)), np.argmin(np.abs(U), axis=1)] = 1.0
+        else:
+            axis[:, 0] = 1.0
+        w1 = np.cross(U, axis) if L > 0.0 else np.tile([0.0, 1.0, 0.0], (len(P), 1))
+        w1 /= np.linalg.norm(w1, axis=1)[:, None]
+        low, top, found = np.inf, np.inf, None
+        self._objects[k].setTransform(_fcl_transform(T))
+        for start in range(0, len(cand), chunk):
+            c = cand[start : start + chunk]
+            if prune and lower[c[0]] >= min(best, top):
+                break
+            p = P[c]
+            if L > 0.0:  # (p, p + L u, p + L u + eps w1) contains the segment and lies within eps of it
+                tri = np.stack([p, p + L * U[c], p + L * U[c] + _THIN * w1[c]], axis=1)
+            else:  # (p, p + eps x, p + eps y) contains the point and lies within eps of it
+                tri = np.stack([p, p + _THIN * axis[c], p + _THIN * w1[c]], axis=1)
+            model = fcl.BVHModel()
+            model.beginModel(3 * len(c), len(c))
+            model.addSubModel(tri.reshape(-1, 3), np.arange(3 * len(c)).reshape(-1, 3))
+            model.endModel()
+            res = fcl.DistanceResult()
+            d = max(0.0, fcl.distance(fcl.CollisionObject(model, fcl.Transform()), self._objects[k], self._req, res))
+            low = min(low, d - pad)
+            if d + _THIN - pad < top:
+                j = res.b1 if 0 <= res.b1 < len(c) else res.b2
+                q0, q1 = (np.asarray(q, dtype=np.float64) for q in res.nearest_points)
+                i = int(c[j])
+                # the human point: the one on (within eps of) point i's segment; project it onto the segment
+                seg = [np.clip((q - P[i]) @ U[i], 0.0, L) for q in (q0, q1)]
+                off = [np.linalg.norm(P[i] + sq * U[i] - q) for sq, q in zip(seg, (q0, q1), strict=True)]
+                h = 0 if off[0] <= off[1] else 1
+                point = P[i] + seg[h] * U[i]
+                rp = (q1, q0)[h]
+                top = d + _THIN - pad
+                rt = res.b2 if j == res.b1 else res.b1
+                faces = self.shapes[k].faces
+                assert faces is not None
+                if d <= 0.0 and 0 <= rt < len(faces):
+                    # on contact fcl's nearest points are not meaningful: the crossing on the robot triangle
+                    point, rp = _segment_triangle(
+                        P[i], U[i], L, self.shapes[k].vertices[faces[rt]] @ T[:3, :3].T + T[:3, 3]
+                    )
+                found = (i, point, rp)
+        if found is None:
+            return None
+        return low, top, found[0], found[1], found[2]
 
     def prepare(self, F: NDArray[np.int64], n_vertices: int) -> None:
         """Build the mesh topology of faces ``F`` (T, 3) over ``n_vertices`` now (~80 ms for the body model),

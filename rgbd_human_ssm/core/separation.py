@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from .body_model import BODY_PARTS
 from .distance import DistanceResult, RobotGeometry
 from .robot_model import CollisionShape
-from .ssm import SSMMonitor, SSMOutput, SSMParams
+from .ssm import SSMMonitor, SSMOutput, SSMParams, allowed_speed, human_speed
 
 __all__ = ["Evaluation", "SeparationEvaluator"]
 
@@ -58,6 +58,7 @@ class SeparationEvaluator:
         self.shape_pad = np.array([(link_padding or {}).get(link, 0.0) for link in self.links])
         self.part_pad = np.array([(part_padding or {}).get(n, 0.0) for n in BODY_PARTS])
         self.monitor = SSMMonitor(params)
+        self._zd: dict[str, float] = {}  # the last evaluation's margin per layer (m)
 
     def evaluate(
         self,
@@ -68,34 +69,91 @@ class SeparationEvaluator:
         faces: NDArray[np.int64] | None,
         velocity: tuple[int, NDArray[np.float64]] | None = None,
         fault: str | None = None,
+        points: dict[str, tuple[int, NDArray[np.float64], NDArray[np.float64]]] | None = None,
     ) -> Evaluation:
         """Evaluate at ``now_s`` (the caller's monotonic or bag clock, s). ``mesh`` None or with no vertices:
-        nobody in view (safe). ``fault``: stop with that reason."""
+        nobody in view (safe, unless a points layer has points). ``fault``: stop with that reason.
+
+        ``points``: the measured layers, name -> (stamp ns, points (N, 3) world m, rays (N, 3) unit viewing
+        directions): ``person_points`` (the person's foreground pixels; they move with the person's velocity)
+        and ``unknown_points`` (foreground no person explains: a person at the unknown speed). Each layer gives
+        its distance (the points with ``body_thickness`` of occupied space behind each along its ray) and its
+        own margin (``Z_d``, ``Z_d_points``, ``Z_d_unknown``, plus ``v_h age`` where the layer is not
+        predicted by a velocity); the layer that allows the least speed is the one the monitor acts on."""
         if fault is not None:
             return Evaluation(self.monitor.step(now_s, fault=fault))
-        if mesh is None or len(mesh[1]) == 0:
-            return Evaluation(self.monitor.step(now_s, no_person=True))
-        if faces is None:
-            return Evaluation(self.monitor.step(now_s, fault="human/mesh without human/faces"))
-        st_mesh, V, parts = mesh
         st_robot, T = robot
-        age = max(0.0, (st_robot - st_mesh) * 1e-9)
+        p = self.monitor.p
+        cands: list[tuple[float, float, str, DistanceResult, float | None, float, float, str]] = []
+        has_mesh = mesh is not None and len(mesh[1]) > 0
         vel = None
-        if velocity is not None and velocity[0] == st_mesh:  # this frame's (a new track has none yet)
-            vel = velocity[1]
-            V = V + vel * age  # the mesh predicted to the robot state's time
-        face_pad = None
-        if parts is not None and self.part_pad.any():
-            key = (id(parts), id(faces), parts.shape, faces.shape)
-            if getattr(self, "_pad_key", None) != key:  # parts and faces stay fixed for a body model
-                self._face_pad = self.part_pad[parts][faces].max(axis=1)
-                self._pad_key = key
-            face_pad = self._face_pad
-        res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad)
+        if has_mesh:
+            assert mesh is not None
+            if faces is None:
+                return Evaluation(self.monitor.step(now_s, fault="human/mesh without human/faces"))
+            st_mesh, V, parts = mesh
+            age = max(0.0, (st_robot - st_mesh) * 1e-9)
+            if velocity is not None and velocity[0] == st_mesh:  # this frame's (a new track has none yet)
+                vel = velocity[1]
+                V = V + vel * age  # the mesh predicted to the robot state's time
+            face_pad = None
+            if parts is not None and self.part_pad.any():
+                key = (id(parts), id(faces), parts.shape, faces.shape)
+                if getattr(self, "_pad_key", None) != key:  # parts and faces stay fixed for a body model
+                    self._face_pad = self.part_pad[parts][faces].max(axis=1)
+                    self._pad_key = key
+                face_pad = self._face_pad
+            res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad)
+            part = (
+                BODY_PARTS[int(parts[faces[res.face_index, 0]])]
+                if parts is not None and res.face_index >= 0
+                else "unknown"
+            )
+            cands.append(self._candidate("mesh", res, vel, age, p.Z_d, T, prev_robot, st_robot, part))
+        for name, (st_pts, P, rays) in (points or {}).items():
+            if len(P) == 0:
+                continue
+            age = max(0.0, (st_robot - st_pts) * 1e-9)
+            # the person's points move with the person's velocity of the same frame
+            v = vel if name == "person_points" and mesh is not None and st_pts == mesh[0] else None
+            Pp = P + v * age if v is not None else P
+            r = self.geometry.points_distance(Pp, T, self.shape_pad, rays, p.body_thickness)
+            res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
+            z_d = p.Z_d_points if name == "person_points" else p.Z_d_unknown
+            part = "unknown" if name == "unknown_points" else "measured"
+            cands.append(self._candidate(name, res, v, age, z_d, T, prev_robot, st_robot, part))
+        if not cands:
+            return Evaluation(self.monitor.step(now_s, no_person=True))
+        # the layer that allows the least robot speed (ties: the nearer)
+        _, _, layer, res, v_h, v_r, age, part = min(cands, key=lambda c: (c[0], c[1]))
+        out = self.monitor.step(
+            now_s, distance=res.distance, v_h_toward=v_h, v_r_toward=v_r, age=age, z_d=self._zd[layer]
+        )
+        return Evaluation(out, res, self.links[res.shape_index], part, age, layer)
+
+    def _candidate(
+        self,
+        layer: str,
+        res: DistanceResult,
+        vel: NDArray[np.float64] | None,
+        age: float,
+        z_d: float,
+        T: NDArray[np.float64],
+        prev_robot: tuple[int, NDArray[np.float64]] | None,
+        st_robot: int,
+        part: str,
+    ) -> tuple[float, float, str, DistanceResult, float | None, float, float, str]:
+        """One layer's (allowed speed, distance, name, result, v_h toward, v_r toward, age, body part); its
+        margin (``z_d`` plus ``v_h age`` when no velocity predicts it) is kept in ``self._zd``."""
+        p = self.monitor.p
         n = res.point_human - res.point_robot
         norm = float(np.linalg.norm(n))
         n = n / norm if norm > 1e-9 else np.zeros(3)
         v_h = None if vel is None else (float(-(vel @ n)) if norm > 1e-9 else float(np.linalg.norm(vel)))
+        v_used = human_speed(v_h, p)
+        if vel is None:
+            z_d += v_used * age  # not predicted: the person may have come this much closer since the frame
+        self._zd[layer] = z_d
         v_r = 0.0
         if prev_robot is not None and norm > 1e-9:
             dt = (st_robot - prev_robot[0]) * 1e-9
@@ -104,8 +162,5 @@ class SeparationEvaluator:
                 local = np.linalg.inv(T[k]) @ np.append(res.point_robot, 1.0)
                 prev = prev_robot[1][k] @ local
                 v_r = max(0.0, float(((res.point_robot - prev[:3]) / dt) @ n))
-        out = self.monitor.step(now_s, distance=res.distance, v_h_toward=v_h, v_r_toward=v_r, age=age)
-        part = (
-            BODY_PARTS[int(parts[faces[res.face_index, 0]])] if parts is not None and res.face_index >= 0 else "unknown"
-        )
-        return Evaluation(out, res, self.links[res.shape_index], part, age)
+        allowed = allowed_speed(res.distance, v_used, p, age, z_d)
+        return allowed, res.distance, layer, res, v_h, v_r, age, part

@@ -61,7 +61,10 @@ class SSMParams:
     a_max: float = 3.0  # robot deceleration limit along the closest direction
     v_max: float = 1.0  # robot's top speed toward the person at scale 1
     C: float = 0.1  # intrusion distance
-    Z_d: float = 0.3  # perception uncertainty (the measured mesh joint error p95: see the README)
+    Z_d: float = 0.3  # perception uncertainty of the mesh layer (the measured mesh joint error p95: the README)
+    Z_d_points: float = 0.05  # of the measured person points (depth noise, grid spacing), m
+    Z_d_unknown: float = 0.05  # of the unknown-occupancy points, m
+    body_thickness: float = 0.3  # occupied space behind a measured point along its ray, m
     Z_r: float = 0.02  # robot position uncertainty
     a_h: float = 2.0  # the person's largest acceleration, for the uncertainty of a predicted mesh
     v_h_floor: float = 0.3  # least human speed toward the robot used when it is measured
@@ -75,7 +78,10 @@ class SSMParams:
 
     def validate(self) -> None:
         """Raise ValueError naming the first inconsistent value."""
-        for name in ("T_r", "T_s", "C", "Z_d", "Z_r", "a_h", "v_h_floor", "contact_distance", "warning_margin"):
+        for name in (
+            "T_r", "T_s", "C", "Z_d", "Z_d_points", "Z_d_unknown", "body_thickness", "Z_r", "a_h", "v_h_floor",
+            "contact_distance", "warning_margin",
+        ):  # fmt: skip
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {v}")

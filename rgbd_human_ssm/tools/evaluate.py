@@ -58,6 +58,7 @@ from numpy.typing import NDArray
 
 from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError
+from ..core.depth_scene import BackgroundModel, DepthScene, SceneConfig
 from ..core.freshness import FreshnessLimits, InputFreshness
 from ..core.joint_state import JointStateRejected
 from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
@@ -120,6 +121,10 @@ TIMELINE_COLUMNS: dict[str, str] = {
     "truth_fed_stop": "1 when the same state machine fed the true geometry (Z_d = 0) stops, at frames",
 }
 
+#: The separation layers (core/separation.py): the fitted mesh, the person's measured foreground points,
+#: and foreground no person explains (unknown occupancy, needs a background model of the empty cell).
+LAYERS = ("mesh", "person_points", "unknown_points")
+
 #: A published scale above the true safe scale by more than this is unsafe (rounding only).
 UNSAFE_TOLERANCE = 1e-9
 
@@ -136,12 +141,20 @@ class RunConfig:
     urdf: str = ""  # overrides calibration.yaml's robot urdf
     human_timeout: float = 0.5  # s, the separation monitor's: largest age of the human data before a stop
     robot_timeout: float = 0.1  # s, the separation monitor's: largest age of the robot state before a stop
+    # the separation layers the monitor takes the minimum over (core/separation.py). The measured layers are
+    # not yet the default: on the reach scene their person mask still takes in the table (issue 12)
+    layers: tuple[str, ...] = ("mesh",)
+    background: str = ""  # background.npz of the empty cell (default: the one beside the bag, if any)
+    scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.human_timeout) and 0.01 <= self.human_timeout <= 10.0):  # the node's range
             raise ValueError(f"human_timeout must be within [0.01, 10] s, got {self.human_timeout}")
         if not (math.isfinite(self.robot_timeout) and 0.005 <= self.robot_timeout <= 10.0):
             raise ValueError(f"robot_timeout must be within [0.005, 10] s, got {self.robot_timeout}")
+        unknown = sorted(set(self.layers) - set(LAYERS))
+        if unknown or "mesh" not in self.layers:
+            raise ValueError(f"layers must include mesh and be among {', '.join(LAYERS)}, got {list(self.layers)}")
 
 
 @dataclass
@@ -174,6 +187,10 @@ class RunResult:
     bag_s: float = 0.0
     rejected_joint_states: int = 0
     withheld_frames: Counter[str] = field(default_factory=Counter)  # reason -> frames with no human/mesh
+    layers: list[str] = field(default_factory=list)  # the layers evaluated (unknown_points needs a background)
+    background: str = ""  # the background model used ("" = the floor only)
+    ms_scene: list[float] = field(default_factory=list)  # depth-scene segmentation per frame
+    layer_counts: Counter[str] = field(default_factory=Counter)  # evaluations whose closest layer was each
     has_truth: bool = False
     skipped_chunks: list[str] = field(default_factory=list)  # corrupt parts of the bag, one line each
     skipped_messages: dict[str, int] = field(default_factory=dict)  # topic -> messages that did not decode
@@ -317,10 +334,27 @@ def run_bag(
     skel_m = MeshRecovery(
         cam, calib.T_world_camera, net, body, MeshRecoveryConfig(**{**cfg.mesh.__dict__, "mode": "skeleton"})
     )
+    scene = None
+    res.layers = list(cfg.layers)
+    if "person_points" in cfg.layers or "unknown_points" in cfg.layers:
+        bg_path = Path(cfg.background) if cfg.background else bag / "background.npz"
+        background = None
+        if bg_path.is_file():
+            background = BackgroundModel.load(bg_path, cam, calib.T_world_camera, cfg.scene.decimation)
+            res.background = str(bg_path)
+        elif cfg.background:
+            raise BagError(f"{bg_path}: no such background model")
+        elif "unknown_points" in res.layers:  # without the empty cell, the table and walls would be "unknown"
+            res.layers.remove("unknown_points")
+            (report or _stderr)(
+                f"no background model ({bg_path}): unknown occupancy is not monitored; learn one with "
+                "`rgbd-ssm background EMPTY_CELL_BAG`"
+            )
+        scene = DepthScene(model.collision_shapes, cam, calib.T_world_camera, background, cfg.scene)
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
-    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None}
+    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None, "points": None}
     # the live monitor's freshness rules on the bag's clock (arrival = stamp: nothing queues offline)
     fresh = InputFreshness(FreshnessLimits(cfg.robot_timeout, cfg.human_timeout, camera_expected=True))
     ji = 0
@@ -333,7 +367,11 @@ def run_bag(
     def eval_at(stamp_ns: int, kind: str) -> Any:
         t = time.perf_counter()
         fault = fresh.fault(stamp_ns * 1e-9)
-        ev = sep.evaluate(stamp_ns * 1e-9, state["robot"], state["prev"], state["mesh"], faces, state["vel"], fault)
+        ev = sep.evaluate(
+            stamp_ns * 1e-9, state["robot"], state["prev"], state["mesh"], faces, state["vel"], fault, state["points"]
+        )
+        if ev.result is not None:
+            res.layer_counts[ev.layer] += 1
         res.ms_ssm.append((time.perf_counter() - t) * 1e3)
         state["last"] = ev
         assert t0_ns is not None
@@ -396,6 +434,16 @@ def run_bag(
             det = net.detect(d["rgb"])
             res.ms_network.append((time.perf_counter() - t) * 1e3)
             est = mesh_m.process(d["rgb"], d["depth"], st, det)
+            if scene is not None:  # the measured layers: the robot at the frame's stamp explains its pixels
+                t = time.perf_counter()
+                mask = det.mask > cfg.mesh.mask_threshold if det is not None and det.mask is not None else None
+                poses = state["robot"][1] if state["robot"] is not None else None
+                seg = scene.segment(d["depth"], poses, mask)
+                res.ms_scene.append((time.perf_counter() - t) * 1e3)
+                layers = {"person_points": (seg.person_points, seg.person_rays)}
+                if "unknown_points" in res.layers:
+                    layers["unknown_points"] = (seg.unknown_points, seg.unknown_rays)
+                state["points"] = {k: (st, P, R) for k, (P, R) in layers.items() if k in res.layers}
             sk = skel_m.process(d["rgb"], d["depth"], st, det)
             res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))
             res.frames += 1

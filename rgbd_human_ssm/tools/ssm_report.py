@@ -52,11 +52,15 @@ def run_metrics(r: RunResult) -> dict[str, Any]:
             "network": _stats(r.ms_network),
             "mesh_beyond_network": _stats(r.ms_mesh),
             "ssm": _stats(r.ms_ssm),
+            "depth_scene": _stats(r.ms_scene),
         },
         "throughput_fps": r.frames / r.wall_s if r.wall_s > 0 else math.nan,
         "realtime_factor": r.bag_s / r.wall_s if r.wall_s > 0 else math.nan,
         "rejected_joint_states": r.rejected_joint_states,
         "withheld_frames": sum(r.withheld_frames.values()),
+        "layers": list(r.layers),
+        "background": r.background,
+        "closest_layer_counts": dict(r.layer_counts),
         "withheld_reasons": dict(r.withheld_frames),
         "safety": safety_metrics(r),
     }
@@ -74,6 +78,11 @@ def format_run_summary(m: dict[str, Any]) -> str:
         f"{m['throughput_fps']:.1f} frames/s ({m['realtime_factor']:.2f}x real time)",
         "states: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in m["state_fractions"].items()),
         f"closest estimated approach {m['min_estimated_distance_m']:.3f} m",
+        "layers: "
+        + ", ".join(m.get("layers", []))
+        + (f" (background {m['background']})" if m.get("background") else "")
+        + "; closest: "
+        + (", ".join(f"{k} {v}" for k, v in m.get("closest_layer_counts", {}).items()) or "none"),
     ]
     if m.get("withheld_frames"):
         lines.append(
