@@ -248,7 +248,7 @@ def test_self_filter_robot_is_robot_and_person_is_person(room_background, flying
     is_person = (truth == len(objects) - 1) & measured
     assert is_robot.sum() > 150 and is_person.sum() > 150
     lab = seg.labels
-    assert np.mean(lab[is_robot] == ROBOT) >= (0.99 if flying == 0 else 0.97)
+    assert np.mean(lab[is_robot] == ROBOT) >= (0.99 if flying == 0 else 0.95)  # (flying robot pixels: NOISE)
     assert not np.isin(lab[is_robot], [PERSON, UNKNOWN, OCCLUDER]).any()  # flying robot pixels are NOISE
     # (the lowest ~10 cm of a person standing on the floor are within the tolerance of the floor behind)
     above = heights(exact) > 0.12

@@ -755,8 +755,10 @@ class SceneSegmentation:
             the cloud would exceed ``max_points``).
         counts: cells per label name (LABEL_NAMES).
         timings_ms: per stage and ``total``.
-        decimation: the grid's px step; robot_depth (h, w) the rendered robot depth (NaN = none); depth
-            (h, w) the sampled measurement (NaN = none).
+        grid: the analysis grid (camera, decimation).
+        robot_depth: (h, w) the rendered robot depth, m (NaN = no robot on the ray, or no robot poses).
+        depth: (h, w) the sampled measurement, m (NaN = none or outside depth_range).
+        robot_cover: (h, w) bool, what :meth:`keypoint_on_robot` looks up.
     """
 
     labels: NDArray[np.int8]
