@@ -25,6 +25,15 @@ mesh_recovery:
     # or coasting track) the monitor uses the unknown speed, 1.6 m/s. The filter reaches 0.25 m/s after 4
     # frames at 15 FPS; its velocity follows a step to 63 % in 0.20 s, 90 % in 0.27 s. Range [0.01, 5.0].
     velocity_trust_std: 0.3
+    # background.npz of the empty cell (`rgbd-ssm background EMPTY_CELL_BAG`, beside its calibration.yaml); ""
+    # = none: the robot still explains its own pixels, but scene/unknown_points (a second person, an object, a
+    # missed detection) is not published.
+    background_path: ""
+    # Grid step of the depth scene, px (must be the background's). Range [1, 16].
+    scene_decimation: 4
+    # Largest stamp difference between an image and the robot state (robot/collision_poses) that explains its
+    # pixels, s; with none that close the robot's pixels are foreground (conservative). Range [0.0, 1.0].
+    robot_state_tolerance: 0.05
     # A seen wrist reaches its measured depth point by two-bone IK (hands 9.6 -> 4.5 cm median on the walk past
     # the robot, +3.8 ms a frame; false = the arm chain only).
     snap_hands: true

@@ -131,6 +131,25 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+class _SynthScenarios:
+    """``tools.synth.SCENARIOS`` as ``--scenario``'s choices, imported only when argparse checks or lists them
+    (the synth module imports torch: every other command would pay seconds for it)."""
+
+    def _names(self) -> tuple[str, ...]:
+        from .tools.synth import SCENARIOS
+
+        return SCENARIOS
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        return iter(self._names())
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names()
+
+
 def _synth(args: argparse.Namespace) -> int:
     import time
 
@@ -157,6 +176,9 @@ def _synth(args: argparse.Namespace) -> int:
             gt_mesh_every=args.gt_mesh_every,
             storage=args.storage,
             compress=not args.no_compress,
+            path_x=args.path_x,
+            start=args.start,
+            variation=args.variation,
         )
         if args.camera_height is not None:
             pos, tgt = camera_from_height_tilt(args.camera_height, args.tilt, args.camera_distance)
@@ -357,7 +379,8 @@ def _run(args: argparse.Namespace) -> int:
         if calib is None:
             print(f"error: {args.calibration_from}: no calibration.yaml", file=sys.stderr)
             return 1
-        specs = bag_graph(calib, args.urdf or calib.robot_urdf, args.use_sim_time)
+        bg = Path(args.calibration_from) / "background.npz"
+        specs = bag_graph(calib, args.urdf or calib.robot_urdf, args.use_sim_time, str(bg) if bg.is_file() else "")
     else:
         specs = [NodeSpec(n) for n in NODES]
     specs = [s for s in specs if s.name not in args.without]
@@ -413,8 +436,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("synth", help="render a synthetic RGB-D scenario with ground truth into a bag")
     p.add_argument("-o", "--output", required=True, help="bag directory to create")
     p.add_argument("--preset", choices=["demo"], default=None, help="the shipped demo bag's settings")
-    p.add_argument("--scenario", choices=["walk_past", "walk_poses", "reach"], default="walk_past")
-    p.add_argument("--duration", type=float, default=10.0, help="s")
+    p.add_argument("--scenario", choices=_SynthScenarios(), default="walk_past")
+    p.add_argument("--duration", type=float, default=None, help="s (default: the scenario's)")
+    p.add_argument("--start", type=float, default=0.0, help="scene time of the first frame, s (skip into the scene)")
+    p.add_argument("--variation", type=float, default=1.0, help="scale of the seed's motion variation (0: none)")
     p.add_argument("--fps", type=float, default=30.0)
     p.add_argument("--resolution", choices=["640x480", "424x240"], default="640x480")
     p.add_argument("--seed", type=int, default=0)
@@ -461,8 +486,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--compare", default="", help="another run's metrics.json, shown side by side")
     p.add_argument(
         "--layers",
-        default="mesh",
-        help="separation layers, comma-separated: mesh (always), person_points, unknown_points (needs a background)",
+        default="mesh,person_points,unknown_points",
+        help="separation layers, comma-separated: mesh (always), person_points, unknown_points (needs a "
+        "background; left out without one); default: all, as the live graph",
     )
     p.add_argument("--background", default="", help="background.npz of the empty cell (default: beside the bag)")
     p.set_defaults(func=_evaluate)

@@ -101,12 +101,10 @@ def check_point(geo, poses, P, U, extent, res, pad=None):
         assert abs(on) < 2e-6
 
 
-def scene(rng, n, camera=None):
-    """Points around the origin 0-0.6 m from it, rays from a camera 2.5 m away (or random)."""
-    P = rng.normal(size=(n, 3))
-    P *= rng.uniform(0.15, 0.6, (n, 1)) / np.linalg.norm(P, axis=1, keepdims=True)
-    cam = _unit(rng, 1)[0] * 2.5 if camera is None else camera
-    U = P - cam
+def scene(rng, n, near=0.55, far=1.1):
+    """Points around the origin, ``near`` to ``far`` m from it, rays from a camera 2.5 m away."""
+    P = _unit(rng, n) * rng.uniform(near, far, (n, 1))
+    U = P - _unit(rng, 1)[0] * 2.5
     return P, U / np.linalg.norm(U, axis=1, keepdims=True)
 
 
@@ -133,8 +131,7 @@ def test_several_shapes_with_padding_against_brute_force(seed):
     geo = RobotGeometry(shapes)
     poses = np.stack([pose_to_matrix(rng.uniform(-0.4, 0.4, 3), _unit(rng)) for _ in shapes])
     pad = rng.uniform(0.0, 0.05, len(shapes))
-    P, U = scene(rng, 60)
-    P *= 2.0  # around the shapes, not inside them
+    P, U = scene(rng, 60, 0.8, 1.6)  # around the shapes
     res = geo.points_distance(P, poses, pad, rays=U, extent=EXTENT)
     check_bound(res, brute_force(shapes, poses, P, U, EXTENT, pad))
     check_point(geo, poses, P, U, EXTENT, res, pad)
@@ -152,7 +149,7 @@ def test_mesh_shape_against_brute_force(seed):
             poses = np.stack([pose_to_matrix(rng.uniform(-0.1, 0.1, 3), _unit(rng)) for _ in shapes])
             if len(shapes) > 1:
                 poses[1, :3, 3] += [0.0, 0.0, 0.25]
-            P, U = scene(rng, 30)
+            P, U = scene(rng, 30, 0.2, 0.6)
             res = geo.points_distance(P, poses, rays=U, extent=EXTENT)
             check_bound(res, brute_force(shapes, poses, P, U, EXTENT), exact=2e-6)
             check_point(geo, poses, P, U, EXTENT, res)
@@ -182,8 +179,7 @@ def test_extent_zero_is_the_exact_point_distance(kind):
     rng = np.random.default_rng(7)
     s = shape(kind, **PRIMITIVES[kind])
     pose = pose_to_matrix(rng.uniform(-0.1, 0.1, 3), _unit(rng))[None]
-    P, U = scene(rng, 500)
-    P *= 1.5
+    P, U = scene(rng, 500, 0.45, 1.0)
     d = point_shape_distance(s, (P - pose[0, :3, 3]) @ pose[0, :3, :3])
     geo = RobotGeometry([s])
     for res in (geo.points_distance(P, pose), geo.points_distance(P, pose, rays=U, extent=0.0)):
@@ -216,6 +212,97 @@ def test_sphere_analytic(D, extent):
     assert across.distance == pytest.approx(D - 0.25, abs=1e-12)
 
 
+def _skimming(rng, s, pose, n):
+    """Segments that pass a convex shape at a known gap in their interior: q = c + g n with c on the surface
+    and n in its normal cone (c is q's closest point), the segment through q orthogonal to n. The shape lies
+    in the half-space behind the tangent plane at c, so every point of the segment is >= g away: the
+    minimum is exactly g, attained at q, s* in [0.05, 0.25] m along a 0.3 m segment."""
+    x = _unit(rng, n) * rng.uniform(0.3, 0.8, (n, 1))  # shape-frame points outside the shape
+    if s.kind == "box":
+        c = np.clip(x, -s.size / 2, s.size / 2)
+    elif s.kind == "sphere":
+        c = x * (s.radius / np.linalg.norm(x, axis=1, keepdims=True))
+    else:
+        z = np.clip(x[:, 2], -s.length / 2, s.length / 2)
+        rho = np.hypot(x[:, 0], x[:, 1])[:, None]
+        if s.kind == "cylinder":
+            c = np.column_stack([x[:, :2] * np.minimum(1.0, s.radius / rho), z])
+        else:
+            axis = np.column_stack([np.zeros((n, 2)), z])
+            c = axis + (x - axis) * (s.radius / np.linalg.norm(x - axis, axis=1, keepdims=True))
+    normal = (x - c) / np.linalg.norm(x - c, axis=1, keepdims=True)
+    g = rng.uniform(0.01, 0.2, n)
+    q = c + g[:, None] * normal
+    assert point_shape_distance(s, q) == pytest.approx(g, abs=1e-12)  # the construction, checked
+    u = np.cross(normal, _unit(rng, n))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    p = q - rng.uniform(0.05, 0.25, (n, 1)) * u
+    R, t = pose[:3, :3], pose[:3, 3]
+    return p @ R.T + t, u @ R.T, g
+
+
+@pytest.mark.parametrize("kind", list(PRIMITIVES))
+def test_skimming_segments_are_exact(kind):
+    """The minimum inside the segment (not at an end): each segment alone, then all together."""
+    rng = np.random.default_rng(11)
+    s = shape(kind, **PRIMITIVES[kind])
+    geo = RobotGeometry([s])
+    pose = pose_to_matrix(rng.uniform(-0.2, 0.2, 3), _unit(rng))
+    P, U, g = _skimming(rng, s, pose, 60)
+    for i in range(len(P)):
+        res = geo.points_distance(P[i : i + 1], pose[None], rays=U[i : i + 1], extent=EXTENT)
+        assert res.distance == pytest.approx(g[i], abs=1e-9)
+        assert res.bound <= 1e-9
+    # all together: the smallest gap wins, with and without padding
+    res = geo.points_distance(P, pose[None], rays=U, extent=EXTENT)
+    assert res.distance == pytest.approx(g.min(), abs=1e-9)
+    assert res.point_index == int(np.argmin(g))
+    for pad in (0.005, 0.05):
+        assert geo.points_distance(P, pose[None], np.array([pad]), rays=U, extent=EXTENT).distance == pytest.approx(
+            max(0.0, g.min() - pad), abs=1e-9
+        )
+
+
+def _segment_minima(s, P, U, extent):
+    """Per segment (shape frame): the brute-force minimum of the signed distance, clamped at 0 (as
+    :func:`brute_force`, one segment at a time)."""
+    return np.array([brute_force([s], EYE[None], P[i : i + 1], U[i : i + 1], extent) for i in range(len(P))])
+
+
+@pytest.mark.parametrize("kind", list(PRIMITIVES))
+def test_each_segment_bound_is_valid(kind):
+    """The certified pieces one segment at a time, against brute force: the first bounds (closed forms, the
+    two ends, the per-axis gaps, the enclosing capsule) and the golden-section search never claim more
+    than the true minimum, and the search ends within 1e-9 m of it. Segments pointing at the shape, past it
+    and away from it, some touching it."""
+    from rgbd_human_ssm.core.distance import _KIND, _segment_bounds, _segment_convex
+
+    rng = np.random.default_rng(21)
+    s = shape(kind, **PRIMITIVES[kind])
+    geo = RobotGeometry([s])
+    n = 150
+    P = _unit(rng, n) * rng.uniform(0.25, 0.8, (n, 1))
+    U = _unit(rng, n)
+    U[: n // 3] = -P[: n // 3] / np.linalg.norm(P[: n // 3], axis=1, keepdims=True)  # at the centre
+    U[: n // 3] += rng.normal(scale=0.2, size=(n // 3, 3))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    truth = _segment_minima(s, P, U, EXTENT)
+    c, a = _KIND[kind], geo._par[0]
+    d0 = point_shape_distance(s, P)
+    for i in range(n):
+        lb, ub, at = _segment_bounds(c, a[0], a[1], a[2], *P[i], *U[i], EXTENT, d0[i], 0.0)
+        assert max(lb, 0.0) <= truth[i] + 1e-12
+        assert max(ub, 0.0) >= truth[i] - ORACLE_ERR
+        assert 0.0 <= at <= EXTENT
+        if kind in ("box", "cylinder") and ub - lb > 1e-9:
+            q = P[i] + EXTENT * U[i]
+            fl = float(point_shape_distance(s, q[None])[0])
+            lb2, ub2, _ = _segment_convex(c, a[0], a[1], a[2], *P[i], *U[i], EXTENT, d0[i], fl, 0.0, lb, np.inf, 1e-9)
+            assert max(lb2, 0.0) <= truth[i] + 1e-12
+            assert max(ub2, 0.0) <= truth[i] + 1e-9 + 1e-12  # the search found the minimum...
+            assert ub2 - lb2 <= 1e-9 or ub2 <= 0.0  # ...and certified it
+
+
 @pytest.mark.parametrize("kind", ["box", "cylinder"])
 def test_box_and_cylinder_analytic(kind):
     """Rays pointing straight at a face: the face gap minus the extent; a ray along the face: the gap."""
@@ -232,6 +319,26 @@ def test_box_and_cylinder_analytic(kind):
         assert at.bound <= 1e-9 and along.bound <= 1e-9
 
 
+@pytest.mark.parametrize("kind", ["capsule", "cylinder"])
+def test_rays_at_the_ends(kind):
+    """Points beyond either end of the axis, rays along it: the gap to the cap (capsule: its pole) minus the
+    extent; rays across the axis, off its end: the distance from the point."""
+    rng = np.random.default_rng(4)
+    s = shape(kind, radius=0.1, length=0.4)
+    pose = pose_to_matrix(rng.uniform(-0.2, 0.2, 3), _unit(rng))
+    geo = RobotGeometry([s])
+    top = 0.2 + (0.1 if kind == "capsule" else 0.0)
+    for sign in (1.0, -1.0):
+        for gap in (0.1, 0.29, 0.5):
+            p = pose[:3, :3] @ [0.0, 0.0, sign * (top + gap)] + pose[:3, 3]
+            u = pose[:3, :3] @ [0.0, 0.0, -sign]
+            res = geo.points_distance(p[None], pose[None], rays=u[None], extent=EXTENT)
+            assert res.distance == pytest.approx(max(0.0, gap - EXTENT), abs=1e-9)
+            across = pose[:3, :3] @ [1.0, 0.0, 0.0]
+            res = geo.points_distance(p[None], pose[None], rays=across[None], extent=EXTENT)
+            assert res.distance == pytest.approx(gap, abs=1e-9)
+
+
 def test_padding_subtracts():
     rng = np.random.default_rng(3)
     shapes = [shape(kind, k, **kw) for k, (kind, kw) in enumerate(PRIMITIVES.items())]
@@ -240,7 +347,6 @@ def test_padding_subtracts():
         one = RobotGeometry([s])
         pose = pose_to_matrix(rng.uniform(-0.1, 0.1, 3), _unit(rng))[None]
         P, U = scene(rng, 100)
-        P *= 2.0
         base = one.points_distance(P, pose, rays=U, extent=EXTENT)
         for pad in (0.01, 0.1, base.distance + 0.05):
             res = one.points_distance(P, pose, np.array([pad]), rays=U, extent=EXTENT)
@@ -269,9 +375,8 @@ def test_pruning_changes_nothing(seed):
     geo = RobotGeometry(shapes)
     poses = np.stack([pose_to_matrix(rng.uniform(-0.5, 0.5, 3), _unit(rng)) for _ in shapes])
     pad = rng.uniform(0.0, 0.03, len(shapes)) if seed % 3 else None
-    for scale, extent in ((2.5, EXTENT), (2.0, 0.6), (3.0, 0.0)):
-        P, U = scene(rng, 800)
-        P *= scale
+    for near, far, extent in ((1.3, 2.0, EXTENT), (1.2, 1.8, 0.6), (1.1, 1.8, 0.0), (0.6, 1.2, EXTENT)):
+        P, U = scene(rng, 400, near, far)
         a = geo.points_distance(P, poses, pad, rays=U, extent=extent)
         b = geo.points_distance(P, poses, pad, rays=U, extent=extent, prune=False)
         assert a.distance == pytest.approx(b.distance, abs=1e-9)
@@ -279,6 +384,32 @@ def test_pruning_changes_nothing(seed):
         if a.distance > 0:
             assert (a.point_index, a.shape_index) == (b.point_index, b.shape_index)
             np.testing.assert_allclose(a.point, b.point, atol=1e-6)
+
+
+def _wall(rng, n=30):
+    """A person-like dense surface: an n x n grid (3.4 cm apart) on a plane in front of the shapes, seen
+    obliquely by a camera behind it, so that the hidden segments run toward the shapes at a slant and many
+    of them come within millimetres of the minimum."""
+    y, z = np.meshgrid(np.linspace(-0.5, 0.5, n), np.linspace(-0.5, 0.5, n))
+    P = np.column_stack([np.full(n * n, 0.75), y.ravel(), z.ravel()]) + rng.normal(scale=0.005, size=(n * n, 3))
+    U = P - np.array([2.5, 1.2, 0.6])
+    return P, U / np.linalg.norm(U, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_dense_surface_against_brute_force_and_without_pruning(seed):
+    rng = np.random.default_rng(seed)
+    shapes = [shape(kind, k, **kw) for k, (kind, kw) in enumerate(PRIMITIVES.items())]
+    geo = RobotGeometry(shapes)
+    poses = np.stack([pose_to_matrix(rng.uniform(-0.3, 0.3, 3) - [0.2, 0, 0], _unit(rng)) for _ in shapes])
+    P, U = _wall(rng)
+    res = geo.points_distance(P, poses, rays=U, extent=EXTENT)
+    assert res.distance > 0.0
+    check_bound(res, brute_force(shapes, poses, P, U, EXTENT))
+    check_point(geo, poses, P, U, EXTENT, res)
+    full = geo.points_distance(P, poses, rays=U, extent=EXTENT, prune=False)
+    assert res.distance == pytest.approx(full.distance, abs=1e-9)
+    assert (res.point_index, res.shape_index) == (full.point_index, full.shape_index)
 
 
 def test_contact_gives_zero():

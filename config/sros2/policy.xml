@@ -82,6 +82,8 @@
             <topic>human/joints</topic>
             <topic>human/velocity</topic>
             <topic>human/markers</topic>
+            <topic>human/points</topic>
+            <topic>scene/unknown_points</topic>
             <topic>/diagnostics</topic>
             <topic>/rosout</topic>
             <topic>/parameter_events</topic>
@@ -91,6 +93,8 @@
             <topic>camera/aligned_depth_to_color/image_raw</topic>
             <topic>camera/color/camera_info</topic>
             <topic>camera/pose</topic>
+            <topic>robot_description</topic>
+            <topic>robot/collision_poses</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -124,6 +128,8 @@
             <topic>human/mesh</topic>
             <topic>human/faces</topic>
             <topic>human/velocity</topic>
+            <topic>human/points</topic>
+            <topic>scene/unknown_points</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">

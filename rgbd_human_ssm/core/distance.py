@@ -18,6 +18,12 @@ against brute force). Robot mesh shapes use the same scheme with the distance to
 as the (upper-bound) broad phase and fcl for the exact narrow phase against the robot mesh's BVH, which is
 built once. Inter-penetration gives distance 0 (contact) with the deepest vertex as the contact point.
 Lengths in metres; poses ``T_world_shape`` (S, 4, 4).
+
+:meth:`RobotGeometry.points_distance` does the same for measured points and the body hidden behind each
+(a segment along its camera ray): the points' exact distances by the same compiled broad phase, then only
+the segments whose lower bound can still beat the best value, each to within 1e-9 m (closed forms for
+spheres and capsules, a certified golden-section search of the convex distance for boxes and cylinders;
+fcl for robot meshes). Its result is a lower bound, never above the true distance, with its error bound.
 """
 
 from __future__ import annotations
@@ -766,9 +772,10 @@ class RobotGeometry:
         box and cylinder segments by a golden-section search of their convex distance along the segment,
         certified by the secant and Lipschitz lower bounds and stopped within 1e-9 m. Robot mesh shapes:
         fcl's exact triangle distance to thin triangles (width 1e-6 m) that contain the segments, a lower
-        bound within 1e-6 m; a mesh is its triangle surface, as in :meth:`distance`. ``bound`` is at most
-        ``step / 2`` in every case (``step``: the resolution asked for along a segment, m; the searches
-        above are much finer, so it is a ceiling, not a working parameter).
+        bound within 1e-6 m; a mesh is its triangle surface, as in :meth:`distance` (a segment wholly inside a
+        closed robot mesh reports the distance to its surface, not 0). So ``bound`` <= 1e-9 m with
+        primitives only, <= 1e-6 m with meshes. ``step`` (m, > 0) is the resolution a sampling search would
+        use (it would give ``bound = step / 2``); it is only checked here: no search samples at it.
 
         Pruning is lossless: a segment whose lower bound (its point's distance minus ``extent``, then the
         bound from both its ends) is not below the best value found cannot hold the minimum; ``prune=False``
@@ -831,8 +838,8 @@ class RobotGeometry:
                 best, k, i, robot_pt = ub, int(km), im, (pt, rp)
         if k < 0:  # pragma: no cover - every shape contributes a finite value
             raise RuntimeError("no distance found")
-        dist = max(0.0, min(low, best))
-        bound = max(0.0, best) - dist
+        dist = float(max(0.0, min(low, best)))
+        bound = float(max(0.0, best) - dist)
         if robot_pt is not None:
             point, point_robot = robot_pt
         else:

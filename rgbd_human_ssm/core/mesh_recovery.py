@@ -36,6 +36,7 @@ from scipy.spatial.transform import Rotation
 from .alignment import AlignmentError, align_scale_translation, translation_from_2d
 from .body_model import COCO_KEYPOINTS, AnnyBody, Phenotype
 from .camera import CameraIntrinsics
+from .depth_scene import DepthScene, SceneSegmentation
 from .kalman import ConstantVelocityKalman
 from .keypoint_depth import sample_keypoint_depth
 from .pose_network import BLAZEPOSE_LANDMARKS, PoseDetection, PoseNetwork
@@ -85,6 +86,7 @@ class MeshRecoveryConfig:
     # m/s: the person's velocity goes out only once its standard deviation (largest axis) is at most this; a new
     # or coasting track has none, and the monitor then uses the unknown speed (1.6 m/s, ISO 13855)
     velocity_trust_std: float = 0.3
+    mesh_explains: float = 0.1  # m: unknown foreground this close to the fitted mesh is the person's (0 = never)
     max_fit_residual: float = 0.12  # m, an alignment whose inlier RMS exceeds this is not trusted
     q_position: float = 0.5  # m²/s³
     r_position: float = 0.03**2
@@ -114,6 +116,7 @@ class HumanEstimate:
     fit_residual: float = float("nan")
     timings_ms: dict[str, float] = field(default_factory=dict)
     withheld: str = ""  # why no human/mesh may go out for this frame ("" = it may), see MeshRecovery.process
+    scene: SceneSegmentation | None = None  # the measured layers of this frame (with a DepthScene)
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -134,8 +137,10 @@ class MeshRecovery:
         network: PoseNetwork,
         body: AnnyBody | None = None,
         config: MeshRecoveryConfig | None = None,
+        scene: DepthScene | None = None,
     ) -> None:
         self.camera = camera
+        self.scene = scene  # the robot self-filter and background: the measured layers, and robot-hidden keypoints
         self.T_world_camera = np.asarray(T_world_camera, dtype=np.float64)
         self.network = network
         self.cfg = config or MeshRecoveryConfig()
@@ -154,6 +159,7 @@ class MeshRecovery:
         # the last placed person lay inside the image, clear of its border (kept across tracking resets: a
         # person dropped after max_gap is still unaccounted for)
         self._last_inside = False
+        self._seg: SceneSegmentation | None = None  # the current frame's, while it is processed
 
     # -------------------------------------------------------------------------------------- helpers
     def _orientation(self, lm: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -376,9 +382,13 @@ class MeshRecovery:
         depth_m: NDArray[np.float32],
         stamp_ns: int,
         detection: PoseDetection | None | bool = False,
+        robot_poses: NDArray[np.float64] | None = None,
     ) -> HumanEstimate:
         """Run one frame (see the module docstring). ``detection``: a network result computed elsewhere
-        (None = no person), or False to run the network here.
+        (None = no person), or False to run the network here. ``robot_poses``: (S, 4, 4) ``T_world_shape`` of
+        the robot at the frame's stamp (None: unknown, the robot's pixels are then foreground); with a
+        :class:`DepthScene` the frame's depth is explained (``est.scene``: the person's foreground points and
+        unknown occupancy) and a keypoint on the robot's pixels is hidden by the robot (it gets no depth).
 
         The result's ``withheld`` says why it must not go out as a person's mesh, or "nobody here" (the
         separation monitor takes an empty mesh as safe), so that the monitor's human data goes stale and it
@@ -387,9 +397,47 @@ class MeshRecovery:
         last placed clear of the image border, so not seen leaving); in skeleton mode, any person in view (a
         skeleton has no volume to measure a distance to). The ``mesh_recovery`` node and ``rgbd-ssm
         evaluate`` both apply it."""
-        est = self._process(rgb, depth_m, stamp_ns, detection)
+        t0 = time.perf_counter()
+        det = self.network.detect(rgb) if detection is False else detection
+        t_net = (time.perf_counter() - t0) * 1e3
+        self._seg = None
+        if self.scene is not None:
+            t1 = time.perf_counter()
+            mask = det.mask > self.cfg.mask_threshold if det is not None and det.mask is not None else None
+            self._seg = self.scene.segment(depth_m, robot_poses, mask)
+            t_scene = (time.perf_counter() - t1) * 1e3
+        est = self._process(rgb, depth_m, stamp_ns, det)
+        est.timings_ms["network"] = t_net
+        est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + t_net
+        if self._seg is not None:
+            t1 = time.perf_counter()
+            est.scene = self._explained_by_mesh(self._seg, est.vertices)
+            est.timings_ms["scene"] = t_scene + (time.perf_counter() - t1) * 1e3
+            est.timings_ms["total"] += est.timings_ms["scene"]
         est.withheld = self._unaccounted(est)
         return est
+
+    def _explained_by_mesh(self, seg: SceneSegmentation, vertices: NDArray[np.float64] | None) -> SceneSegmentation:
+        """Unknown foreground within ``mesh_explains`` of the fitted mesh is the person's (the mask missed
+        it: an edge, a fast hand): it moves to the person's points. The rest stays unknown occupancy."""
+        if vertices is None or len(seg.unknown_points) == 0 or self.cfg.mesh_explains <= 0:
+            return seg
+        from scipy.spatial import cKDTree
+
+        d, _ = cKDTree(vertices[::4]).query(seg.unknown_points, distance_upper_bound=self.cfg.mesh_explains)
+        near = np.isfinite(d)
+        if not near.any():
+            return seg
+        cat = np.concatenate
+        return replace(
+            seg,
+            person_points=cat([seg.person_points, seg.unknown_points[near]]),
+            person_rays=cat([seg.person_rays, seg.unknown_rays[near]]),
+            person_distance=cat([seg.person_distance, seg.unknown_distance[near]]),
+            unknown_points=seg.unknown_points[~near],
+            unknown_rays=seg.unknown_rays[~near],
+            unknown_distance=seg.unknown_distance[~near],
+        )
 
     def _unaccounted(self, est: HumanEstimate) -> str:
         """The rule of :meth:`process`'s docstring ("" = the estimate may go out)."""
@@ -442,6 +490,8 @@ class MeshRecovery:
         mask = det.mask > c.mask_threshold if det.mask is not None else None
         uv = det.keypoints_2d[self._bp_fit]
         vis = det.visibility[self._bp_fit] >= c.min_visibility
+        if self._seg is not None:  # a keypoint on the robot's pixels measures the robot: hidden by it
+            vis &= ~self._seg.keypoint_on_robot(uv)
         kd_all = sample_keypoint_depth(depth_m, uv, self.camera, mask, c.window, c.depth_range)
         kd = replace(
             kd_all,

@@ -37,22 +37,24 @@ from __future__ import annotations
 
 import time
 import traceback
-from collections import Counter
+from collections import Counter, deque
 from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseStamped, TwistStamped
+from geometry_msgs.msg import Point, PoseArray, PoseStamped, TwistStamped
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from shape_msgs.msg import Mesh, MeshTriangle
-from std_msgs.msg import ColorRGBA, Header
+from std_msgs.msg import ColorRGBA, Header, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError, StampPairer
+from ..core.depth_scene import BackgroundModel, DepthScene, SceneConfig
 from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose
+from ..core.robot_model import CollisionShape, URDFError, load_robot_model
 from ..core.stamps import stamp_step
 from ..core.transforms import QuaternionError, pose_to_matrix
 from ..ros.conversions import (
@@ -62,9 +64,10 @@ from ..ros.conversions import (
     ns_to_stamp,
     point_cloud,
     stamp_to_ns,
+    transforms_from_pose_array,
 )
 from ..ros.node_main import run_node
-from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite
+from ..ros.params import ParameterError, ParamSpec, declare_parameters, existing_path, finite, resolve_path
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, LATEST_FRAME_QOS, MARKERS_QOS, ROBOT_STATE_QOS, SENSOR_QOS
 from ..ros.sequence import SequenceGaps
 from ..ros.throttle import PerReasonThrottle
@@ -107,6 +110,20 @@ PARAMS = (
         "Predict through missing frames up to this long, then drop the person, s.",
         minimum=0.0,
         maximum=10.0,
+    ),
+    ParamSpec(
+        "background_path",
+        "",
+        "background.npz of the empty cell (rgbd-ssm background); '' = none: scene/unknown_points is not published.",
+        check=existing_path("file", (".npz",)),
+    ),
+    ParamSpec("scene_decimation", 4, "Grid step of the depth scene (the background's), px.", minimum=1, maximum=16),
+    ParamSpec(
+        "robot_state_tolerance",
+        0.05,
+        "Largest stamp difference between an image and the robot state that explains its pixels, s.",
+        minimum=0.0,
+        maximum=1.0,
     ),
     ParamSpec(
         "velocity_trust_std",
@@ -158,6 +175,9 @@ class MeshRecoveryNode(Node):
         self.pub_joints = self.create_publisher(PointCloud2, "human/joints", ROBOT_STATE_QOS)
         self.pub_vel = self.create_publisher(TwistStamped, "human/velocity", ROBOT_STATE_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "human/markers", MARKERS_QOS)
+        # the measured layers (reliable, as the mesh: safety inputs of the monitor)
+        self.pub_points = self.create_publisher(PointCloud2, "human/points", ROBOT_STATE_QOS)
+        self.pub_unknown = self.create_publisher(PointCloud2, "scene/unknown_points", ROBOT_STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
         # the newest frame only: processing takes longer than a 30 FPS camera period on a 2-core machine; the
         # frames replaced in the queue while the node was busy are counted from sequence gaps (``frames_missed``)
@@ -167,11 +187,28 @@ class MeshRecoveryNode(Node):
         self.create_subscription(CameraInfo, "camera/color/camera_info", self._on_info, SENSOR_QOS)
         if p["camera_pose_topic"]:
             self.create_subscription(PoseStamped, p["camera_pose_topic"], self._on_camera_pose, LATCHED_QOS)
+        # the twin: where the robot is in the image (its pixels are explained, never a person)
+        self.shapes: list[CollisionShape] | None = None
+        self.robot_states: deque[tuple[int, np.ndarray]] = deque(maxlen=200)  # (stamp ns, (S, 4, 4))
+        self.background: BackgroundModel | None = None
+        if p["background_path"]:
+            try:
+                self.background = BackgroundModel.load(resolve_path(p["background_path"]))
+            except ValueError as exc:
+                raise ParameterError(f"background_path: {exc}") from exc
+        else:
+            self.get_logger().warning(
+                "no background_path: the empty cell is unknown, so scene/unknown_points (a second person, an "
+                "object, a missed detection) is not published; learn one with `rgbd-ssm background BAG`"
+            )
+        self.create_subscription(String, "robot_description", self._on_description, LATCHED_QOS)
+        self.create_subscription(PoseArray, "robot/collision_poses", self._on_robot_poses, ROBOT_STATE_QOS)
         if self.body is not None:
             self.pub_faces.publish(
                 Mesh(triangles=[MeshTriangle(vertex_indices=[int(a), int(b), int(c)]) for a, b, c in self.body.faces])
             )
         self._parts = self.body.part_of_vertex.astype(np.float64) if self.body is not None else np.zeros(0)
+        self._unknown_ok = False  # a background fits the camera: unknown occupancy can be told from the cell
         self.processed = 0
         self.drops: Counter[str] = Counter()  # dropped input, by reason
         self.last_error = ""
@@ -192,9 +229,55 @@ class MeshRecoveryNode(Node):
         except (QuaternionError, ValueError) as exc:
             self._drop("bad_camera_pose", f"camera pose: {exc}")
             return
-        self.T_world_camera = T
-        if self.recovery is not None:
+        if self.recovery is not None and not np.allclose(T, self.T_world_camera):
             self.recovery.T_world_camera = T
+            self.T_world_camera = T
+            self._make_scene()
+        self.T_world_camera = T
+
+    def _on_description(self, msg: String) -> None:
+        try:
+            self.shapes = list(load_robot_model(robot_description=msg.data).collision_shapes)
+        except (URDFError, ValueError) as exc:
+            self._drop("bad_robot_description", f"robot_description: {exc}")
+            self.shapes = None
+        self.robot_states.clear()
+        self._make_scene()
+
+    def _on_robot_poses(self, msg: PoseArray) -> None:
+        if self.shapes is None or len(msg.poses) != len(self.shapes):
+            return  # before the description, or another robot's: the scene takes no robot state
+        try:
+            T = transforms_from_pose_array(msg)
+        except ValueError:
+            return
+        self.robot_states.append((stamp_to_ns(msg.header.stamp), T))
+
+    def _robot_at(self, stamp_ns: int) -> np.ndarray | None:
+        """The robot state nearest the image stamp, or None when none is within ``robot_state_tolerance``
+        (the robot's pixels are then foreground: conservative)."""
+        if not self.robot_states:
+            return None
+        st, T = min(self.robot_states, key=lambda x: abs(x[0] - stamp_ns))
+        return T if abs(st - stamp_ns) <= self.p["robot_state_tolerance"] * 1e9 else None
+
+    def _make_scene(self) -> None:
+        """The depth scene for the current camera, pose and robot (none without a robot description)."""
+        if self.recovery is None:
+            return
+        scene = None
+        if self.shapes is not None:
+            bg = self.background
+            if bg is not None:
+                try:
+                    bg.check(self.recovery.camera, self.T_world_camera, self.p["scene_decimation"])
+                except ValueError as exc:
+                    self.get_logger().error(f"background_path does not fit this camera, not used: {exc}")
+                    bg = None
+            cfg = SceneConfig(decimation=self.p["scene_decimation"], depth_range=self.cfg.depth_range)
+            scene = DepthScene(self.shapes, self.recovery.camera, self.T_world_camera, bg, cfg)
+            self._unknown_ok = bg is not None
+        self.recovery.scene = scene
 
     def _on_info(self, msg: CameraInfo) -> None:
         try:
@@ -205,6 +288,7 @@ class MeshRecoveryNode(Node):
         if cam != self.camera:
             self.camera = cam
             self.recovery = MeshRecovery(cam, self.T_world_camera, self.network, self.body, self.cfg)
+            self._make_scene()
 
     def _on_color(self, msg: Image, info: dict[str, Any]) -> None:
         self.color_gaps.update(info)
@@ -279,7 +363,7 @@ class MeshRecoveryNode(Node):
             return
         t0 = time.perf_counter()
         try:
-            est = self.recovery.process(rgb, depth, stamp)
+            est = self.recovery.process(rgb, depth, stamp, robot_poses=self._robot_at(stamp))
         except Exception as exc:  # fail safe: nothing published for this frame (the monitor sees stale data)
             self._drop("internal_error", f"{type(exc).__name__}: {exc}")
             self.get_logger().error(traceback.format_exc(), throttle_duration_sec=5.0)
@@ -287,6 +371,12 @@ class MeshRecoveryNode(Node):
         self._last_stamp_ns = stamp
         self.processed += 1
         self.last = est
+        if est.scene is not None:  # the measured layers go out before the mesh (the monitor acts on the mesh)
+            header = Header(stamp=ns_to_stamp(stamp), frame_id=self.p["world_frame"])
+            sc = est.scene
+            self.pub_points.publish(_ray_cloud(sc.person_points, sc.person_rays, header))
+            if self._unknown_ok:
+                self.pub_unknown.publish(_ray_cloud(sc.unknown_points, sc.unknown_rays, header))
         why = est.withheld  # the rule of the module docstring (core: MeshRecovery.process)
         if not why:
             self._publish(est)
@@ -367,6 +457,12 @@ class MeshRecoveryNode(Node):
     def destroy_node(self) -> None:
         self.network.close()
         super().destroy_node()
+
+
+def _ray_cloud(points: np.ndarray, rays: np.ndarray, header: Header) -> PointCloud2:
+    """A measured layer: x, y, z (world, m) and vx, vy, vz (the unit viewing direction camera -> point)."""
+    r = np.asarray(rays, dtype=np.float64).reshape(-1, 3)
+    return point_cloud(points, header, {"vx": r[:, 0], "vy": r[:, 1], "vz": r[:, 2]})
 
 
 def main(args: list[str] | None = None) -> int:

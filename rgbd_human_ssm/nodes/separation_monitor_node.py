@@ -4,7 +4,10 @@
 
 Subscribes: ``robot_description`` (std_msgs/String, latched: the shapes' order), ``robot/collision_poses``
 (PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part], reliable; empty = no person),
-``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped).
+``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped), and the measured layers
+``human/points`` and ``scene/unknown_points`` (PointCloud2 x, y, z, vx, vy, vz: the person's foreground
+points and foreground no person explains, each with its viewing direction; reliable). The monitor takes the
+minimum over the layers (core/separation.py): each has its margin, unknown occupancy the unknown speed.
 Publishes (reliable, depth 10, offering the QoS deadline ``output_deadline``) on every new robot state, and
 from a ``rate`` Hz timer whenever no robot state came within the last period (so never slower than ``rate``):
     ``ssm/speed_scale`` (std_msgs/Float64, 0..1), ``ssm/protective_stop`` (std_msgs/Bool),
@@ -84,6 +87,27 @@ PARAMS = (
     ParamSpec("v_max", 1.0, "Robot top speed toward the person at scale 1, m/s.", minimum=1e-3, maximum=10.0),
     ParamSpec("C", 0.1, "Intrusion distance (ISO 13855), m.", minimum=0.0, maximum=2.0),
     ParamSpec("Z_d", 0.3, "Perception uncertainty (the measured mesh error p95, README), m.", minimum=0.0, maximum=2.0),
+    ParamSpec(
+        "Z_d_points",
+        0.05,
+        "Perception uncertainty of the measured person points (human/points), m.",
+        minimum=0.0,
+        maximum=2.0,
+    ),
+    ParamSpec(
+        "Z_d_unknown",
+        0.05,
+        "Perception uncertainty of unknown occupancy (scene/unknown_points), m.",
+        minimum=0.0,
+        maximum=2.0,
+    ),
+    ParamSpec(
+        "body_thickness",
+        0.3,
+        "Occupied space behind each measured point along its ray (the hidden body), m.",
+        minimum=0.0,
+        maximum=2.0,
+    ),
     ParamSpec("Z_r", 0.02, "Robot position uncertainty, m.", minimum=0.0, maximum=1.0),
     ParamSpec(
         "a_h", 2.0, "Largest human acceleration, for a predicted mesh's uncertainty, m/s^2.", minimum=0.0, maximum=50.0
@@ -149,6 +173,7 @@ class SeparationMonitorNode(Node):
             )
         ssm = SSMParams(
             T_r=p["T_r"], T_s=p["T_s"], a_max=p["a_max"], v_max=p["v_max"], C=p["C"], Z_d=p["Z_d"], Z_r=p["Z_r"],
+            Z_d_points=p["Z_d_points"], Z_d_unknown=p["Z_d_unknown"], body_thickness=p["body_thickness"],
             a_h=p["a_h"], v_h_floor=p["v_h_floor"], v_h_unknown=p["v_h_unknown"],
             contact_distance=p["contact_distance"], warning_margin=p["warning_margin"], hysteresis=p["hysteresis"],
             ramp_up=p["ramp_up"],
@@ -174,6 +199,8 @@ class SeparationMonitorNode(Node):
         self.mesh: tuple[int, np.ndarray, np.ndarray | None] | None = None  # (stamp, (V, 3), parts (V,))
         self.faces: np.ndarray | None = None
         self.velocity: tuple[int, np.ndarray] | None = None
+        # the measured layers: name -> (stamp ns, points (N, 3), unit rays (N, 3)), world
+        self.points: dict[str, tuple[int, np.ndarray, np.ndarray]] = {}
         # input freshness by stamps and by arrival (monotonic), the rule shared with rgbd-ssm evaluate
         self.fresh = InputFreshness(FreshnessLimits(p["robot_timeout"], p["human_timeout"], p["camera_expected"]))
         self.input_faults: dict[str, str] = {}  # input kind -> why its last message was dropped
@@ -201,6 +228,10 @@ class SeparationMonitorNode(Node):
         self.create_subscription(PointCloud2, "human/mesh", self._on_mesh, ROBOT_STATE_QOS)
         self.create_subscription(Mesh, "human/faces", self._on_faces, LATCHED_QOS)
         self.create_subscription(TwistStamped, "human/velocity", self._on_velocity, ROBOT_STATE_QOS)
+        for topic, layer in (("human/points", "person_points"), ("scene/unknown_points", "unknown_points")):
+            self.create_subscription(
+                PointCloud2, topic, lambda m, layer=layer: self._on_points(m, layer), ROBOT_STATE_QOS
+            )
         self.create_service(Trigger, "ssm/restart", self._on_restart)
         # the fixed rate: the timer evaluates only when no robot state did in the last period, so the outputs
         # come at max(robot state rate, rate), never slower than ``rate`` (and twice the work is not done)
@@ -298,6 +329,20 @@ class SeparationMonitorNode(Node):
         self.fresh.human(st, time.monotonic())
         self.evaluate()  # a new person estimate is acted on at once, not at the next robot state or tick
 
+    def _on_points(self, msg: PointCloud2, layer: str) -> None:
+        """A measured layer (x, y, z and the viewing direction vx, vy, vz): kept with its stamp; it ages with
+        the robot clock (its margin grows by the unknown speed times its age), so a silent layer stops."""
+        try:
+            cols = cloud_fields(msg, ("x", "y", "z", "vx", "vy", "vz")).astype(np.float64)
+        except Exception as exc:
+            self._bad(layer, f"{layer}: {exc}")
+            return
+        if not np.isfinite(cols).all():
+            self._bad(layer, f"{layer}: NaN/inf points ({int((~np.isfinite(cols).all(axis=1)).sum())})")
+            return
+        self.input_faults.pop(layer, None)
+        self.points[layer] = (stamp_to_ns(msg.header.stamp), cols[:, :3], cols[:, 3:])
+
     def _on_faces(self, msg: Mesh) -> None:
         F = np.array([t.vertex_indices for t in msg.triangles], dtype=np.int64).reshape(-1, 3)
         if len(F) == 0 or F.min() < 0:
@@ -355,7 +400,9 @@ class SeparationMonitorNode(Node):
                 out = self.monitor.step(now, fault=fault)
             else:
                 assert self.evaluator is not None and self.poses is not None
-                ev = self.evaluator.evaluate(now, self.poses, self.prev_poses, self.mesh, self.faces, self.velocity)
+                ev = self.evaluator.evaluate(
+                    now, self.poses, self.prev_poses, self.mesh, self.faces, self.velocity, points=self.points
+                )
                 out = ev.out
         except Exception as exc:  # the safe state for anything unexpected
             self.get_logger().error(f"evaluation failed: {exc}\n{traceback.format_exc()}", throttle_duration_sec=1.0)
@@ -399,6 +446,7 @@ class SeparationMonitorNode(Node):
             }  # fmt: skip
             if ev is not None:
                 values |= {
+                    "closest_layer": ev.layer,
                     "closest_link": ev.closest_link,
                     "closest_body_part": ev.closest_body_part,
                     "human_age_s": f"{ev.human_age_s:.3f}",

@@ -40,6 +40,8 @@ RECORDED = (
     "/human/mesh",
     "/human/joints",
     "/human/velocity",
+    "/human/points",
+    "/scene/unknown_points",
     "/robot/collision_poses",
     "/camera/color/image_raw",
     "/diagnostics",
@@ -76,7 +78,8 @@ def run_live(
     if len(play_topics) < 4:
         raise BagError(f"{bag}: needs {', '.join([*PLAYER_REMAP, '/joint_states'])}")
     env = isolated_ros_env()
-    graph = Graph(bag_graph(calib, calib.robot_urdf), log=log)
+    bg = bag / "background.npz"
+    graph = Graph(bag_graph(calib, calib.robot_urdf, background=str(bg) if bg.is_file() else ""), log=log)
     rclpy.init()
     rec_path = out / "outputs"
     if rec_path.exists():

@@ -141,9 +141,9 @@ class RunConfig:
     urdf: str = ""  # overrides calibration.yaml's robot urdf
     human_timeout: float = 0.5  # s, the separation monitor's: largest age of the human data before a stop
     robot_timeout: float = 0.1  # s, the separation monitor's: largest age of the robot state before a stop
-    # the separation layers the monitor takes the minimum over (core/separation.py). The measured layers are
-    # not yet the default: on the reach scene their person mask still takes in the table (issue 12)
-    layers: tuple[str, ...] = ("mesh",)
+    # the separation layers the monitor takes the minimum over (core/separation.py), as the live graph does;
+    # unknown_points only with a background model (else it is left out, with a warning)
+    layers: tuple[str, ...] = ("mesh", "person_points", "unknown_points")
     background: str = ""  # background.npz of the empty cell (default: the one beside the bag, if any)
     scene: SceneConfig = field(default_factory=SceneConfig)
 
@@ -330,27 +330,30 @@ def run_bag(
     faces = body.faces
     parts = body.part_of_vertex.astype(np.int64)
     net = BlazePose(tracking=True)
-    mesh_m = MeshRecovery(cam, calib.T_world_camera, net, body, cfg.mesh)
     skel_m = MeshRecovery(
         cam, calib.T_world_camera, net, body, MeshRecoveryConfig(**{**cfg.mesh.__dict__, "mode": "skeleton"})
     )
-    scene = None
+    # the depth scene: the robot explains its own pixels (keypoints on them get no depth), the background
+    # the static cell; its clouds feed the measured layers
     res.layers = list(cfg.layers)
-    if "person_points" in cfg.layers or "unknown_points" in cfg.layers:
-        bg_path = Path(cfg.background) if cfg.background else bag / "background.npz"
-        background = None
-        if bg_path.is_file():
+    bg_path = Path(cfg.background) if cfg.background else bag / "background.npz"
+    background = None
+    if bg_path.is_file():
+        try:
             background = BackgroundModel.load(bg_path, cam, calib.T_world_camera, cfg.scene.decimation)
-            res.background = str(bg_path)
-        elif cfg.background:
-            raise BagError(f"{bg_path}: no such background model")
-        elif "unknown_points" in res.layers:  # without the empty cell, the table and walls would be "unknown"
-            res.layers.remove("unknown_points")
-            (report or _stderr)(
-                f"no background model ({bg_path}): unknown occupancy is not monitored; learn one with "
-                "`rgbd-ssm background EMPTY_CELL_BAG`"
-            )
-        scene = DepthScene(model.collision_shapes, cam, calib.T_world_camera, background, cfg.scene)
+        except ValueError as exc:
+            raise BagError(f"{bg_path}: {exc}") from exc
+        res.background = str(bg_path)
+    elif cfg.background:
+        raise BagError(f"{bg_path}: no such background model")
+    elif "unknown_points" in res.layers:  # without the empty cell, the table and walls would be "unknown"
+        res.layers.remove("unknown_points")
+        (report or _stderr)(
+            f"no background model ({bg_path}): unknown occupancy is not monitored; learn one with "
+            "`rgbd-ssm background EMPTY_CELL_BAG`"
+        )
+    scene = DepthScene(model.collision_shapes, cam, calib.T_world_camera, background, cfg.scene)
+    mesh_m = MeshRecovery(cam, calib.T_world_camera, net, body, cfg.mesh, scene)
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
@@ -433,16 +436,15 @@ def run_bag(
             t = time.perf_counter()
             det = net.detect(d["rgb"])
             res.ms_network.append((time.perf_counter() - t) * 1e3)
-            est = mesh_m.process(d["rgb"], d["depth"], st, det)
-            if scene is not None:  # the measured layers: the robot at the frame's stamp explains its pixels
-                t = time.perf_counter()
-                mask = det.mask > cfg.mesh.mask_threshold if det is not None and det.mask is not None else None
-                poses = state["robot"][1] if state["robot"] is not None else None
-                seg = scene.segment(d["depth"], poses, mask)
-                res.ms_scene.append((time.perf_counter() - t) * 1e3)
-                layers = {"person_points": (seg.person_points, seg.person_rays)}
-                if "unknown_points" in res.layers:
-                    layers["unknown_points"] = (seg.unknown_points, seg.unknown_rays)
+            poses = state["robot"][1] if state["robot"] is not None else None
+            est = mesh_m.process(d["rgb"], d["depth"], st, det, poses)
+            seg = est.scene
+            if seg is not None:  # the measured layers of the frame (the robot explained its own pixels)
+                res.ms_scene.append(est.timings_ms.get("scene", math.nan))
+                layers = {
+                    "person_points": (seg.person_points, seg.person_rays),
+                    "unknown_points": (seg.unknown_points, seg.unknown_rays),
+                }
                 state["points"] = {k: (st, P, R) for k, (P, R) in layers.items() if k in res.layers}
             sk = skel_m.process(d["rgb"], d["depth"], st, det)
             res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))

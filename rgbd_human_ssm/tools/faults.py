@@ -99,6 +99,7 @@ class Views:
         yaw: float = math.pi,
         occluder: bool = False,
         person_depth: bool = True,
+        obstacle_xy: tuple[float, float] | None = None,
     ) -> View:
         from ..core.render import MeshObject, primitive_mesh
         from ..core.transforms import transform_points
@@ -116,12 +117,18 @@ class Views:
             V = body.place(body.forward(pose, self.cfg.phenotype), np.asarray(person_xy, float), yaw)["vertices"]
             objs.insert(0, MeshObject(V, body.faces, r.colors, LABEL_PERSON, smooth=True))
             dist = float(self.geo.distance(V, body.faces, self.T_shapes).distance)
+        if obstacle_xy is not None:  # something the network does not see as a person (a second person it
+            # missed, a carried object): a person-sized block in clothes' colour, standing on the floor
+            ov, of = primitive_mesh("box", size=np.array([0.45, 0.3, 1.7]))
+            ov = ov + [obstacle_xy[0], obstacle_xy[1], 0.85]
+            objs.append(MeshObject(ov, of, np.tile([0.25, 0.3, 0.45], (len(of), 1)), LABEL_PERSON))
+            dist = min(dist, float(self.geo.distance(ov, of, self.T_shapes).distance))
         if occluder:  # a robot-coloured column between the camera and the near person (a UR5e's links are too
             # thin to hide a whole person): the camera sees the occluder, the person is still there
             bv, bf = primitive_mesh("box", size=np.array([0.7, 0.7, 2.2]))
             objs.append(MeshObject(bv + [2.0, -0.65, 1.1], bf, np.tile([0.85, 0.55, 0.15], (len(bf), 1)), LABEL_ROBOT))
         res = r.renderer.render(r.T_world_cam, (), objs, background=r.static)
-        if person_xy is not None:
+        if person_xy is not None and obstacle_xy is None:
             visible, in_view = _view_fractions(res.label, V, r.T_world_cam, self.camera)
             if occluder and visible > 0.05:
                 raise RuntimeError(f"the occluder leaves {visible:.0%} of the person visible")
@@ -145,6 +152,8 @@ def standard_views(views: Views) -> dict[str, View]:
         "occluded": views.render("occluded", (0.9, -0.2), occluder=True),
         "near_no_depth": views.render("near_no_depth", (0.9, -0.2), person_depth=False),
         "empty": views.render("empty", None),
+        # nobody the network can see, but something person-sized 0.3 m from the robot
+        "obstacle_near": views.render("obstacle_near", None, obstacle_xy=(0.9, -0.35)),
     }
     for k, y in enumerate((1.2, 1.5, 1.8, 2.1, 2.4)):
         out[f"leave_{k}"] = views.render(f"leave_{k}", (1.7, y), yaw=math.pi / 2)
@@ -370,9 +379,28 @@ class Driver:
 
 
 # ------------------------------------------------------------------------------------------------ rig
-def graph_specs(views: Views, monitor: dict[str, object]) -> list[NodeSpec]:
+def learn_background(views: Views, empty: View, path: str, frames: int = 20) -> str:
+    """The empty cell's background model (``background.npz``) learned from ``frames`` noisy depth images of
+    the ``empty`` view, the robot's pixels masked out, as ``rgbd-ssm background`` learns it from a recording."""
+    from ..core.depth_scene import BackgroundModel, RobotDepthRenderer
+
+    robot_depth, _ = RobotDepthRenderer(views.r.model.collision_shapes, views.camera).render(
+        views.T_shapes, views.T_world_camera
+    )
+    rng = np.random.default_rng(11)
+    bg = BackgroundModel.learn(
+        (views.noisy_depth(empty, rng) for _ in range(frames)),
+        views.camera,
+        views.T_world_camera,
+        robot_masks=[np.isfinite(robot_depth)] * frames,
+    )
+    return str(bg.save(path))
+
+
+def graph_specs(views: Views, monitor: dict[str, object], background: str = "") -> list[NodeSpec]:
     """The four nodes set up for the driver: camera_ingest passes ``/input/...`` through with the rendered
-    camera's pose, robot_twin the UR5e on its table, the monitor with ``monitor`` overrides."""
+    camera's pose, robot_twin the UR5e on its table, mesh_recovery with the empty cell's ``background`` (if
+    any: then it publishes unknown occupancy), the monitor with ``monitor`` overrides."""
     from ..core.transforms import matrix_to_quat_xyzw
 
     T = views.T_world_camera
@@ -389,7 +417,7 @@ def graph_specs(views: Views, monitor: dict[str, object]) -> list[NodeSpec]:
             "robot_twin",
             {"urdf_path": views.cfg.urdf, "base_position": list(views.cfg.robot_base), "marker_rate": 0.0},
         ),
-        NodeSpec("mesh_recovery", {"marker_rate": 0.0}),
+        NodeSpec("mesh_recovery", {"marker_rate": 0.0} | ({"background_path": background} if background else {})),
         NodeSpec("separation_monitor", dict(monitor)),
     ]
 
@@ -403,11 +431,16 @@ class FaultRig:
         monitor: dict[str, object] | None = None,
         log: Callable[[str], None] = lambda s: None,
         ready_timeout: float = 120.0,
+        background: str = "",
     ) -> None:
+        """``background``: a path to learn the empty cell's model into (mesh_recovery then publishes unknown
+        occupancy); "" = none, as in a cell without one."""
         self.views = Views()
         self.scenes = standard_views(self.views)
         self.monitor = dict(TEST_MONITOR if monitor is None else monitor)
-        self.graph = Graph(graph_specs(self.views, self.monitor), log=log)
+        if background:
+            background = learn_background(self.views, self.scenes["empty"], background)
+        self.graph = Graph(graph_specs(self.views, self.monitor, background), log=log)
         self.params = self._monitor_params()
         self.driver = Driver(context, self.views, self.scenes)
         try:

@@ -207,10 +207,11 @@ class Graph:
         return codes
 
 
-def bag_graph(calib: object, urdf: str, use_sim_time: bool = False) -> list[NodeSpec]:
+def bag_graph(calib: object, urdf: str, use_sim_time: bool = False, background: str = "") -> list[NodeSpec]:
     """The four nodes set up for a bag with the camera contract and a calibration.yaml: camera_ingest passes
     the bag's camera topics through (the player publishes them under ``/input/...``), robot_twin and
-    camera_ingest take the robot base and camera poses from the calibration."""
+    camera_ingest take the robot base and camera poses from the calibration; mesh_recovery the empty cell's
+    ``background`` (a background.npz, e.g. the bag's own: ``rgbd-ssm background``)."""
     return [
         NodeSpec(
             "camera_ingest",
@@ -231,7 +232,7 @@ def bag_graph(calib: object, urdf: str, use_sim_time: bool = False) -> list[Node
                 "base_orientation": list(calib.robot_base_orientation),  # type: ignore[attr-defined]
             },
         ),
-        NodeSpec("mesh_recovery"),
+        NodeSpec("mesh_recovery", {"background_path": background} if background else {}),
         NodeSpec("separation_monitor"),
     ]
 
