@@ -47,6 +47,9 @@ bench: setup
 demo-bag: setup
 	rm -rf bags/demo_walk_past
 	$(BIN)/rgbd-ssm synth --preset demo -o bags/demo_walk_past
+	@# the empty cell's background, learned from the bag itself (the person walks through: the per-cell median
+	@# removes them); on a real cell, record the empty cell and learn from that
+	$(BIN)/rgbd-ssm background bags/demo_walk_past
 
 clean:
 	rm -rf $(VENV) build install log out *.egg-info

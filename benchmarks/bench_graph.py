@@ -31,10 +31,11 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp())
     bag = Path(args.bag) if args.bag else tmp / "walk"
     if not args.bag:
-        from rgbd_human_ssm.tools.synth import SynthConfig, generate
+        from rgbd_human_ssm.tools.synth import SynthConfig, generate, legacy_motion
 
         print(f"generating {bag}: walk_past, 640x480, {args.fps:g} FPS, {args.seconds:g} s")
-        generate(SynthConfig(duration=args.seconds, fps=args.fps, gt_mesh_every=30), bag)
+        cfg = SynthConfig(duration=args.seconds, fps=args.fps, gt_mesh_every=30, motion=legacy_motion("walk_past"))
+        generate(cfg, bag)
     live = run_live(bag, tmp / "run", log=lambda s: None)
     print(format_live(live))
     diag = {}

@@ -29,11 +29,11 @@ def main() -> None:
     args = ap.parse_args()
     bag = Path(args.bag) if args.bag else None
     if bag is None:
-        from rgbd_human_ssm.tools.synth import SynthConfig, generate
+        from rgbd_human_ssm.tools.synth import SynthConfig, generate, legacy_motion
 
         bag = Path(tempfile.mkdtemp()) / "walk"
         print(f"generating {bag} (walk_past, 640x480, 30 FPS, {args.frames / 30:.1f} s)")
-        generate(SynthConfig(duration=args.frames / 30), bag)
+        generate(SynthConfig(duration=args.frames / 30, motion=legacy_motion("walk_past")), bag)  # (the README's)
     calib = read_calibration(bag)
     assert calib is not None, "the bag needs a calibration.yaml"
     cam, frames = load_frames(bag, ["rgb", "depth"])

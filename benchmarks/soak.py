@@ -268,9 +268,9 @@ def make_bag(path: Path, fps: float, joint_rate: float, seconds: float, resoluti
     """A walk past the robot with joint states at ``joint_rate`` Hz in the bag, generated in a child process
     (so that the body model, torch and the renderer do not stay in the harness: its collector would scan them)."""
     code = (
-        "import sys; from rgbd_human_ssm.tools.synth import RESOLUTIONS, SynthConfig, generate; "
+        "import sys; from rgbd_human_ssm.tools.synth import RESOLUTIONS, SynthConfig, generate, legacy_motion; "
         "generate(SynthConfig(duration=float(sys.argv[2]), fps=float(sys.argv[3]), joint_rate=float(sys.argv[4]), "
-        "camera=RESOLUTIONS[sys.argv[5]], gt_mesh_every=30), sys.argv[1])"
+        "camera=RESOLUTIONS[sys.argv[5]], gt_mesh_every=30, motion=legacy_motion('walk_past')), sys.argv[1])"
     )
     cmd = [sys.executable, "-c", code, str(path), str(seconds), str(fps), str(joint_rate), resolution]
     subprocess.run(cmd, check=True, timeout=max(600.0, 2.0 * seconds * fps))

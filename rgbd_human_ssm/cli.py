@@ -436,7 +436,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("synth", help="render a synthetic RGB-D scenario with ground truth into a bag")
     p.add_argument("-o", "--output", required=True, help="bag directory to create")
     p.add_argument("--preset", choices=["demo"], default=None, help="the shipped demo bag's settings")
-    p.add_argument("--scenario", choices=_SynthScenarios(), default="walk_past")
+    p.add_argument(  # a metavar: argparse would list the choices (import the synth module) when adding it
+        "--scenario", choices=_SynthScenarios(), default="walk_past", metavar="NAME", help="%(choices)s"
+    )
     p.add_argument("--duration", type=float, default=None, help="s (default: the scenario's)")
     p.add_argument("--start", type=float, default=0.0, help="scene time of the first frame, s (skip into the scene)")
     p.add_argument("--variation", type=float, default=1.0, help="scale of the seed's motion variation (0: none)")

@@ -632,10 +632,21 @@ def test_evaluate_reports_and_skips_a_corrupt_chunk(tmp_path, capsys):
     """``rgbd-ssm evaluate`` on an mcap bag with a corrupt chunk in the middle: the chunk is reported (which
     one, its time span and lost messages per topic), the run goes on with the rest, exit 0; with every chunk
     corrupt: one clear error, exit 1, no traceback."""
-    from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate
+    from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate, legacy_motion
 
     bag = tmp_path / "walk"
-    generate(SynthConfig(scenario="walk_past", duration=1.2, fps=5, camera=D455_424x240, seed=2, compress=False), bag)
+    generate(
+        SynthConfig(
+            scenario="walk_past",
+            duration=1.2,
+            fps=5,
+            camera=D455_424x240,
+            seed=2,
+            compress=False,
+            motion=legacy_motion("walk_past"),
+        ),
+        bag,
+    )
     f, chunks = _chunks(bag)
     assert len(chunks) >= 3
     mid = chunks[len(chunks) // 2]

@@ -11,13 +11,16 @@ import pytest
 
 from rgbd_human_ssm.cli import main
 from rgbd_human_ssm.tools.demo import run_demo
-from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate
+from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate, legacy_motion
 
 
 @pytest.fixture(scope="module")
 def reach_bag(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo") / "reach"
-    generate(SynthConfig(scenario="reach", duration=4.0, fps=10, camera=D455_424x240, seed=4), out)
+    generate(
+        SynthConfig(scenario="reach", duration=4.0, fps=10, camera=D455_424x240, seed=4, motion=legacy_motion("reach")),
+        out,
+    )
     return out
 
 

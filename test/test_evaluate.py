@@ -15,7 +15,7 @@ import pytest
 from rgbd_human_ssm.cli import main
 from rgbd_human_ssm.core.body_model import AnnyBody
 from rgbd_human_ssm.tools.evaluate import RunConfig, run_bag, safety_metrics
-from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate
+from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate, legacy_motion
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +27,11 @@ def body():
 def reach_bag(tmp_path_factory, body):
     """A person walks up to the robot and reaches toward it (3 s, 10 FPS, 424x240)."""
     out = tmp_path_factory.mktemp("ev") / "reach"
-    generate(SynthConfig(scenario="reach", duration=3.0, fps=10, camera=D455_424x240, seed=3), out, body=body)
+    generate(
+        SynthConfig(scenario="reach", duration=3.0, fps=10, camera=D455_424x240, seed=3, motion=legacy_motion("reach")),
+        out,
+        body=body,
+    )
     return out
 
 

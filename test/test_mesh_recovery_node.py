@@ -19,7 +19,7 @@ from rgbd_human_ssm.ros.conversions import points_from_cloud, stamp_to_ns
 from rgbd_human_ssm.ros.params import ParameterError
 from rgbd_human_ssm.ros.qos import LATCHED_QOS, ROBOT_STATE_QOS, SENSOR_QOS
 from rgbd_human_ssm.tools.bag_io import read_bag, read_calibration
-from rgbd_human_ssm.tools.synth import SynthConfig, generate
+from rgbd_human_ssm.tools.synth import SynthConfig, generate, legacy_motion
 
 from conftest import spin_until
 
@@ -32,7 +32,11 @@ def body():
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory, body):
     out = tmp_path_factory.mktemp("mr") / "bag"
-    generate(SynthConfig(scenario="walk_past", duration=1.2, fps=5, seed=2), out, body=body)
+    generate(
+        SynthConfig(scenario="walk_past", duration=1.2, fps=5, seed=2, motion=legacy_motion("walk_past")),
+        out,
+        body=body,
+    )
     return out
 
 

@@ -67,3 +67,22 @@ def test_an_old_layer_without_velocity_grows_by_the_unknown_speed(ev):
     e = ev.evaluate(10.0, robot, None, None, None, None, points={"unknown_points": (10 * S - S // 5, pts, pts)})
     p = ev.monitor.p
     assert e.out.terms.Z_d == pytest.approx(p.Z_d_unknown + p.v_h_unknown * 0.2 + 0.5 * p.a_h * 0.2**2)
+
+
+def test_a_body_part_faster_than_the_body_sets_the_human_speed(ev):
+    """The person's velocity says still, but the closest part (here the whole small mesh) approaches at 1.2
+    m/s over the last frames: S_h uses the part's speed, measured over the kept meshes (not one frame)."""
+    p = ev.monitor.p
+    still = np.zeros(3)
+    for k in range(5):  # 10 FPS, 0.12 m a frame toward the sphere along -x
+        st = 10 * S + k * S // 10
+        V, F = _mesh_at(2.0 - 0.12 * k)
+        e = ev.evaluate(st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, still))
+    assert e.out.terms.v_h == pytest.approx(1.2, rel=1e-6)
+    assert e.out.terms.S_h == pytest.approx(1.2 * (p.T_r + p.T_s))
+    # the same still mesh at the same place: the floor
+    for k in range(5, 10):
+        st = 10 * S + k * S // 10
+        V, F = _mesh_at(2.0 - 0.12 * 4)
+        e = ev.evaluate(st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, still))
+    assert e.out.terms.v_h == pytest.approx(p.v_h_floor)

@@ -99,8 +99,10 @@ def test_person_approaches_and_leaves(rclpy_context):
             pub_vel.publish(tw)
             spin_until(ex, lambda: False, 0.03)
 
-        for _ in range(110):  # far away first: the monitor restarts and ramps up to full speed (0.5/s)
+        for _ in range(400):  # far away first: the monitor restarts and ramps up to full speed (0.5/s)
             step(3.5, 0.0)
+            if len(got["scale"]) > 100 and got["scale"][-1] > 0.99:
+                break  # (a loaded machine steps slower than 30 ms: wait for the ramp, not for a count)
         assert got["stop"] and got["stop"][-1] is False, "not cleared with the person far away"
         x = 3.5
         while x > 0.6:  # approach at 0.6 m/s
@@ -132,7 +134,7 @@ def test_person_approaches_and_leaves(rclpy_context):
     geo = RobotGeometry(model.collision_shapes)
     sp_still = protective_separation(speed, 0.0, p).S_p
     scales = [r[2] for r in rows]
-    assert scales[0] > 0.95 and min(scales) == 0.0
+    assert scales[0] > 0.95 and min(scales) == 0.0, scales[:20]
     first_unsafe = next(i for i, r in enumerate(rows) if geo.distance(V0 + [r[0], 0, 0], F, T).distance < sp_still)
     first_stop = next(i for i, r in enumerate(rows) if r[1])
     # the peer sees the monitor's answer one DDS round trip late: allow three 30 ms steps (2 cm of walking)

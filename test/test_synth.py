@@ -1,24 +1,48 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""Synthetic scenarios: determinism, bag content, ground truth against a brute-force oracle, and the pose
-network finding the person."""
+"""Synthetic scenarios: determinism, bag content, ground truth against a brute-force oracle, the pose network
+finding the person, the safety scenarios (every entity rendered and in the truth, the warm-up rule, the
+seed's variation) and the empty cell."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 import trimesh
 
-from rgbd_human_ssm.core.body_model import AnnyBody, Phenotype
+from rgbd_human_ssm.core.body_model import BODY_PARTS, AnnyBody, Phenotype
 from rgbd_human_ssm.core.camera import CameraIntrinsics
+from rgbd_human_ssm.core.distance import point_shape_distance
 from rgbd_human_ssm.core.kinematics import RobotKinematics
 from rgbd_human_ssm.core.robot_model import load_robot_model
 from rgbd_human_ssm.core.transforms import pose_to_matrix
-from rgbd_human_ssm.ros.conversions import decode_depth_msg, points_from_cloud, stamp_to_ns
+from rgbd_human_ssm.ros.conversions import decode_color_msg, decode_depth_msg, points_from_cloud, stamp_to_ns
 from rgbd_human_ssm.tools.bag_io import bag_info, read_bag, read_calibration
-from rgbd_human_ssm.tools.synth import SynthConfig, generate
+from rgbd_human_ssm.tools.synth import (
+    BOX_SIZE,
+    LABEL_OBJECT,
+    LABEL_PERSON,
+    LABEL_PERSON1,
+    SAFETY_SCENARIOS,
+    SCENARIOS,
+    WARMUP_SECONDS,
+    D455_424x240,
+    ScriptMotion,
+    SynthConfig,
+    _FrameRenderer,
+    approach_profile,
+    camera_from_height_tilt,
+    demo_config,
+    generate,
+    legacy_motion,
+    warmup_seconds,
+)
 
 SMALL = CameraIntrinsics(160, 120, 96.25, 96.25, 79.5, 59.5)
+#: a scene time (s) of each scenario with someone close to the robot, for the tiny bags
+CLOSE = {"head_on": 7.0, "swing_arms": 7.2, "occluded": 8.5, "two_people": 7.5, "carry_box": 8.0, "empty": 3.0}
 
 
 @pytest.fixture(scope="module")
@@ -32,6 +56,22 @@ def small_bag(tmp_path_factory, body):
     cfg = SynthConfig(duration=0.5, fps=10, camera=SMALL, seed=3)
     generate(cfg, out, body=body)
     return out, cfg
+
+
+@pytest.fixture(scope="module")
+def scenario_bag(tmp_path_factory, body):
+    """A tiny bag (424x240, 2 frames at 5 FPS) of a scenario at its CLOSE time, generated once per module."""
+    made: dict[str, tuple] = {}
+
+    def get(name: str):
+        if name not in made:
+            out = tmp_path_factory.mktemp(name) / "bag"
+            cfg = SynthConfig(scenario=name, start=CLOSE[name], duration=0.4, fps=5, camera=D455_424x240, seed=1)
+            generate(cfg, out, body=body)
+            made[name] = (out, cfg)
+        return made[name]
+
+    return get
 
 
 def test_bag_holds_the_contract_and_the_truth(small_bag):
@@ -50,12 +90,15 @@ def test_bag_holds_the_contract_and_the_truth(small_bag):
         assert info.counts[topic] == 5, topic
     assert info.counts["/ground_truth/human/faces"] == 1
     assert info.counts["/joint_states"] == 51  # 0.5 s at 100 Hz, both ends
+    assert not any(t.startswith(("/ground_truth/entities", "/ground_truth/person1")) for t in info.topics)
     calib = read_calibration(bag)
     assert calib is not None and calib.robot_urdf == cfg.urdf
     depth = next(read_bag(bag, ["/camera/aligned_depth_to_color/image_raw"])).decode()
     assert depth.encoding == "16UC1" and (depth.width, depth.height) == (160, 120)
     d = decode_depth_msg(depth)
     assert np.isfinite(d).mean() > 0.5 and np.nanmax(d) <= 6.0
+    vals = {kv.key: kv.value for kv in next(read_bag(bag, ["/ground_truth/separation"])).decode().status[0].values}
+    assert vals["entity"] == "person0" and math.isfinite(float(vals["speed_toward"]))
 
 
 def test_same_seed_same_bag(small_bag, tmp_path, body):
@@ -67,40 +110,242 @@ def test_same_seed_same_bag(small_bag, tmp_path, body):
     assert len(a) == len(b) and all(x == y for x, y in zip(a, b, strict=True))
 
 
+def _faces(bag) -> np.ndarray:
+    return np.array(
+        [list(t.vertex_indices) for t in next(read_bag(bag, ["/ground_truth/human/faces"])).decode().triangles]
+    )
+
+
+def _robot_poses(bag, cfg):
+    """The robot's shapes posed from the bag's own /joint_states by the DH-verified kinematics: stamp -> (S, 4, 4)."""
+    model = load_robot_model(cfg.urdf)
+    kin = RobotKinematics(model)
+    base = pose_to_matrix(cfg.robot_base, (0, 0, 0, 1))
+    joints = {m.t_ns: m.decode() for m in read_bag(bag, ["/joint_states"])}
+
+    def at(stamp: int) -> np.ndarray:
+        js = joints[min(joints, key=lambda t: abs(t - stamp))]
+        return base @ kin.shape_transforms(np.asarray(js.position))
+
+    return model, at
+
+
+def _brute(points: np.ndarray, model, T: np.ndarray) -> float:
+    """The smallest analytic distance of sampled points to every robot primitive (>= 0)."""
+    return max(
+        0.0,
+        min(
+            float(point_shape_distance(s, (points - T[k, :3, 3]) @ T[k, :3, :3]).min())
+            for k, s in enumerate(model.collision_shapes)
+        ),
+    )
+
+
+H = 0.005  # the oracle's sampling spacing, m
+
+
+def _body_samples(V: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    mesh = trimesh.Trimesh(V, faces, process=False)
+    pts, _ = trimesh.sample.sample_surface_even(mesh, int(mesh.area / H**2), seed=0)
+    return np.vstack([pts, V])
+
+
+def _box_samples(marker) -> np.ndarray:
+    p, o = marker.pose.position, marker.pose.orientation
+    T = pose_to_matrix((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+    box = trimesh.creation.box(extents=(marker.scale.x, marker.scale.y, marker.scale.z), transform=T)
+    pts, _ = trimesh.sample.sample_surface_even(box, int(box.area / H**2), seed=0)
+    return np.vstack([pts, box.vertices])
+
+
 def test_ground_truth_distance_against_brute_force(small_bag):
     """Oracle: dense samples (5 mm apart) of the body mesh's surface against the analytic distance to every
     robot primitive, with the robot posed from the bag's own /joint_states by the DH-verified kinematics.
     The sampled minimum is an upper bound within the sampling spacing of the exact mesh distance."""
-    from rgbd_human_ssm.core.distance import point_shape_distance
-
     bag, cfg = small_bag
-    model = load_robot_model(cfg.urdf)
-    kin = RobotKinematics(model)
-    faces = np.array(
-        [list(t.vertex_indices) for t in next(read_bag(bag, ["/ground_truth/human/faces"])).decode().triangles]
-    )
-    joints = {m.t_ns: m.decode() for m in read_bag(bag, ["/joint_states"])}
+    model, robot_at = _robot_poses(bag, cfg)
+    faces = _faces(bag)
     meshes = {stamp_to_ns(m.decode().header.stamp): m.decode() for m in read_bag(bag, ["/ground_truth/human/mesh"])}
     seps = [m.decode() for m in read_bag(bag, ["/ground_truth/separation"])]
-    base = pose_to_matrix(cfg.robot_base, (0, 0, 0, 1))
-    h = 0.005
     for sep in seps[::2]:
         stamp = stamp_to_ns(sep.header.stamp)
         vals = {kv.key: kv.value for kv in sep.status[0].values}
-        V = points_from_cloud(meshes[stamp]).astype(np.float64)
-        js = joints[min(joints, key=lambda t: abs(t - stamp))]
-        T = base @ kin.shape_transforms(np.asarray(js.position))
-        mesh = trimesh.Trimesh(V, faces, process=False)
-        pts, _ = trimesh.sample.sample_surface_even(mesh, int(mesh.area / h**2), seed=0)
-        pts = np.vstack([pts, V])
-        best = min(
-            float(point_shape_distance(s, (pts - T[k, :3, 3]) @ T[k, :3, :3]).min())
-            for k, s in enumerate(model.collision_shapes)
-        )
+        best = _brute(_body_samples(points_from_cloud(meshes[stamp]).astype(np.float64), faces), model, robot_at(stamp))
         gt = float(vals["min_distance"])
         assert gt <= best + 1e-4  # the truth is never above an achievable distance (0.1 mm storage rounding)
-        assert gt >= best - h  # and within the oracle's sampling spacing
+        assert gt >= best - H  # and within the oracle's sampling spacing
         assert vals["robot_link"] in model.links and vals["body_part"]
+
+
+@pytest.mark.parametrize("name", ["head_on", "swing_arms", "occluded", "two_people", "carry_box"])
+def test_safety_scenario_truth_is_the_minimum_over_every_entity(scenario_bag, name):
+    """Each entity's surface (the bodies from their mesh topics, the box from its CUBE marker) sampled 5 mm
+    apart against the robot posed from /joint_states: /ground_truth/separation is the smallest over all of
+    them and names it; /ground_truth/entities/separation holds each one's."""
+    bag, cfg = scenario_bag(name)
+    model, robot_at = _robot_poses(bag, cfg)
+    faces = _faces(bag)
+    topics = bag_info(bag).topics
+    samples: dict[int, dict[str, np.ndarray]] = {}
+    for m in read_bag(bag, [t for t in topics if t.endswith(("/mesh", "/box")) and t.startswith("/ground_truth/")]):
+        msg = m.decode()
+        ent = "person0" if m.topic == "/ground_truth/human/mesh" else m.topic.split("/")[2]
+        pts = _box_samples(msg) if m.topic.endswith("/box") else _body_samples(points_from_cloud(msg), faces)
+        samples.setdefault(stamp_to_ns(msg.header.stamp), {})[ent] = pts
+    expected = {"two_people": {"person0", "person1"}, "carry_box": {"person0", "object0"}}.get(name, {"person0"})
+    per_entity = {}
+    for m in read_bag(bag, ["/ground_truth/entities/separation"]):
+        per_entity[stamp_to_ns(m.decode().header.stamp)] = m.decode()
+    seps = [m.decode() for m in read_bag(bag, ["/ground_truth/separation"])]
+    assert len(seps) == 2
+    for sep in seps:
+        stamp = stamp_to_ns(sep.header.stamp)
+        assert set(samples[stamp]) == expected
+        T = robot_at(stamp)
+        brute = {e: _brute(p, model, T) for e, p in samples[stamp].items()}
+        vals = {kv.key: kv.value for kv in sep.status[0].values}
+        gt, best = float(vals["min_distance"]), min(brute.values())
+        assert best - H <= gt <= best + 1e-4, (gt, brute)
+        assert gt < 1.0  # the tiny bag is at a close moment
+        ranked = sorted(brute.values())
+        if len(ranked) == 1 or ranked[1] - ranked[0] > H:  # the closest entity is unambiguous
+            assert vals["entity"] == min(brute, key=brute.get)
+        assert vals["body_part"] == "box" if vals["entity"] == "object0" else vals["body_part"] in BODY_PARTS
+        if len(expected) > 1:
+            status = {s.name: {kv.key: kv.value for kv in s.values} for s in per_entity[stamp].status}
+            assert set(status) == expected
+            for e, v in status.items():
+                assert brute[e] - H <= float(v["min_distance"]) <= brute[e] + 1e-4, (e, v, brute)
+            assert min(float(v["min_distance"]) for v in status.values()) == pytest.approx(gt)
+        else:
+            assert stamp not in per_entity
+
+
+@pytest.mark.parametrize("name,label", [("two_people", LABEL_PERSON1), ("carry_box", LABEL_OBJECT)])
+def test_extra_entities_are_in_the_images_not_in_the_keypoints(scenario_bag, body, name, label):
+    """The second body and the box are rendered into colour and depth (the bag's images at their pixels are
+    the render's: colour exactly, depth within the noise); the keypoint truth is person0's alone."""
+    bag, cfg = scenario_bag(name)
+    res, ents, _ = _FrameRenderer(cfg, body).render(cfg.start)  # the bag's first frame, before the depth noise
+    mask = res.label == label
+    assert mask.sum() > 300, mask.sum()
+    rgb = decode_color_msg(next(read_bag(bag, ["/camera/color/image_raw"])).decode())
+    depth = decode_depth_msg(next(read_bag(bag, ["/camera/aligned_depth_to_color/image_raw"])).decode())
+    assert np.array_equal(rgb[mask], res.color[mask])
+    ok = mask & np.isfinite(depth)
+    assert ok.sum() > 0.6 * mask.sum()
+    assert np.median(np.abs(depth[ok] - res.depth[ok])) < 0.08  # the stereo noise: sigma 4-5 cm at 3.5 m
+    kp = points_from_cloud(next(read_bag(bag, ["/ground_truth/human/keypoints"])).decode()).astype(np.float64)
+    pelvis = next(read_bag(bag, ["/ground_truth/human/pelvis"])).decode().point
+    assert kp.shape == (23, 3)
+    assert np.allclose(kp, ents[0].posed["keypoints"], atol=2e-4)  # person0's, as stored (0.1 mm)
+    assert np.allclose([pelvis.x, pelvis.y, pelvis.z], ents[0].root, atol=1e-6)
+    if name == "two_people":  # nothing of person1 in them
+        assert np.linalg.norm(kp[:, :2] - ents[1].root[:2], axis=1).min() > 1.0
+    else:
+        box = next(read_bag(bag, ["/ground_truth/object0/box"])).decode()
+        assert (box.scale.x, box.scale.y, box.scale.z) == pytest.approx(BOX_SIZE)
+        # held in front with the hands: the wrists at the box's sides, the box in front of the pelvis
+        centre = np.array([box.pose.position.x, box.pose.position.y, box.pose.position.z])
+        wrists = kp[[9, 10]]
+        assert np.linalg.norm(wrists - centre, axis=1).max() < 0.35
+        assert np.linalg.norm(wrists[0] - wrists[1]) > 0.3
+        assert 0.85 < centre[2] < 1.3
+
+
+def test_empty_cell_has_nobody(scenario_bag, body):
+    """The empty cell: no body in the render, no human truth, the separation truth +inf with entity none,
+    and rgbd-ssm evaluate reads it (it does not crash on the infinite truth)."""
+    from rgbd_human_ssm.tools.evaluate import run_bag, safety_metrics
+
+    bag, cfg = scenario_bag("empty")
+    info = bag_info(bag)
+    assert not any(t.startswith(("/ground_truth/human", "/ground_truth/closest")) for t in info.topics)
+    for m in read_bag(bag, ["/ground_truth/separation"]):
+        vals = {kv.key: kv.value for kv in m.decode().status[0].values}
+        assert vals == {"min_distance": "inf", "entity": "none"}
+    res, ents, _ = _FrameRenderer(cfg, body).render(cfg.start)
+    assert ents == [] and not np.isin(res.label, [LABEL_PERSON, LABEL_PERSON1, LABEL_OBJECT]).any()
+    r = run_bag(bag, body=body)
+    assert r.frames == 2 and r.has_truth and all(d == math.inf for d in r.frame_true_distance)
+    assert isinstance(safety_metrics(r), dict)  # what it reports without a person is evaluate's business
+
+
+def test_the_empty_cell_of_a_scenario_keeps_its_camera_and_room():
+    """dataclasses.replace(cfg, scenario="empty") (a background model's bag) is the same cell, empty."""
+    from dataclasses import replace
+
+    cfg = SynthConfig(scenario="head_on", camera=D455_424x240)
+    empty = replace(cfg, scenario="empty", duration=3.0)
+    assert (empty.camera_position, empty.camera_target, empty.room) == (cfg.camera_position, cfg.camera_target, 7.0)
+    assert SynthConfig(scenario="empty").room == 5.0 and empty.resolved_scene().people == ()
+
+
+def _default_configs():
+    out = [pytest.param(SynthConfig(scenario=s), id=s) for s in SAFETY_SCENARIOS]
+    pos, tgt = camera_from_height_tilt(2.2, 35.0, 3.2)  # the reach from above with the Indy RP2 (the README's)
+    urdf = "package://rgbd_human_ssm/urdf/indy_rp2.urdf"
+    cfg = SynthConfig(scenario="reach", camera_position=pos, camera_target=tgt, urdf=urdf)
+    return [*out, pytest.param(cfg, id="reach-above-indy")]
+
+
+@pytest.mark.parametrize("cfg", _default_configs())
+def test_warmup_before_the_approach(cfg, body):
+    """From the motion, without rendering: everyone in view and more than 1.5 m from the robot for >= 3 s
+    before anyone comes within 1.5 m (so a monitor's start-up latch is released), and then someone does."""
+    p = approach_profile(cfg, body, rate=4.0)
+    warm, t_near = warmup_seconds(p)
+    if cfg.scenario == "empty":
+        assert set(p.entity) == {"none"} and t_near == math.inf
+        return
+    assert warm >= WARMUP_SECONDS, (warm, t_near)
+    assert t_near < cfg.duration - 3.0 and p.distance.min() < 0.5  # the approach comes, and comes close
+    assert p.distance[-1] > 1.0 or cfg.scenario == "walk_past"  # and they leave again (walk_past: out of view)
+
+
+def test_seed_varies_the_scene_a_little():
+    for name in ("walk_past", "reach", "head_on", "swing_arms", "occluded", "two_people", "carry_box"):
+        a, b = (SynthConfig(scenario=name, seed=s).resolved_scene() for s in (0, 1))
+        assert a == SynthConfig(scenario=name, seed=0).resolved_scene()  # reproducible
+        for pa, pb in zip(a.people, b.people, strict=True):
+            assert isinstance(pa.motion, ScriptMotion) and isinstance(pb.motion, ScriptMotion)
+            moved = [math.dist(x.start, y.start) for x, y in zip(pa.motion.legs, pb.motion.legs, strict=True)]
+            timing = [abs(x.duration - y.duration) for x, y in zip(pa.motion.legs, pb.motion.legs, strict=True)]
+            assert 0.001 < max(moved) < 0.4 and max(timing) < 0.8, (name, moved, timing)
+        assert a.people[-1].motion != b.people[-1].motion
+        nominal = SynthConfig(scenario=name, seed=5, variation=0.0).resolved_scene()
+        assert nominal == SynthConfig(scenario=name, seed=6, variation=0.0).resolved_scene()
+    # not varied: walk_poses, a given motion, and the demo keeps the motion it was generated with
+    assert (
+        SynthConfig(scenario="walk_poses", seed=0).resolved_motion()
+        == SynthConfig(scenario="walk_poses", seed=4).resolved_motion()
+    )
+    assert demo_config().resolved_motion() == legacy_motion("walk_past", 1.2)
+
+
+def test_scripted_motions_do_not_jump():
+    """Every scripted person moves continuously at 30 FPS: no step above walking speed, no heading jump."""
+    for name in SAFETY_SCENARIOS[:-1]:
+        cfg = SynthConfig(scenario=name, seed=2)
+        for person in cfg.resolved_scene().people:
+            states = [person.motion.state(t) for t in np.arange(0.0, cfg.duration, 1 / 30)]
+            pos = np.array([s[0] for s in states])
+            yaw = np.unwrap([s[1] for s in states])
+            assert np.linalg.norm(np.diff(pos, axis=0), axis=1).max() < 1.2 / 30, name
+            assert np.degrees(np.abs(np.diff(yaw))).max() < 12.0, name  # < 360 deg/s
+
+
+def test_cli_lists_the_module_scenarios():
+    from rgbd_human_ssm.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command").choices["synth"]
+    scen = next(a for a in sub._actions if a.dest == "scenario")
+    assert tuple(scen.choices) == SCENARIOS
+    args = parser.parse_args(["synth", "-o", "/tmp/x", "--scenario", "carry_box", "--start", "2"])
+    assert args.scenario == "carry_box" and args.duration is None and args.start == 2.0
+    with pytest.raises(SystemExit):
+        parser.parse_args(["synth", "-o", "/tmp/x", "--scenario", "nope"])
 
 
 def test_phenotype_sets_the_height(body):

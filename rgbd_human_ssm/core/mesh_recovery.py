@@ -87,6 +87,7 @@ class MeshRecoveryConfig:
     # or coasting track has none, and the monitor then uses the unknown speed (1.6 m/s, ISO 13855)
     velocity_trust_std: float = 0.3
     mesh_explains: float = 0.1  # m: unknown foreground this close to the fitted mesh is the person's (0 = never)
+    mesh_gate: float = 0.3  # m: without a learned background, person points farther from the mesh are dropped
     max_fit_residual: float = 0.12  # m, an alignment whose inlier RMS exceeds this is not trusted
     q_position: float = 0.5  # m²/s³
     r_position: float = 0.03**2
@@ -418,26 +419,41 @@ class MeshRecovery:
         return est
 
     def _explained_by_mesh(self, seg: SceneSegmentation, vertices: NDArray[np.float64] | None) -> SceneSegmentation:
-        """Unknown foreground within ``mesh_explains`` of the fitted mesh is the person's (the mask missed
-        it: an edge, a fast hand): it moves to the person's points. The rest stays unknown occupancy."""
-        if vertices is None or len(seg.unknown_points) == 0 or self.cfg.mesh_explains <= 0:
+        """The fitted mesh and the measured clouds: unknown foreground within ``mesh_explains`` of the mesh is
+        the person's (the mask missed it: an edge, a fast hand). Without a learned background (the static
+        cell unknown: a table, a wall inside the dilated mask would read as the person), a person point
+        farther than ``mesh_gate`` from the mesh is dropped. The rest of the unknown stays unknown."""
+        if vertices is None:
             return seg
         from scipy.spatial import cKDTree
 
-        d, _ = cKDTree(vertices[::4]).query(seg.unknown_points, distance_upper_bound=self.cfg.mesh_explains)
-        near = np.isfinite(d)
-        if not near.any():
-            return seg
+        tree = cKDTree(vertices[::4])
         cat = np.concatenate
-        return replace(
-            seg,
-            person_points=cat([seg.person_points, seg.unknown_points[near]]),
-            person_rays=cat([seg.person_rays, seg.unknown_rays[near]]),
-            person_distance=cat([seg.person_distance, seg.unknown_distance[near]]),
-            unknown_points=seg.unknown_points[~near],
-            unknown_rays=seg.unknown_rays[~near],
-            unknown_distance=seg.unknown_distance[~near],
-        )
+        out = seg
+        learned = self.scene is not None and self.scene.background.frames > 0
+        if not learned and len(seg.person_points) and self.cfg.mesh_gate > 0:
+            d, _ = tree.query(seg.person_points, distance_upper_bound=self.cfg.mesh_gate)
+            keep = np.isfinite(d)
+            out = replace(
+                out,
+                person_points=seg.person_points[keep],
+                person_rays=seg.person_rays[keep],
+                person_distance=seg.person_distance[keep],
+            )
+        if len(seg.unknown_points) and self.cfg.mesh_explains > 0:
+            d, _ = tree.query(seg.unknown_points, distance_upper_bound=self.cfg.mesh_explains)
+            near = np.isfinite(d)
+            if near.any():
+                out = replace(
+                    out,
+                    person_points=cat([out.person_points, seg.unknown_points[near]]),
+                    person_rays=cat([out.person_rays, seg.unknown_rays[near]]),
+                    person_distance=cat([out.person_distance, seg.unknown_distance[near]]),
+                    unknown_points=seg.unknown_points[~near],
+                    unknown_rays=seg.unknown_rays[~near],
+                    unknown_distance=seg.unknown_distance[~near],
+                )
+        return out
 
     def _unaccounted(self, est: HumanEstimate) -> str:
         """The rule of :meth:`process`'s docstring ("" = the estimate may go out)."""

@@ -24,6 +24,11 @@ from .ssm import SSMMonitor, SSMOutput, SSMParams, allowed_speed, human_speed
 
 __all__ = ["Evaluation", "SeparationEvaluator"]
 
+#: A body part's velocity is its displacement over about this long (s): the oldest kept mesh at most this old
+#: (the T_r + T_s horizon over which S_h counts the person's travel; over one frame, the mesh's jitter of a few
+#: cm would read as 0.5 m/s); none older than it, or only one mesh: no part velocity.
+PART_VELOCITY_WINDOW = 0.3
+
 
 @dataclass
 class Evaluation:
@@ -59,6 +64,7 @@ class SeparationEvaluator:
         self.part_pad = np.array([(part_padding or {}).get(n, 0.0) for n in BODY_PARTS])
         self.monitor = SSMMonitor(params)
         self._zd: dict[str, float] = {}  # the last evaluation's margin per layer (m)
+        self._meshes: list[tuple[int, NDArray[np.float64]]] = []  # (stamp ns, vertices) of the last 0.3 s
 
     def evaluate(
         self,
@@ -109,7 +115,9 @@ class SeparationEvaluator:
                 if parts is not None and res.face_index >= 0
                 else "unknown"
             )
-            cands.append(self._candidate("mesh", res, vel, age, p.Z_d, T, prev_robot, st_robot, part))
+            self._remember_mesh(st_mesh, mesh[1])
+            v_part = self._part_velocity(faces[res.face_index]) if res.face_index >= 0 else None
+            cands.append(self._candidate("mesh", res, vel, age, p.Z_d, T, prev_robot, st_robot, part, v_part))
         for name, (st_pts, P, rays) in (points or {}).items():
             if len(P) == 0:
                 continue
@@ -121,7 +129,11 @@ class SeparationEvaluator:
             res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
             z_d = p.Z_d_points if name == "person_points" else p.Z_d_unknown
             part = "unknown" if name == "unknown_points" else "measured"
-            cands.append(self._candidate(name, res, v, age, z_d, T, prev_robot, st_robot, part))
+            v_part = None
+            if v is not None and mesh is not None:  # the body part nearest the measured point, its velocity
+                k = int(np.argmin(np.sum((mesh[1] - r.point) ** 2, axis=1)))
+                v_part = self._part_velocity(np.array([k]))
+            cands.append(self._candidate(name, res, v, age, z_d, T, prev_robot, st_robot, part, v_part))
         if not cands:
             return Evaluation(self.monitor.step(now_s, no_person=True))
         # the layer that allows the least robot speed (ties: the nearer)
@@ -129,7 +141,29 @@ class SeparationEvaluator:
         out = self.monitor.step(
             now_s, distance=res.distance, v_h_toward=v_h, v_r_toward=v_r, age=age, z_d=self._zd[layer]
         )
-        return Evaluation(out, res, self.links[res.shape_index], part, age, layer)
+        per_layer = {c[2]: c[1] for c in cands}  # each layer's own distance (m), for the accounting
+        return Evaluation(out, res, self.links[res.shape_index], part, age, layer, {"layer_distance_m": per_layer})
+
+    def _remember_mesh(self, stamp_ns: int, V: NDArray[np.float64]) -> None:
+        """Keep the meshes of the last ``PART_VELOCITY_WINDOW`` s, one per stamp (as published)."""
+        if self._meshes and self._meshes[-1][0] == stamp_ns:
+            return
+        if self._meshes and (stamp_ns < self._meshes[-1][0] or V.shape != self._meshes[-1][1].shape):
+            self._meshes = []  # a clock reset, another body model
+        self._meshes.append((stamp_ns, V))
+        while len(self._meshes) > 2 and (stamp_ns - self._meshes[0][0]) * 1e-9 > PART_VELOCITY_WINDOW:
+            self._meshes.pop(0)
+
+    def _part_velocity(self, vertices: NDArray[np.int64]) -> NDArray[np.float64] | None:
+        """The mean velocity (m/s, world) of these mesh vertices from the oldest kept mesh (at most
+        ``PART_VELOCITY_WINDOW`` s old) to the newest; None without two such meshes."""
+        if len(self._meshes) < 2:
+            return None
+        (s0, V0), (s1, V1) = self._meshes[0], self._meshes[-1]
+        dt = (s1 - s0) * 1e-9
+        if not (0 < dt <= PART_VELOCITY_WINDOW + 1e-6):
+            return None
+        return np.mean(V1[vertices] - V0[vertices], axis=0) / dt
 
     def _candidate(
         self,
@@ -142,14 +176,19 @@ class SeparationEvaluator:
         prev_robot: tuple[int, NDArray[np.float64]] | None,
         st_robot: int,
         part: str,
+        v_part: NDArray[np.float64] | None = None,
     ) -> tuple[float, float, str, DistanceResult, float | None, float, float, str]:
         """One layer's (allowed speed, distance, name, result, v_h toward, v_r toward, age, body part); its
-        margin (``z_d`` plus ``v_h age`` when no velocity predicts it) is kept in ``self._zd``."""
+        margin (``z_d`` plus ``v_h age`` when no velocity predicts it) is kept in ``self._zd``. The human
+        speed is the person's velocity toward the robot, or the closest body part's (``v_part``, from the
+        last two meshes: a swinging hand moves faster than the body) when that is larger."""
         p = self.monitor.p
         n = res.point_human - res.point_robot
         norm = float(np.linalg.norm(n))
         n = n / norm if norm > 1e-9 else np.zeros(3)
         v_h = None if vel is None else (float(-(vel @ n)) if norm > 1e-9 else float(np.linalg.norm(vel)))
+        if v_part is not None and norm > 1e-9:
+            v_h = max(p.v_h_unknown if v_h is None else v_h, float(-(v_part @ n)))
         v_used = human_speed(v_h, p)
         if vel is None:
             z_d += v_used * age  # not predicted: the person may have come this much closer since the frame

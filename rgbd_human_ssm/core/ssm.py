@@ -64,7 +64,7 @@ class SSMParams:
     Z_d: float = 0.3  # perception uncertainty of the mesh layer (the measured mesh joint error p95: the README)
     Z_d_points: float = 0.05  # of the measured person points (depth noise, grid spacing), m
     Z_d_unknown: float = 0.05  # of the unknown-occupancy points, m
-    body_thickness: float = 0.1  # occupied space behind a measured point along its ray (a limb; the mesh adds the torso), m
+    body_thickness: float = 0.1  # m occupied behind a measured point along its ray (a limb; the mesh adds the torso)
     Z_r: float = 0.02  # robot position uncertainty
     a_h: float = 2.0  # the person's largest acceleration, for the uncertainty of a predicted mesh
     v_h_floor: float = 0.3  # least human speed toward the robot used when it is measured

@@ -111,7 +111,11 @@ TIMELINE_COLUMNS: dict[str, str] = {
     "stop": "1 when the protective stop is asserted",
     "state": "CLEAR, WARNING, REDUCED or STOP",
     "reason": "why (the state machine's text, or the fault)",
-    "layer": "the layer that was closest: mesh (more layers in later releases), or empty",
+    "layer": "the layer the monitor acted on (the one allowing the least speed): mesh, person_points, "
+    "unknown_points, or empty",
+    "mesh_distance_m": "the mesh layer's own distance, m (empty: no mesh)",
+    "person_points_distance_m": "the measured person points' own distance incl. the body behind them, m",
+    "unknown_points_distance_m": "the unknown-occupancy points' own distance incl. the space behind them, m",
     "closest_part": "the estimate's closest body part",
     "closest_link": "the estimate's closest robot link",
     "true_part": "the truth's closest body part",
@@ -119,6 +123,7 @@ TIMELINE_COLUMNS: dict[str, str] = {
     "true_entity": "the truth's closest entity (person0, person1, object0, ...), when the bag names it",
     "true_v_h_mps": "the true human speed toward the robot used for true_safe_scale, m/s",
     "truth_fed_stop": "1 when the same state machine fed the true geometry (Z_d = 0) stops, at frames",
+    "true_visible": "1 when the true closest point is what the camera measured at its pixel (not hidden)",
 }
 
 #: The separation layers (core/separation.py): the fitted mesh, the person's measured foreground points,
@@ -462,6 +467,8 @@ def run_bag(
             sepd = gt.get("separation", {})
             true_d = float(sepd["min_distance"]) if "min_distance" in sepd else math.nan
             v_r = ev.out.terms.v_r if ev is not None and ev.out.terms is not None else 0.0
+            if "point_human" in sepd:  # is the true closest point in the camera's view (not hidden)?
+                gt["_visible"] = _point_visible(sepd["point_human"], d["depth"], cam, calib.T_world_camera)
             judged.append((st, gt, len(res.timeline) - 1 if ev is not None else -1, v_r))
             res.frame_t.append((st - t0_ns) * 1e-9)
             res.frame_status.append(est.status)
@@ -540,6 +547,22 @@ def _true_speed_toward(judged: list[tuple[int, dict[str, Any], int, float]], i: 
     return ISO13855_WALKING_SPEED
 
 
+def _point_visible(point_text: str, depth: NDArray[np.floating], cam: CameraIntrinsics, T_wc: NDArray) -> int:
+    """1 when the world point (the truth's "x y z") is what the camera measured at its pixel: in the image,
+    and the median valid depth of its 3x3 pixels within 5 cm of its own depth (not hidden behind something);
+    else 0."""
+    p = np.array([float(v) for v in point_text.split()])
+    pc = (p - T_wc[:3, 3]) @ T_wc[:3, :3]
+    if pc[2] <= 0.05:
+        return 0
+    u, v = np.rint(cam.project(pc[None])[0]).astype(int)
+    if not (0 <= u < cam.width and 0 <= v < cam.height):
+        return 0
+    win = np.asarray(depth[max(0, v - 1) : v + 2, max(0, u - 1) : u + 2], dtype=np.float64)
+    win = win[np.isfinite(win) & (win > 0)]
+    return int(win.size > 0 and abs(float(np.median(win)) - pc[2]) < 0.05)
+
+
 def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]], p: SSMParams) -> None:
     """The truth columns of the frame evaluations (see the module docstring), the true S_p per frame, and the
     truth-fed monitor (the same state machine with Z_d = 0), stepped at the frames in order."""
@@ -570,6 +593,7 @@ def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]],
             "true_entity": sepd.get("entity", ""),
             "true_v_h_mps": vh_true,
             "truth_fed_stop": int(tm.protective_stop),
+            "true_visible": gt.get("_visible", ""),
         }
 
 
@@ -592,6 +616,8 @@ def _timeline_row(ev: Any, kind: str, t_s: float, state: dict[str, Any], human_n
         "closest_link": ev.closest_link,
         "human_age_s": ev.human_age_s,
     }
+    for name, d in ev.detail.get("layer_distance_m", {}).items():
+        row[f"{name}_distance_m"] = d
     if terms is not None:
         row |= {
             "S_p_m": terms.S_p, "S_h_m": terms.S_h, "S_r_m": terms.S_r, "S_s_m": terms.S_s, "C_m": terms.C,
@@ -681,6 +707,43 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
     out["distance_error_bias_m"] = float(np.mean(err)) if err.size else math.nan
     out["distance_overestimated_fraction"] = float(np.mean(err > 0)) if err.size else math.nan
     out["distance_error_frames"] = int(both.sum())
+    # each layer's own error at the frames (estimate - truth, m; positive = overestimated): what its Z_d covers
+    per_layer: dict[str, dict[str, float]] = {}
+    for name in LAYERS:
+        e = np.array(
+            [
+                row[f"{name}_distance_m"] - row["true_distance_m"]
+                for row in judged
+                if f"{name}_distance_m" in row and np.isfinite(row["true_distance_m"])
+            ]
+        )
+        if e.size:
+            per_layer[name] = {
+                "frames": int(e.size),
+                "median_abs_m": _pct(np.abs(e), 50),
+                "overestimate_p95_m": _pct(np.maximum(e, 0.0), 95),
+                "overestimate_max_m": float(np.max(np.maximum(e, 0.0))),
+                "bias_m": float(np.mean(e)),
+            }
+    out["layer_errors"] = per_layer
+    # the estimate's error where the true closest point is visible to the camera, and where it is hidden
+    for key, want in (("visible", 1), ("occluded", 0)):
+        e = np.array(
+            [
+                row["est_distance_m"] - row["true_distance_m"]
+                for row in judged
+                if row.get("true_visible") == want
+                and isinstance(row.get("est_distance_m"), float)
+                and np.isfinite(row["est_distance_m"])
+                and np.isfinite(row["true_distance_m"])
+            ]
+        )
+        out[f"closest_point_{key}"] = {
+            "frames": int(e.size),
+            "median_abs_m": _pct(np.abs(e), 50),
+            "overestimate_p95_m": _pct(np.maximum(e, 0.0), 95),
+            "bias_m": float(np.mean(e)) if e.size else math.nan,
+        }
     out["stop_fraction"] = float(np.mean(np.asarray(r.eval_stop))) if r.eval_stop else math.nan
     out["stop_fraction_frames"] = float(np.mean([row["stop"] for row in judged])) if judged else math.nan
     out["stop_fraction_truth_fed"] = float(np.mean([row["truth_fed_stop"] for row in judged])) if judged else math.nan

@@ -109,6 +109,7 @@ def format_run_summary(m: dict[str, Any]) -> str:
             f"min-distance error: median |e| {s['distance_error_median_abs_m'] * 100:.1f} cm, p95 "
             f"{s['distance_error_p95_abs_m'] * 100:.1f} cm, bias {s['distance_error_bias_m'] * 100:+.1f} cm "
             f"(overestimated in {100 * s['distance_overestimated_fraction']:.0f} % of {s['distance_error_frames']})",
+            _visible_line(s),
         ]
     if "accuracy" in m:
         me, sk = m["accuracy"]["mesh"]["all"], m["accuracy"]["skeleton"]["all"]
@@ -123,6 +124,18 @@ def format_run_summary(m: dict[str, Any]) -> str:
         f"SSM evaluation {t['ssm']['median']:.2f} / {t['ssm']['p95']:.2f}"
     )
     return "\n".join(lines)
+
+
+def _visible_line(s: dict[str, Any]) -> str:
+    """The distance error where the true closest point is visible, and where it is hidden."""
+    parts = []
+    for key, name in (("closest_point_visible", "visible"), ("closest_point_occluded", "hidden")):
+        e = s[key]
+        parts.append(
+            f"{name}: median |e| {100 * e['median_abs_m']:.1f} cm, overestimate p95 "
+            f"{100 * e['overestimate_p95_m']:.1f} cm ({e['frames']} frames)"
+        )
+    return "closest point " + "; ".join(parts)
 
 
 def _flatten(d: dict[str, Any], prefix: str = "") -> dict[str, float]:
