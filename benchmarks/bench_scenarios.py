@@ -86,10 +86,12 @@ def prepare(name: str, seed: int, fps: float, resolution: str, work: Path, body:
     return bag
 
 
-def evaluate(bag: Path, layers: tuple[str, ...], body: Any) -> dict[str, Any]:
+def evaluate(bag: Path, layers: tuple[str, ...], body: Any, settings: list[str] | None = None) -> dict[str, Any]:
+    from rgbd_human_ssm.cli import _apply_settings
     from rgbd_human_ssm.tools.evaluate import RunConfig, run_bag, safety_metrics
 
-    r = run_bag(bag, RunConfig(layers=layers), body=body, report=lambda s: None)
+    cfg = _apply_settings(RunConfig(layers=layers), settings or [])
+    r = run_bag(bag, cfg, body=body, report=lambda s: None)
     s = safety_metrics(r)
     out = {k: s.get(k) for k in KEYS}
     out["layers"] = list(r.layers)
@@ -112,6 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--work", default="out/scenarios", help="folder for the generated bags (kept for reuse)")
     ap.add_argument("--out", default=None, help="results file (default benchmarks/results/scenarios.json)")
     ap.add_argument("--no-mesh-only", action="store_true", help="skip the mesh-only comparison run")
+    ap.add_argument("--set", action="append", default=[], help="as rgbd-ssm evaluate's, e.g. ssm.Z_d=0.15")
+    ap.add_argument("--name", default="scenarios", help="results name (benchmarks/results/NAME.json)")
     args = ap.parse_args(argv)
     from rgbd_human_ssm.core.body_model import AnnyBody
 
@@ -123,9 +127,10 @@ def main(argv: list[str] | None = None) -> int:
         for seed in args.seeds:
             t0 = time.monotonic()
             bag = prepare(name, seed, args.fps, args.resolution, work, body)
-            row = {"scenario": name, "seed": seed, "bag": str(bag), "all_layers": evaluate(bag, LAYERS_ALL, body)}
+            row = {"scenario": name, "seed": seed, "bag": str(bag)}
+            row["all_layers"] = evaluate(bag, LAYERS_ALL, body, args.set)
             if not args.no_mesh_only:
-                row["mesh_only"] = evaluate(bag, ("mesh",), body)
+                row["mesh_only"] = evaluate(bag, ("mesh",), body, args.set)
             a = row["all_layers"]
             print(
                 f"{name} seed {seed}: unsafe {a['unsafe_evaluations']} (raw {a['unsafe_raw_evaluations']}, between "
@@ -134,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
             runs.append(row)
-            path = write_results("scenarios", {"fps": args.fps, "resolution": args.resolution, "runs": runs}, args.out)
+            res = {"fps": args.fps, "resolution": args.resolution, "settings": args.set, "runs": runs}
+            path = write_results(args.name, res, args.out)
     print(f"wrote {path}")
     return 0
 

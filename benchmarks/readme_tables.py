@@ -77,7 +77,8 @@ def scenarios_table(doc: dict[str, Any]) -> str:
     lines.append(
         f"Measured {prov['date_utc'][:10]} at commit `{prov['commit'][:10]}`"
         f"{' (uncommitted changes)' if prov['dirty'] else ''} on {prov['cpus']} CPUs ({prov['platform']}), "
-        f"{res['resolution']} at {res['fps']:g} FPS; medians are "
+        f"{res['resolution']} at {res['fps']:g} FPS"
+        f"{' with ' + ', '.join(res['settings']) if res.get('settings') else ', shipped parameters'}; medians are "
         "means over the seeds, p95 and times the worst seed, counts summed."
     )
     return "\n".join(lines)
@@ -104,6 +105,12 @@ def main(argv: list[str] | None = None) -> int:
     text = README.read_text()
     new = render(text)
     if args.check:
+        missing = [
+            n for n in TABLES if f"<!-- table:{n} -->" in text and not (HERE / "results" / f"{n}.json").is_file()
+        ]
+        if missing:
+            print(f"README tables without a results file: {', '.join(missing)} (benchmarks/results/NAME.json)")
+            return 1
         if new != text:
             print("README tables differ from benchmarks/results: run python benchmarks/readme_tables.py")
             return 1
