@@ -33,7 +33,10 @@ mesh_recovery:
     scene_decimation: 4
     # Largest stamp difference between an image and the robot state (robot/collision_poses) that explains its
     # pixels, s; with none that close the robot's pixels are foreground (conservative). Range [0.0, 1.0].
-    robot_state_tolerance: 0.05
+    robot_state_tolerance: 0.25
+    # The robot's top speed anywhere on its surface, m/s: the robot pixels' tolerance grows by this times the
+    # stamp difference between the image and the robot state used. Range [0.0, 20.0].
+    robot_max_speed: 2.0
     # A seen wrist reaches its measured depth point by two-bone IK (hands 9.6 -> 4.5 cm median on the walk past
     # the robot, +3.8 ms a frame; false = the arm chain only).
     snap_hands: true

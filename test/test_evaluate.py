@@ -170,6 +170,8 @@ def test_the_unsafe_rule_on_hand_built_timelines():
     # so at 0.6 m the budget is 0.06 m: v = 0.06 / (0.1 + 0.15) = 0.24 m/s (linear branch) = scale 0.24
     assert safe_scale(0.6, 0.3, p) == pytest.approx(0.24)
     assert safe_scale(0.54, 0.3, p) == 0.0 and safe_scale(float("inf"), 1.6, p) == 1.0
+    # the truth needs no perception margin (Z_d = 0): a still robot needs 0.24 m, so 0.3 m allows 0.24 again
+    assert safe_scale(0.3, 0.3, p, z_d=0.0) == pytest.approx(0.24)
 
     def run(rows):
         r = RunResult("hand-built", has_truth=True)
@@ -190,19 +192,19 @@ def test_the_unsafe_rule_on_hand_built_timelines():
         _judge(r, judged, p)
         return safety_metrics(r)
 
-    safe = [_row(0.0, 0.0, 0.0, 0.5), _row(0.1, 0.2, 0.24, 0.6), _row(0.2, 1.0, 1.0, 3.0)]
+    safe = [_row(0.0, 0.0, 0.0, 0.2), _row(0.1, 0.2, 0.24, 0.3), _row(0.2, 1.0, 1.0, 3.0)]
     s = run(safe)
     assert s["unsafe_evaluations"] == 0 and s["unsafe_raw_evaluations"] == 0 and s["evaluations_judged"] == 3
-    # a scale of 0.25 at 0.6 m is above the safe 0.24: unsafe though far from full speed
-    s = run([*safe[:1], _row(0.1, 0.25, 0.25, 0.6), safe[2]])
+    # a scale of 0.25 at 0.3 m is above the safe 0.24: unsafe though far from full speed
+    s = run([*safe[:1], _row(0.1, 0.25, 0.25, 0.3), safe[2]])
     assert s["unsafe_evaluations"] == 1 and s["unsafe_events"][0]["t_s"] == 0.1
     assert s["unsafe_full_speed_frames"] == 0  # the old figure could not see it
     # a raw scale above the safe one while the latch held the published scale at 0
-    s = run([*safe[:1], _row(0.1, 0.0, 0.5, 0.6), safe[2]])
+    s = run([*safe[:1], _row(0.1, 0.0, 0.5, 0.3), safe[2]])
     assert s["unsafe_evaluations"] == 0 and s["unsafe_raw_evaluations"] == 1
     # between frames: a robot-state evaluation at 0.3 while the frames around it allow 0.24 and 1.0
     s = run([*safe[:2], _row(0.15, 0.3, 0.3, float("nan"), kind="robot"), safe[2]])
     assert s["unsafe_between_frames"] == 1
     # every entry into the true stop zone is timed: two entries here, the second never stopped
-    s = run([_row(0.0, 0.0, 0.0, 0.5), _row(0.1, 1.0, 1.0, 3.0), _row(0.2, 0.5, 0.5, 0.5), _row(0.3, 0.5, 0.5, 0.5)])
+    s = run([_row(0.0, 0.0, 0.0, 0.2), _row(0.1, 1.0, 1.0, 3.0), _row(0.2, 0.5, 0.5, 0.2), _row(0.3, 0.5, 0.5, 0.2)])
     assert s["crossings"] == 2 and s["time_to_stop_s"] == [0.0, math.inf]

@@ -196,17 +196,27 @@ def test_body_forward_with_the_cached_rest_shape_equals_annys_own():
         assert np.abs(ours["joints"] - ref["bone_poses"][0, :, :3, 3].double().numpy()).max() < 1e-6
 
 
-def test_a_seen_wrist_reaches_its_measured_point():
-    """Two-bone IK of the hand snap: a wrist target 21 cm from the model's wrist, within reach of the placed
-    shoulder, is approached to within 5 cm (the IK moves keypoints while the pose aims bones, whose joints lie a
-    few cm off them), the arm's lengths are kept; an unmeasured wrist is unchanged, a hidden one left alone."""
+@pytest.mark.parametrize(
+    ("end", "root", "mid", "other", "tol"),
+    [
+        ("right_wrist", "right_shoulder", "right_elbow", "left_wrist", 0.05),
+        ("right_ankle", "right_hip", "right_knee", "left_ankle", 0.06),  # the ankle keypoint lies further off
+    ],
+)
+def test_a_seen_wrist_or_ankle_reaches_its_measured_point(end, root, mid, other, tol):
+    """Two-bone IK of the hand (foot) snap: a wrist (ankle) target 21 cm from the model's, within reach of the
+    placed shoulder (hip), is approached to within 5 cm (6 cm) (the IK moves keypoints while the pose aims bones, whose
+    joints lie a few cm off them), the limb's lengths are kept; an unmeasured one is unchanged, a hidden one
+    left alone."""
     from rgbd_human_ssm.core.body_model import COCO_KEYPOINTS, AnnyBody
     from rgbd_human_ssm.core.kalman import ConstantVelocityKalman
     from rgbd_human_ssm.core.mesh_recovery import FIT_KEYPOINTS, SEGMENTS, MeshRecovery
     from rgbd_human_ssm.core.pose_network import BLAZEPOSE_LANDMARKS
 
     body = AnnyBody()
-    mr = MeshRecovery(CAM, np.eye(4), network=None, body=body)  # type: ignore[arg-type]
+    from rgbd_human_ssm.core.mesh_recovery import MeshRecoveryConfig
+
+    mr = MeshRecovery(CAM, np.eye(4), network=None, body=body, config=MeshRecoveryConfig(snap_feet=True))  # type: ignore[arg-type]
     pose = np.zeros(3 + 3 * len(SEGMENTS))
     pose[:3] = [0.0, 0.0, -np.pi / 2]  # upright in the camera frame (body up = camera -y)
     for k in range(len(SEGMENTS)):
@@ -218,19 +228,19 @@ def test_a_seen_wrist_reaches_its_measured_point():
     mr.kf_pos.update([0.0, 0.0, 3.0])
     kp = model["keypoints"] + [0.0, 0.0, 3.0]
     ci = {n: i for i, n in enumerate(COCO_KEYPOINTS)}
-    target = kp[ci["right_wrist"]] + [0.0, -0.15, -0.15]  # the hand raised and forward
+    target = kp[ci[end]] + [0.0, -0.15, -0.15]  # the hand (foot) raised and forward
     meas = np.full((len(FIT_KEYPOINTS), 3), np.nan)
     valid = np.zeros(len(FIT_KEYPOINTS), bool)
-    j = FIT_KEYPOINTS.index("right_wrist")
+    j = FIT_KEYPOINTS.index(end)
     meas[j], valid[j] = target, True
     observed = np.ones(len(BLAZEPOSE_LANDMARKS), bool)
     out = mr._snap_hands(model, pose, meas, valid, observed)
     kp2 = out["keypoints"] + [0.0, 0.0, 3.0]
-    assert np.linalg.norm(kp2[ci["right_wrist"]] - target) < 0.05
-    for a, b in (("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist")):
+    assert np.linalg.norm(kp2[ci[end]] - target) < tol
+    for a, b in ((root, mid), (mid, end)):
         assert np.linalg.norm(kp2[ci[b]] - kp2[ci[a]]) == pytest.approx(np.linalg.norm(kp[ci[b]] - kp[ci[a]]), abs=0.02)
-    assert np.linalg.norm(kp2[ci["left_wrist"]] - kp[ci["left_wrist"]]) < 1e-6  # not measured: unchanged
-    observed[BLAZEPOSE_LANDMARKS.index("right_wrist")] = False
+    assert np.linalg.norm(kp2[ci[other]] - kp[ci[other]]) < 1e-6  # not measured: unchanged
+    observed[BLAZEPOSE_LANDMARKS.index(end)] = False
     assert mr._snap_hands(model, pose, meas, valid, observed) is model  # hidden: left alone
 
 

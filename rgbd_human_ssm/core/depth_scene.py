@@ -886,12 +886,11 @@ class DepthScene:
             out[k] = tree.query((np.stack([X, Y, Z], axis=1) - t) @ R)[0]  # type: ignore[attr-defined]
         return out.min(axis=0)
 
-    def _near_robot(self, zg: NDArray[np.float64], T_shapes: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """(h, w) cells whose measured point can be within ``robot_tolerance`` of a shape: inside the shape's
-        bounding sphere (inflated by the tolerance) on screen and in depth. Only these get the 3D test."""
+    def _near_robot(self, zg: NDArray[np.float64], T_shapes: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
+        """(h, w) cells whose measured point can be within ``tol`` of a shape: inside the shape's bounding
+        sphere (inflated by the tolerance) on screen and in depth. Only these get the 3D test."""
         assert self.renderer is not None
         g, brad = self.renderer._g, self.renderer._brad
-        tol = self.config.robot_tolerance
         R, o = self.T_world_camera[:3, :3], self._origin
         centres = (T_shapes[:, :3, 3] - o) @ R  # (S, 3) in the optical frame
         near = np.zeros(zg.shape, bool)
@@ -912,8 +911,10 @@ class DepthScene:
         depth: NDArray[np.floating],
         shape_poses: NDArray[np.float64] | None = None,
         person_mask: NDArray[np.bool_] | None = None,
+        robot_margin: float = 0.0,
     ) -> SceneSegmentation:
-        """Explain one depth frame (see the module docstring for the rules).
+        """Explain one depth frame (see the module docstring for the rules). ``robot_margin`` (m) widens the
+        robot's tolerance: how far the robot can have moved between ``shape_poses``' stamp and the frame's.
 
         Args:
             depth: (H, W) float m along optical z, NaN or 0 = no measurement (the camera's size).
@@ -941,6 +942,9 @@ class DepthScene:
 
         # robot: the rendered depth (the noise band along the ray) and the 3D distance of the points near it
         has_robot = shape_poses is not None and self.renderer is not None
+        if not (np.isfinite(robot_margin) and robot_margin >= 0):
+            raise ValueError(f"robot_margin must be finite and >= 0, got {robot_margin}")
+        robot_tol = cfg.robot_tolerance + robot_margin
         robot_depth = np.full(n, np.nan)
         dist = np.full(n, np.inf)
         robot = np.zeros(n, bool)
@@ -955,13 +959,13 @@ class DepthScene:
             robot_depth = self.renderer.render(T_shapes, self.T_world_camera)[0].ravel()
             t2 = time.perf_counter()
             with np.errstate(invalid="ignore"):
-                band = cfg.robot_tolerance + cfg.noise_sigmas * self._k_sigma * robot_depth**2
+                band = robot_tol + cfg.noise_sigmas * self._k_sigma * robot_depth**2
                 robot = np.abs(z - robot_depth) <= band
                 front = z < robot_depth - band
-            ci = np.flatnonzero(self._near_robot(zg, T_shapes).ravel())
+            ci = np.flatnonzero(self._near_robot(zg, T_shapes, robot_tol).ravel())
             if len(ci):
                 dist[ci] = self._robot_distance(*self._points(ci, z), T_shapes)
-                robot[ci] |= dist[ci] <= cfg.robot_tolerance
+                robot[ci] |= dist[ci] <= robot_tol
         rendered = np.isfinite(robot_depth)
         occluder = front & ~robot
         if cfg.static_occluders and occluder.any():

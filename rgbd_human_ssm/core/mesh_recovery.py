@@ -82,6 +82,10 @@ class MeshRecoveryConfig:
     foreign_margin: float = 0.5  # m, depth this far in front of a lifted landmark = hidden by another object
     snap_hands: bool = True  # a seen wrist reaches its measured depth point (two-bone IK, output only)
     snap_max: float = 0.5  # m, farther than this from the model's wrist: not snapped
+    # a seen ankle reaches its measured depth point the same way (two-bone IK from the hip); off: on the 14 s
+    # walk past the robot (424x240) it moved the ankles' median 10.5 -> 12.2 cm (left), 9.1 -> 6.9 cm (right),
+    # their p95 (44 cm: hidden feet) unchanged
+    snap_feet: bool = False
     max_gap: float = 0.5  # predict through gaps up to this long, then drop the person
     # m/s: the person's velocity goes out only once its standard deviation (largest axis) is at most this; a new
     # or coasting track has none, and the monitor then uses the unknown speed (1.6 m/s, ISO 13855)
@@ -310,11 +314,11 @@ class MeshRecovery:
         valid: NDArray[np.bool_],
         observed: NDArray[np.bool_],
     ) -> dict[str, NDArray[np.float64]]:
-        """Reach each wrist to its measured (surface-corrected) depth point when it is seen: two-bone IK from
-        the placed shoulder, the elbow bending in the plane of the current arm, the model's lengths kept. The
-        depth at a visible wrist is the best measurement of the hand (the body part robots hurt most), which
-        the arm chain (pelvis, orientation, two directions) does not reach. Output only: the filters keep their
-        own state. Camera frame, metres."""
+        """Reach each wrist (and with ``snap_feet`` each ankle) to its measured (surface-corrected) depth point
+        when it is seen: two-bone IK from the placed shoulder (hip), the elbow (knee) bending in the plane of
+        the current limb, the model's lengths kept. The depth at a visible wrist is the best measurement of the
+        hand (the body part robots hurt most), which the arm chain (pelvis, orientation, two directions) does
+        not reach; a foot the same. Output only: the filters keep their own state. Camera frame, metres."""
         # the IK moves the COCO keypoints, but the pose aims bones, whose joints lie off the keypoints: a few cm
         # remain (measured: hands median 9.6 -> 4.5 cm on the walk past the robot; a second pass did not help)
         s = float(self.kf_shape.position[0])
@@ -324,11 +328,16 @@ class MeshRecovery:
         coco = {n: i for i, n in enumerate(COCO_KEYPOINTS)}
         new = pose_vec.copy()
         changed = False
-        for side, (k_up, k_fore) in (("left", (0, 1)), ("right", (2, 3))):
-            w = f"{side}_wrist"
+        limbs = []
+        if self.cfg.snap_hands:
+            limbs += [(side, ("shoulder", "elbow", "wrist"), ks) for side, ks in (("left", (0, 1)), ("right", (2, 3)))]
+        if self.cfg.snap_feet:
+            limbs += [(side, ("hip", "knee", "ankle"), ks) for side, ks in (("left", (4, 5)), ("right", (6, 7)))]
+        for side, joints, (k_up, k_fore) in limbs:
+            w = f"{side}_{joints[2]}"
             if not (valid[fit[w]] and observed[BLAZEPOSE_LANDMARKS.index(w)] and np.isfinite(meas[fit[w]]).all()):
                 continue
-            S, E0, W0 = (kp[coco[f"{side}_{j}"]] for j in ("shoulder", "elbow", "wrist"))
+            S, E0, W0 = (kp[coco[f"{side}_{j}"]] for j in joints)
             W = meas[fit[w]]
             if np.linalg.norm(W - W0) > self.cfg.snap_max:
                 continue  # too far from where the body puts it: a wrong association, not a better hand
@@ -384,10 +393,12 @@ class MeshRecovery:
         stamp_ns: int,
         detection: PoseDetection | None | bool = False,
         robot_poses: NDArray[np.float64] | None = None,
+        robot_margin: float = 0.0,
     ) -> HumanEstimate:
         """Run one frame (see the module docstring). ``detection``: a network result computed elsewhere
         (None = no person), or False to run the network here. ``robot_poses``: (S, 4, 4) ``T_world_shape`` of
-        the robot at the frame's stamp (None: unknown, the robot's pixels are then foreground); with a
+        the robot near the frame's stamp, ``robot_margin`` (m) how far it can have moved between the two (None:
+        unknown, the robot's pixels are then foreground); with a
         :class:`DepthScene` the frame's depth is explained (``est.scene``: the person's foreground points and
         unknown occupancy) and a keypoint on the robot's pixels is hidden by the robot (it gets no depth).
 
@@ -405,7 +416,7 @@ class MeshRecovery:
         if self.scene is not None:
             t1 = time.perf_counter()
             mask = det.mask > self.cfg.mask_threshold if det is not None and det.mask is not None else None
-            self._seg = self.scene.segment(depth_m, robot_poses, mask)
+            self._seg = self.scene.segment(depth_m, robot_poses, mask, robot_margin)
             t_scene = (time.perf_counter() - t1) * 1e3
         est = self._process(rgb, depth_m, stamp_ns, det)
         est.timings_ms["network"] = t_net
@@ -599,7 +610,7 @@ class MeshRecovery:
         t_meas = np.mean(meas[a.inliers] - s * m_kp[a.inliers], axis=0)
         self.kf_pos.update(t_meas)
         timings["align"] = (time.perf_counter() - t3) * 1e3
-        if c.snap_hands:
+        if c.snap_hands or c.snap_feet:
             t4 = time.perf_counter()
             model = self._snap_hands(model, pose_vec, meas, kd.valid, observed)
             timings["hands"] = (time.perf_counter() - t4) * 1e3

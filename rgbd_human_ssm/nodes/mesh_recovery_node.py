@@ -120,10 +120,18 @@ PARAMS = (
     ParamSpec("scene_decimation", 4, "Grid step of the depth scene (the background's), px.", minimum=1, maximum=16),
     ParamSpec(
         "robot_state_tolerance",
-        0.05,
+        0.25,
         "Largest stamp difference between an image and the robot state that explains its pixels, s.",
         minimum=0.0,
         maximum=1.0,
+    ),
+    ParamSpec(
+        "robot_max_speed",
+        2.0,
+        "The robot's top speed anywhere on its surface, m/s: its pixels' tolerance grows by this times the "
+        "stamp difference.",
+        minimum=0.0,
+        maximum=20.0,
     ),
     ParamSpec(
         "velocity_trust_std",
@@ -253,13 +261,15 @@ class MeshRecoveryNode(Node):
             return
         self.robot_states.append((stamp_to_ns(msg.header.stamp), T))
 
-    def _robot_at(self, stamp_ns: int) -> np.ndarray | None:
-        """The robot state nearest the image stamp, or None when none is within ``robot_state_tolerance``
+    def _robot_at(self, stamp_ns: int) -> tuple[np.ndarray | None, float]:
+        """The robot state nearest the image stamp and how far the robot can have moved since (m,
+        ``robot_max_speed`` times the stamp difference), or None when none is within ``robot_state_tolerance``
         (the robot's pixels are then foreground: conservative)."""
         if not self.robot_states:
-            return None
+            return None, 0.0
         st, T = min(self.robot_states, key=lambda x: abs(x[0] - stamp_ns))
-        return T if abs(st - stamp_ns) <= self.p["robot_state_tolerance"] * 1e9 else None
+        dt = abs(st - stamp_ns) * 1e-9
+        return (T, self.p["robot_max_speed"] * dt) if dt <= self.p["robot_state_tolerance"] else (None, 0.0)
 
     def _make_scene(self) -> None:
         """The depth scene for the current camera, pose and robot (none without a robot description)."""
@@ -363,7 +373,8 @@ class MeshRecoveryNode(Node):
             return
         t0 = time.perf_counter()
         try:
-            est = self.recovery.process(rgb, depth, stamp, robot_poses=self._robot_at(stamp))
+            poses, margin = self._robot_at(stamp)
+            est = self.recovery.process(rgb, depth, stamp, robot_poses=poses, robot_margin=margin)
         except Exception as exc:  # fail safe: nothing published for this frame (the monitor sees stale data)
             self._drop("internal_error", f"{type(exc).__name__}: {exc}")
             self.get_logger().error(traceback.format_exc(), throttle_duration_sec=5.0)

@@ -12,10 +12,11 @@ safety figures.
 
 Safety figures (with ground truth). Every camera frame is evaluated at its stamp, where the truth is exact.
 The **true safe scale** is the largest scale the same S_p rule (:func:`~rgbd_human_ssm.core.ssm.safe_scale`,
-the monitor's parameters, its ``Z_d``, no age) allows at the TRUE separation and the TRUE human speed toward
+the monitor's parameters, no age, and ``Z_d`` = 0: the true geometry has no perception error, and each of the
+monitor's layers has its own margin) allows at the TRUE separation and the TRUE human speed toward
 the robot: the velocity of the true body keypoint nearest the true closest point, along the true
-closest-point direction, floored like the monitor's; 1.6 m/s (the unknown speed) when the closest entity is
-not the first person (a second person, a carried object) or the speed cannot be formed. An evaluation is
+closest-point direction, floored like the monitor's; for a second person its own keypoints, for a carried
+object its carrier's walking speed; 1.6 m/s (the unknown speed) when the speed cannot be formed. An evaluation is
 **unsafe** when the published scale exceeds the true safe scale, at any speed, not only at full speed; the
 raw scale (before the stop latch and the ramp) is judged the same way. Robot-state evaluations between two
 frames have no exact truth: they are judged against the smaller true safe scale of the two frames around
@@ -129,6 +130,10 @@ TIMELINE_COLUMNS: dict[str, str] = {
 #: The separation layers (core/separation.py): the fitted mesh, the person's measured foreground points,
 #: and foreground no person explains (unknown occupancy, needs a background model of the empty cell).
 LAYERS = ("mesh", "person_points", "unknown_points")
+
+#: m/s, mesh_recovery's robot_max_speed: the robot pixels' tolerance grows by this times the image-to-robot-state
+#: stamp difference
+ROBOT_MAX_SPEED = 2.0
 
 #: A published scale above the true safe scale by more than this is unsafe (rounding only).
 UNSAFE_TOLERANCE = 1e-9
@@ -252,7 +257,7 @@ class _Skips:
 
 def _decode_truth(part: str, msg: Any) -> Any:
     """A ground-truth message decoded, with the separation record's numbers checked (ValueError if not)."""
-    out = decode_part(part, msg)
+    out = decode_part("keypoints" if part == "person1_keypoints" else part, msg)
     if part == "separation":
         assert isinstance(out, dict)
         if "min_distance" in out:
@@ -303,7 +308,7 @@ def run_bag(
     joints: list[tuple[int, list[str], list[float]]] = []
     truth: dict[int, dict[str, Any]] = {}
     cam: CameraIntrinsics | None = None
-    gt_topics = {TOPICS[p]: p for p in GT_PARTS}
+    gt_topics = {TOPICS[p]: p for p in GT_PARTS} | {"/ground_truth/person1/keypoints": "person1_keypoints"}
     for m in read_bag(bag, [JOINTS, INFO, *gt_topics], on_skip=skips.chunk):
         msg = skips.decode(m)
         if msg is None:
@@ -442,7 +447,8 @@ def run_bag(
             det = net.detect(d["rgb"])
             res.ms_network.append((time.perf_counter() - t) * 1e3)
             poses = state["robot"][1] if state["robot"] is not None else None
-            est = mesh_m.process(d["rgb"], d["depth"], st, det, poses)
+            margin = ROBOT_MAX_SPEED * (st - state["robot"][0]) * 1e-9 if state["robot"] is not None else 0.0
+            est = mesh_m.process(d["rgb"], d["depth"], st, det, poses, max(0.0, margin))
             seg = est.scene
             if seg is not None:  # the measured layers of the frame (the robot explained its own pixels)
                 res.ms_scene.append(est.timings_ms.get("scene", math.nan))
@@ -517,11 +523,21 @@ def _true_speed_toward(judged: list[tuple[int, dict[str, Any], int, float]], i: 
     """The true human speed toward the robot at judged frame ``i`` (m/s, before the floor): the approach of
     the true keypoint nearest the true closest point (the pelvis when the bag has no keypoints) along the true
     closest-point direction, averaged over the next ``horizon_s`` (T_r + T_s: the travel S_h stands for; up to
-    the last frame near the end, the previous frame at the last). The unknown speed (1.6 m/s) when the
-    closest entity is not the first person (its keypoints are not in the bag) or the speed cannot be formed."""
+    the last frame near the end, the previous frame at the last), of the closest entity: the first person, the
+    second (``/ground_truth/person1/keypoints``), or for a carried object its carrier's walking speed
+    (``speed_toward``). The unknown speed (1.6 m/s) when the speed cannot be formed."""
     st, gt, _, _ = judged[i]
     sepd = gt.get("separation", {})
-    if sepd.get("entity", "person0") not in ("", "person0") or "point_human" not in sepd or "point_robot" not in sepd:
+    entity = sepd.get("entity", "") or "person0"
+    if "point_human" not in sepd or "point_robot" not in sepd:
+        return ISO13855_WALKING_SPEED
+    if entity.startswith("object"):  # a carried object: its carrier's walking speed (the bag's speed_toward)
+        try:
+            return float(sepd["speed_toward"])
+        except (KeyError, ValueError):
+            return ISO13855_WALKING_SPEED
+    keys = {"person0": ("keypoints", "pelvis"), "person1": ("person1_keypoints",)}.get(entity)
+    if keys is None:
         return ISO13855_WALKING_SPEED
     ph = np.array([float(v) for v in sepd["point_human"].split()])
     n = ph - np.array([float(v) for v in sepd["point_robot"].split()])
@@ -533,7 +549,7 @@ def _true_speed_toward(judged: list[tuple[int, dict[str, Any], int, float]], i: 
     if norm < 1e-9 or a_i < 0:
         return ISO13855_WALKING_SPEED
     dt = (judged[b_i][0] - judged[a_i][0]) * 1e-9
-    for key in ("keypoints", "pelvis"):
+    for key in keys:
         a, b = judged[a_i][1].get(key), judged[b_i][1].get(key)
         if a is None or b is None or np.shape(a) != np.shape(b) or dt <= 0:
             continue
@@ -571,14 +587,17 @@ def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]],
         sepd = gt.get("separation", {})
         true_d = float(sepd["min_distance"]) if "min_distance" in sepd else math.nan
         vh_true = human_speed(_true_speed_toward(judged, i, p.T_r + p.T_s), p)
-        res.frame_true_sp.append(protective_separation(vh_true, v_r, p).S_p if math.isfinite(true_d) else math.nan)
+        # the true geometry has no perception error: the truth's S_p has Z_d = 0 (every other term as the monitor's)
+        res.frame_true_sp.append(
+            protective_separation(vh_true, v_r, p, z_d=0.0).S_p if math.isfinite(true_d) else math.nan
+        )
         res.frame_true_sp_still.append(
-            protective_separation(vh_true, 0.0, p).S_p if math.isfinite(true_d) else math.nan
+            protective_separation(vh_true, 0.0, p, z_d=0.0).S_p if math.isfinite(true_d) else math.nan
         )
         if row_i < 0 or math.isnan(true_d):
             continue
         row = res.timeline[row_i]
-        safe = safe_scale(true_d, vh_true, p)
+        safe = safe_scale(true_d, vh_true, p, z_d=0.0)
         nobody = math.isinf(true_d)
         tm = truth_mon.step(
             st * 1e-9, distance=None if nobody else true_d, v_h_toward=vh_true, v_r_toward=v_r, no_person=nobody
