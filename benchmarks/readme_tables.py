@@ -47,10 +47,10 @@ def scenarios_table(doc: dict[str, Any]) -> str:
     for run in res["runs"]:
         by.setdefault(run["scenario"], []).append(run)
     lines = [
-        "| scenario | seeds | unsafe: published / raw / between frames | longest time to stop | stopped: all layers "
-        "/ mesh only / truth-fed | closest point visible: median, overestimate p95 (cm) | hidden: median, "
-        "overestimate p95 (cm) |",
-        "|---|---|---|---|---|---|---|",
+        "| scenario | seeds | unsafe: published / raw / between frames | mesh only: unsafe published | longest "
+        "time to stop | stopped: all layers / mesh only / truth-fed | closest point visible: median, overestimate "
+        "p95 (cm) | hidden: median, overestimate p95 (cm) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, runs in by.items():
         a = [r["all_layers"] for r in runs]
@@ -67,6 +67,7 @@ def scenarios_table(doc: dict[str, Any]) -> str:
             f"| {name} | {', '.join(str(r['seed']) for r in runs)} | "
             f"{sum(x['unsafe_evaluations'] or 0 for x in a)} / {sum(x['unsafe_raw_evaluations'] or 0 for x in a)} / "
             f"{sum(x['unsafe_between_frames'] or 0 for x in a)} | "
+            f"{sum(x.get('unsafe_evaluations') or 0 for x in m) if all(m) else '–'} | "
             f"{'–' if math.isnan(tts) else f'{tts:.2f} s'} | "
             f"{_pct(_mean([x['stop_fraction_frames'] for x in a]))} / "
             f"{_pct(_mean([x.get('stop_fraction_frames') for x in m]))} / "

@@ -40,4 +40,4 @@ def test_the_scenario_table_counts_every_seed():
     }  # fmt: skip
     table = _module().scenarios_table(doc)
     row = next(line for line in table.splitlines() if line.startswith("| reach"))
-    assert "| 0, 1 | 2 / 4 / 0 | inf s | 50 % / 40 % / 25 % | 2.0, 3.0 | 5.0, 10.0 |" in row
+    assert "| 0, 1 | 2 / 4 / 0 | – | inf s | 50 % / 40 % / 25 % | 2.0, 3.0 | 5.0, 10.0 |" in row
