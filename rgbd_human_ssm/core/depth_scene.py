@@ -135,6 +135,8 @@ class SceneConfig:
         static_occluders: a measurement in front of the rendered robot at the depth of the learned (observed,
             not floor-fallback) background is BACKGROUND (a static object in front of the robot's collision
             geometry); False: everything in front of the robot is foreground, whatever the background.
+        robot_max_speed: m/s, the robot's top speed anywhere on its surface: with a robot state ``robot_dt``
+            s away from the frame's stamp, ``robot_tolerance`` grows by this times ``robot_dt``.
     """
 
     decimation: int = 4
@@ -151,6 +153,7 @@ class SceneConfig:
     background_edge_jump: float = 0.10
     flying_pixel_filter: bool = True
     static_occluders: bool = True
+    robot_max_speed: float = 2.0
 
     def __post_init__(self) -> None:
         def nonneg(name: str) -> None:
@@ -158,7 +161,9 @@ class SceneConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"SceneConfig.{name} must be a finite number >= 0, got {v!r}")
 
-        for name in ("robot_tolerance", "background_tolerance", "noise_sigmas", "background_edge_jump"):
+        for name in (
+            "robot_tolerance", "background_tolerance", "noise_sigmas", "background_edge_jump", "robot_max_speed",
+        ):  # fmt: skip
             nonneg(name)
         if not (isinstance(self.floor_height, (int, float)) and math.isfinite(self.floor_height)):
             raise ValueError(f"SceneConfig.floor_height must be finite, got {self.floor_height!r}")
@@ -911,10 +916,11 @@ class DepthScene:
         depth: NDArray[np.floating],
         shape_poses: NDArray[np.float64] | None = None,
         person_mask: NDArray[np.bool_] | None = None,
-        robot_margin: float = 0.0,
+        robot_dt: float = 0.0,
     ) -> SceneSegmentation:
-        """Explain one depth frame (see the module docstring for the rules). ``robot_margin`` (m) widens the
-        robot's tolerance: how far the robot can have moved between ``shape_poses``' stamp and the frame's.
+        """Explain one depth frame (see the module docstring for the rules). ``robot_dt`` (s): the stamp
+        difference between ``shape_poses`` and the frame; the robot's tolerance grows by how far it can have
+        moved in it (``robot_max_speed`` times ``robot_dt``).
 
         Args:
             depth: (H, W) float m along optical z, NaN or 0 = no measurement (the camera's size).
@@ -942,9 +948,9 @@ class DepthScene:
 
         # robot: the rendered depth (the noise band along the ray) and the 3D distance of the points near it
         has_robot = shape_poses is not None and self.renderer is not None
-        if not (np.isfinite(robot_margin) and robot_margin >= 0):
-            raise ValueError(f"robot_margin must be finite and >= 0, got {robot_margin}")
-        robot_tol = cfg.robot_tolerance + robot_margin
+        if not (np.isfinite(robot_dt) and robot_dt >= 0):
+            raise ValueError(f"robot_dt must be finite and >= 0, got {robot_dt}")
+        robot_tol = cfg.robot_tolerance + cfg.robot_max_speed * robot_dt
         robot_depth = np.full(n, np.nan)
         dist = np.full(n, np.inf)
         robot = np.zeros(n, bool)

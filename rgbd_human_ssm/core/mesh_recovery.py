@@ -393,11 +393,11 @@ class MeshRecovery:
         stamp_ns: int,
         detection: PoseDetection | None | bool = False,
         robot_poses: NDArray[np.float64] | None = None,
-        robot_margin: float = 0.0,
+        robot_dt: float = 0.0,
     ) -> HumanEstimate:
         """Run one frame (see the module docstring). ``detection``: a network result computed elsewhere
         (None = no person), or False to run the network here. ``robot_poses``: (S, 4, 4) ``T_world_shape`` of
-        the robot near the frame's stamp, ``robot_margin`` (m) how far it can have moved between the two (None:
+        the robot near the frame's stamp, ``robot_dt`` (s) the stamp difference between the two (None:
         unknown, the robot's pixels are then foreground); with a
         :class:`DepthScene` the frame's depth is explained (``est.scene``: the person's foreground points and
         unknown occupancy) and a keypoint on the robot's pixels is hidden by the robot (it gets no depth).
@@ -416,9 +416,9 @@ class MeshRecovery:
         if self.scene is not None:
             t1 = time.perf_counter()
             mask = det.mask > self.cfg.mask_threshold if det is not None and det.mask is not None else None
-            self._seg = self.scene.segment(depth_m, robot_poses, mask, robot_margin)
+            self._seg = self.scene.segment(depth_m, robot_poses, mask, robot_dt)
             t_scene = (time.perf_counter() - t1) * 1e3
-        est = self._process(rgb, depth_m, stamp_ns, det)
+        est = self._process(depth_m, stamp_ns, det)
         est.timings_ms["network"] = t_net
         est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + t_net
         if self._seg is not None:
@@ -492,13 +492,8 @@ class MeshRecovery:
         u, v = uv[:, 0], uv[:, 1]
         return bool(((u >= m) & (u <= cam.width - 1 - m) & (v >= m) & (v <= cam.height - 1 - m)).all())
 
-    def _process(
-        self,
-        rgb: NDArray[np.uint8],
-        depth_m: NDArray[np.float32],
-        stamp_ns: int,
-        detection: PoseDetection | None | bool,
-    ) -> HumanEstimate:
+    def _process(self, depth_m: NDArray[np.float32], stamp_ns: int, det: PoseDetection | None) -> HumanEstimate:
+        """The frame after the network (``process`` ran it): depth, fit, filters."""
         c = self.cfg
         timings: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -509,8 +504,6 @@ class MeshRecovery:
         self._last_ns = stamp_ns
         for kf in (self.kf_pos, self.kf_pose, self.kf_shape):
             kf.predict(dt)
-        det = self.network.detect(rgb) if detection is False else detection
-        timings["network"] = (time.perf_counter() - t0) * 1e3
         if det is None:
             return self._coast(stamp_ns, timings, "no_person")
         t1 = time.perf_counter()

@@ -262,14 +262,13 @@ class MeshRecoveryNode(Node):
         self.robot_states.append((stamp_to_ns(msg.header.stamp), T))
 
     def _robot_at(self, stamp_ns: int) -> tuple[np.ndarray | None, float]:
-        """The robot state nearest the image stamp and how far the robot can have moved since (m,
-        ``robot_max_speed`` times the stamp difference), or None when none is within ``robot_state_tolerance``
-        (the robot's pixels are then foreground: conservative)."""
+        """The robot state nearest the image stamp and the stamp difference (s), or None when none is within
+        ``robot_state_tolerance`` (the robot's pixels are then foreground: conservative)."""
         if not self.robot_states:
             return None, 0.0
         st, T = min(self.robot_states, key=lambda x: abs(x[0] - stamp_ns))
         dt = abs(st - stamp_ns) * 1e-9
-        return (T, self.p["robot_max_speed"] * dt) if dt <= self.p["robot_state_tolerance"] else (None, 0.0)
+        return (T, dt) if dt <= self.p["robot_state_tolerance"] else (None, 0.0)
 
     def _make_scene(self) -> None:
         """The depth scene for the current camera, pose and robot (none without a robot description)."""
@@ -284,7 +283,11 @@ class MeshRecoveryNode(Node):
                 except ValueError as exc:
                     self.get_logger().error(f"background_path does not fit this camera, not used: {exc}")
                     bg = None
-            cfg = SceneConfig(decimation=self.p["scene_decimation"], depth_range=self.cfg.depth_range)
+            cfg = SceneConfig(
+                decimation=self.p["scene_decimation"],
+                depth_range=self.cfg.depth_range,
+                robot_max_speed=self.p["robot_max_speed"],
+            )
             scene = DepthScene(self.shapes, self.recovery.camera, self.T_world_camera, bg, cfg)
             self._unknown_ok = bg is not None
         self.recovery.scene = scene
@@ -373,8 +376,8 @@ class MeshRecoveryNode(Node):
             return
         t0 = time.perf_counter()
         try:
-            poses, margin = self._robot_at(stamp)
-            est = self.recovery.process(rgb, depth, stamp, robot_poses=poses, robot_margin=margin)
+            poses, dt = self._robot_at(stamp)
+            est = self.recovery.process(rgb, depth, stamp, robot_poses=poses, robot_dt=dt)
         except Exception as exc:  # fail safe: nothing published for this frame (the monitor sees stale data)
             self._drop("internal_error", f"{type(exc).__name__}: {exc}")
             self.get_logger().error(traceback.format_exc(), throttle_duration_sec=5.0)

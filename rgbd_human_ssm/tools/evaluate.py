@@ -131,10 +131,6 @@ TIMELINE_COLUMNS: dict[str, str] = {
 #: and foreground no person explains (unknown occupancy, needs a background model of the empty cell).
 LAYERS = ("mesh", "person_points", "unknown_points")
 
-#: m/s, mesh_recovery's robot_max_speed: the robot pixels' tolerance grows by this times the image-to-robot-state
-#: stamp difference
-ROBOT_MAX_SPEED = 2.0
-
 #: A published scale above the true safe scale by more than this is unsafe (rounding only).
 UNSAFE_TOLERANCE = 1e-9
 
@@ -447,8 +443,8 @@ def run_bag(
             det = net.detect(d["rgb"])
             res.ms_network.append((time.perf_counter() - t) * 1e3)
             poses = state["robot"][1] if state["robot"] is not None else None
-            margin = ROBOT_MAX_SPEED * (st - state["robot"][0]) * 1e-9 if state["robot"] is not None else 0.0
-            est = mesh_m.process(d["rgb"], d["depth"], st, det, poses, max(0.0, margin))
+            dt = max(0.0, (st - state["robot"][0]) * 1e-9) if state["robot"] is not None else 0.0
+            est = mesh_m.process(d["rgb"], d["depth"], st, det, poses, dt)
             seg = est.scene
             if seg is not None:  # the measured layers of the frame (the robot explained its own pixels)
                 res.ms_scene.append(est.timings_ms.get("scene", math.nan))
