@@ -17,6 +17,10 @@ separation_monitor:
     # Perception uncertainty, m: the measured mesh joint error p95 is 0.28 m (README, walk past the robot);
     # lowering it below the error you measured on your cell trades safety for speed. Range [0.0, 2.0].
     Z_d: 0.3
+    # Perception uncertainty of the mesh's triangles that the depth measured at all three corners (human/mesh's
+    # support field: within the support tolerance plus the depth noise along the ray), m; hidden triangles keep
+    # Z_d and triangles the camera saw through are left out. Range [0.0, 2.0].
+    Z_d_seen: 0.1
     # Perception uncertainty of the measured person points (human/points: depth noise and the grid's spacing),
     # m. Range [0.0, 2.0].
     Z_d_points: 0.05
@@ -24,7 +28,7 @@ separation_monitor:
     # v_h_unknown. Range [0.0, 2.0].
     Z_d_unknown: 0.05
     # Occupied space behind each measured point along its ray (the hidden body), m. Range [0.0, 2.0].
-    body_thickness: 0.3
+    body_thickness: 0.1
     # Robot position uncertainty, m. Range [0.0, 1.0].
     Z_r: 0.02
     # Largest human acceleration, for a predicted mesh's uncertainty, m/s^2. Range [0.0, 50.0].

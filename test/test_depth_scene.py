@@ -476,3 +476,75 @@ def test_blob_filter_drops_small_components(room_background):
     assert (seg.labels[25:28, 25:28] == UNKNOWN).all() and seg.counts["unknown"] == 9
     rest = np.isfinite(at_grid(depth)) & (seg.labels != NOISE) & (seg.labels != UNKNOWN)
     assert (seg.labels[rest] == BACKGROUND).all()
+
+
+# --------------------------------------------------------------------------------------------- surface support
+
+
+def test_surface_support_seen_seen_through_and_hidden(room_background):
+    """A model's points against the measured depth, by closed-form ray casting: on the measured person surface
+    (seen), in the free space the camera measured beyond (seen through), behind the surface (hidden), on the
+    robot's pixels (hidden: a robot measurement confirms no body), outside the view (hidden)."""
+    from scipy.ndimage import binary_erosion
+
+    from rgbd_human_ssm.core.depth_scene import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN
+
+    objects = [*ROOM, *robot_objects(), PERSON_BOX]
+    exact, who = render_scene(objects)
+    scene = DepthScene(ROBOT_SHAPES, CAM, T_WC, room_background)
+    seg = scene.segment(exact, ROBOT_POSES, who == len(objects) - 1)
+    u, v = grid_pixels()
+    person = binary_erosion(at_grid(who) == len(objects) - 1, iterations=2)  # clear of the silhouette's edge
+    person &= heights(exact) > 0.12  # (the lowest ~10 cm are within the tolerance of the floor: background)
+    robot = binary_erosion(np.isin(at_grid(who), [len(ROOM), len(ROOM) + 1]), iterations=2)
+    o, d = pixel_rays(T_WC, u[person], v[person])
+    t = at_grid(exact)[person]
+    on = o + d * t[:, None]
+    assert len(on) > 100
+    assert (scene.surface_support(seg, on) == SUPPORT_SEEN).all()
+    # 0.3 m in front of the measured surface, along the same rays: the camera saw through these points
+    assert (scene.surface_support(seg, o + d * (t - 0.3)[:, None]) == SUPPORT_FREE).all()
+    # behind the surface the camera measured: nothing said
+    assert (scene.surface_support(seg, o + d * (t + 0.3)[:, None]) == SUPPORT_HIDDEN).all()
+    # on the robot's measured surface: not a person measurement, so hidden
+    o_r, d_r = pixel_rays(T_WC, u[robot], v[robot])
+    on_robot = o_r + d_r * at_grid(exact)[robot][:, None]
+    assert len(on_robot) > 20 and (scene.surface_support(seg, on_robot) == SUPPORT_HIDDEN).all()
+    # behind the camera and outside the image
+    behind = T_WC[:3, 3] - 1.0 * T_WC[:3, 2]
+    outside = T_WC[:3, 3] + 2.0 * T_WC[:3, 2] + 10.0 * T_WC[:3, 0]
+    assert (scene.surface_support(seg, np.stack([behind, outside])) == SUPPORT_HIDDEN).all()
+    assert scene.surface_support(seg, np.zeros((0, 3))).shape == (0,)
+    with pytest.raises(ValueError, match="tolerance"):
+        scene.surface_support(seg, on, tolerance=-1.0)
+
+
+def test_surface_support_free_needs_the_whole_neighbourhood(room_background):
+    """A point in front of the person's silhouette edge is not seen through: one cell of its 3x3 neighbourhood
+    measured the person nearer than it (a cell's width of the true surface may be there)."""
+    from rgbd_human_ssm.core.depth_scene import SUPPORT_FREE
+
+    objects = [*ROOM, PERSON_BOX]
+    exact, who = render_scene(objects)
+    scene = DepthScene([], CAM, T_WC, room_background)
+    seg = scene.segment(exact, None, who == len(objects) - 1)
+    u, v = grid_pixels()
+    g = at_grid(who) == len(objects) - 1
+    # background cells right next to the person, each at the depth of the nearest person cell around it
+    # (just in front of that measurement): not seen through
+    from scipy.ndimage import binary_dilation, minimum_filter
+
+    edge = binary_dilation(g) & ~g & np.isfinite(at_grid(exact))
+    near_person = minimum_filter(np.where(g, at_grid(exact), np.inf), size=3)
+    o, d = pixel_rays(T_WC, u[edge], v[edge])
+    pts = o + d * (near_person[edge] - 0.01)[:, None]
+    assert len(pts) > 20
+    assert not (scene.surface_support(seg, pts) == SUPPORT_FREE).any()
+    t_person = float(np.nanmin(at_grid(exact)[g]))
+    # two cells away from the person, the same depth is seen through
+    far = binary_dilation(g, iterations=3) & ~binary_dilation(g, iterations=2)
+    o, d = pixel_rays(T_WC, u[far], v[far])
+    far_pts = o + d * (t_person + 0.05)
+    bg = at_grid(exact)[far]
+    ok = bg > t_person + 0.05 + 0.5  # the room is well behind there
+    assert ok.sum() > 20 and (scene.surface_support(seg, far_pts[ok]) == SUPPORT_FREE).all()

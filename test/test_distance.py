@@ -128,10 +128,12 @@ def test_mesh_robot_shape():
     assert res.distance == pytest.approx(ref.distance, abs=1e-7)
 
 
+@pytest.mark.parametrize("masked", [False, True], ids=["all-triangles", "face-mask"])
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_paddings_against_per_triangle_brute_force(seed):
-    """Oracle: every triangle against every shape on its own (no pruning), minus the shape's and the
-    triangle's padding. The pruned, padded search returns the same minimum and the same pair."""
+def test_paddings_against_per_triangle_brute_force(seed, masked):
+    """Oracle: every (counted) triangle against every shape on its own (no pruning), minus the shape's and
+    the triangle's padding. The pruned, padded search returns the same minimum and the same pair; with a
+    face mask (the triangles the camera saw through left out) likewise over the counted triangles only."""
     import fcl
 
     rng = np.random.default_rng(seed)
@@ -144,11 +146,14 @@ def test_paddings_against_per_triangle_brute_force(seed):
     poses = np.stack([pose_to_matrix(rng.uniform(-0.3, 0.3, 3), _unit(rng)) for _ in shapes])
     pad_s = rng.uniform(0.0, 0.05, len(shapes))
     pad_f = np.where(rng.uniform(size=len(F)) < 0.3, 0.08, 0.0)  # some triangles ("hands") padded more
-    res = RobotGeometry(shapes).distance(V, F, poses, pad_s, pad_f)
+    # the mask drops the half of the triangles nearest the shapes' centre (so that it changes the answer)
+    centre = V[F].mean(axis=1) @ np.array([1.0, 0.0, 0.0])
+    mask = centre > np.median(centre) if masked else np.ones(len(F), bool)
+    res = RobotGeometry(shapes).distance(V, F, poses, pad_s, pad_f, mask if masked else None)
     geo = RobotGeometry(shapes)
     best = (np.inf, -1, -1)
     req = fcl.DistanceRequest()
-    for f in range(len(F)):
+    for f in np.flatnonzero(mask):
         m = fcl.BVHModel()
         m.beginModel(3, 1)
         m.addSubModel(V[F[f]], np.array([[0, 1, 2]]))
@@ -162,7 +167,10 @@ def test_paddings_against_per_triangle_brute_force(seed):
     assert res.distance == pytest.approx(max(0.0, best[0]), abs=1e-6)
     if best[0] > 1e-6:
         assert res.shape_index == best[2]
-        assert pad_f[res.face_index] == pad_f[best[1]]
+        assert pad_f[res.face_index] == pad_f[best[1]] and mask[res.face_index]
+    if masked:
+        with pytest.raises(ValueError, match="no triangle"):
+            RobotGeometry(shapes).distance(V, F, poses, pad_s, pad_f, np.zeros(len(F), bool))
 
 
 def test_closest_point_on_triangle_against_trimesh():

@@ -86,3 +86,42 @@ def test_a_body_part_faster_than_the_body_sets_the_human_speed(ev):
         V, F = _mesh_at(2.0 - 0.12 * 4)
         e = ev.evaluate(st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, still))
     assert e.out.terms.v_h == pytest.approx(p.v_h_floor)
+
+
+def test_the_mesh_triangles_the_depth_judged(ev):
+    """Per-vertex support (depth_scene.SUPPORT_*): triangles the camera saw through are left out, measured
+    ones have Z_d_seen, hidden ones the mesh's Z_d; the layer acts on the smallest d - margin."""
+    from rgbd_human_ssm.core.depth_scene import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN
+
+    p = ev.monitor.p
+    assert p.Z_d_seen < p.Z_d
+    near_V, near_F = _mesh_at(0.5)  # 0.3 m from the sphere's surface
+    far_V, far_F = _mesh_at(0.9)  # 0.7 m
+    V = np.concatenate([near_V, far_V])
+    F = np.concatenate([near_F, far_F + len(near_V)])
+    robot = (10 * S, np.eye(4)[None])
+    n = len(near_V)
+
+    def run(near: int, far: int):
+        sup = np.concatenate([np.full(n, near, np.int8), np.full(len(far_V), far, np.int8)])
+        return ev.evaluate(10.0, robot, None, (10 * S, V, None), F, None, support=sup)
+
+    e = run(SUPPORT_HIDDEN, SUPPORT_HIDDEN)  # nothing measured: as without support
+    assert e.out.distance == pytest.approx(0.3, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d)
+    e = run(SUPPORT_SEEN, SUPPORT_HIDDEN)  # the near part measured: its distance, the measured margin
+    assert e.out.distance == pytest.approx(0.3, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d_seen)
+    e = run(SUPPORT_FREE, SUPPORT_HIDDEN)  # the camera saw through the near part: the far one counts
+    assert e.out.distance == pytest.approx(0.7, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d)
+    e = run(SUPPORT_FREE, SUPPORT_FREE)  # all of it seen through: the mesh is kept whole (not "nobody")
+    assert e.out.distance == pytest.approx(0.3, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d)
+    # a hidden part farther than a seen one by less than the margin difference is the one acted on, with its
+    # own distance and margin (not the seen one's distance)
+    shift = (p.Z_d - p.Z_d_seen) / 2
+    V2 = np.concatenate([near_V, near_V + [shift, 0.0, 0.0]])
+    F2 = np.concatenate([near_F, near_F + n])
+    sup = np.concatenate([np.full(n, SUPPORT_SEEN, np.int8), np.full(n, SUPPORT_HIDDEN, np.int8)])
+    e = ev.evaluate(10.0, robot, None, (11 * S, V2, None), F2, None, support=sup)
+    assert e.out.distance == pytest.approx(0.3 + shift, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d)
+    # a support array of another mesh size is not used
+    e = ev.evaluate(10.0, robot, None, (12 * S, V, None), F, None, support=np.zeros(3, np.int8))
+    assert e.out.terms.Z_d == pytest.approx(p.Z_d)

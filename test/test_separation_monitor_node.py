@@ -212,3 +212,53 @@ def test_more_fail_safe_conditions(graph):
     n = len(got["status"])
     assert spin_until(ex, lambda: len(got["status"]) > n + 3 and "internal error" in reason())
     assert got["stop"][-1] is True and got["scale"][-1] == 0.0
+
+
+def test_the_node_defaults_are_the_cores_and_the_yamls():
+    """The live monitor and ``rgbd-ssm evaluate`` (SSMParams' defaults) run the same S_p: every SSM parameter
+    the node declares defaults to SSMParams' value, and config/separation_monitor.yaml ships the same."""
+    import dataclasses
+    from pathlib import Path
+
+    import yaml
+
+    from rgbd_human_ssm.core.ssm import SSMParams
+    from rgbd_human_ssm.nodes.separation_monitor_node import PARAMS
+
+    core = {f.name: f.default for f in dataclasses.fields(SSMParams)}
+    node = {p.name: p.default for p in PARAMS if p.name in core}
+    assert len(node) >= 15
+    assert node == {k: core[k] for k in node}
+    cfg = yaml.safe_load((Path(__file__).parents[1] / "config" / "separation_monitor.yaml").read_text())
+    shipped = next(iter(cfg.values()))["ros__parameters"]
+    assert {k: shipped[k] for k in node if k in shipped} == {k: core[k] for k in node if k in shipped}
+
+
+def test_the_mesh_support_field_is_read(graph):
+    """``human/mesh``'s ``support`` field (depth_scene.SUPPORT_*): measured vertices give the S_p margin Z_d_seen,
+    a support field with values outside the three is ignored (the mesh's Z_d), and no field is no support."""
+    from rgbd_human_ssm.core.depth_scene import SUPPORT_SEEN
+
+    mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
+    pubs["desc"].publish(String(data=URDF))
+    V, F = _person(1.5)
+    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    t = 1_000_000_000
+    cases = [
+        ({"support": np.full(len(V), float(SUPPORT_SEEN))}, mon.ssm.Z_d_seen),
+        ({"support": np.full(len(V), 7.0)}, mon.ssm.Z_d),
+        ({}, mon.ssm.Z_d),
+    ]
+    for i, (fields, z_d) in enumerate(cases):
+        st = t + i * 10_000_000
+        pubs["poses"].publish(_robot_poses(st))
+        pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(st), frame_id="world"), fields))
+
+        def done(st=st, z_d=z_d):
+            if not got["status"]:
+                return False
+            s = _status(got["status"][-1])
+            return s.get("human_stamp_ns") == str(st) and "Z_d_m" in s and float(s["Z_d_m"]) == pytest.approx(z_d)
+
+        assert spin_until(ex, done), _status(got["status"][-1]) if got["status"] else "no status"

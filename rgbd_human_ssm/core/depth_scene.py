@@ -71,6 +71,9 @@ __all__ = [
     "BackgroundModel",
     "DepthScene",
     "SOURCE_FLOOR",
+    "SUPPORT_FREE",
+    "SUPPORT_HIDDEN",
+    "SUPPORT_SEEN",
     "SOURCE_LEARNED",
     "SOURCE_UNKNOWN",
     "RobotDepthRenderer",
@@ -88,6 +91,10 @@ PERSON = 3  # foreground inside the (dilated) person mask
 UNKNOWN = 4  # foreground outside the person mask: unknown occupancy, to be treated as a person
 OCCLUDER = 5  # unknown foreground in front of the rendered robot (its points are in the unknown cloud)
 NOISE = 6  # foreground rejected as noise: a flying pixel, or a component smaller than min_blob_pixels
+#: What the depth says of a model surface point (:meth:`DepthScene.surface_support`): nothing (hidden behind
+#: something nearer, no measurement, outside the view), measured there (on the person's or unknown foreground,
+#: within the tolerance along the ray), or seen through (the camera measured free space beyond it).
+SUPPORT_HIDDEN, SUPPORT_SEEN, SUPPORT_FREE = 0, 1, 2
 LABEL_NAMES = {
     NO_DEPTH: "no_depth",
     BACKGROUND: "background",
@@ -1049,6 +1056,45 @@ class DepthScene:
             labels.reshape(h, w), pc, prays, pdist, uc, urays, udist, ps, us, counts, timings, grid,
             robot_depth.reshape(h, w), zg, cover.reshape(h, w),
         )  # fmt: skip
+
+    def surface_support(
+        self, seg: SceneSegmentation, points_world: NDArray[np.float64], tolerance: float = 0.03
+    ) -> NDArray[np.int8]:
+        """(N,) int8, what this frame's depth says of each model surface point ``points_world`` (N, 3) (a fitted
+        body mesh's vertices, world m): :data:`SUPPORT_SEEN` where the cell it projects to measured the
+        person's (or unknown) foreground within ``tolerance + noise_sigmas sigma(z)`` of it along the ray;
+        :data:`SUPPORT_FREE` where every cell of its 3x3 neighbourhood measured more than that beyond it
+        (the camera saw through the point: nothing is there, whatever the model says); else
+        :data:`SUPPORT_HIDDEN` (behind something nearer, e.g. the body's own front or the robot; no
+        measurement; outside the view or behind the camera). The neighbourhood keeps a point on the
+        silhouette's edge (a cell's width of the true surface) from being seen through."""
+        from scipy.ndimage import minimum_filter
+
+        if not (math.isfinite(tolerance) and tolerance >= 0):
+            raise ValueError(f"tolerance must be finite and >= 0, got {tolerance}")
+        P = np.asarray(points_world, dtype=np.float64).reshape(-1, 3)
+        out = np.full(len(P), SUPPORT_HIDDEN, np.int8)
+        if len(P) == 0:
+            return out
+        T = self.T_world_camera
+        Pc = (P - T[:3, 3]) @ T[:3, :3]
+        z = Pc[:, 2]
+        ahead = z > 0.05
+        uv = np.full((len(P), 2), np.nan)
+        uv[ahead] = self.camera.project(Pc[ahead])
+        flat, inside = self.grid.cells(uv)
+        inside &= ahead
+        D = seg.depth.ravel()
+        with np.errstate(invalid="ignore"):
+            nearest = minimum_filter(np.where(np.isfinite(seg.depth), seg.depth, -np.inf), size=3, mode="nearest")
+            tol = tolerance + self.config.noise_sigmas * self._k_sigma * z**2
+            lab = seg.labels.ravel()[flat]
+            on_fore = (lab == PERSON) | (lab == UNKNOWN) | (lab == OCCLUDER)
+            seen = inside & on_fore & (np.abs(D[flat] - z) <= tol)
+            free = inside & (nearest.ravel()[flat] > z + tol)
+        out[seen] = SUPPORT_SEEN
+        out[free & ~seen] = SUPPORT_FREE
+        return out
 
     def _cloud(
         self, cells: NDArray[np.int64], z: NDArray[np.float64], dist: NDArray[np.float64], has_robot: bool

@@ -637,12 +637,15 @@ class RobotGeometry:
         T_world_shapes: NDArray[np.float64],
         shape_padding: NDArray[np.float64] | None = None,
         face_padding: NDArray[np.float64] | None = None,
+        face_mask: NDArray[np.bool_] | None = None,
     ) -> DistanceResult:
         """Exact minimum distance between the mesh (vertices (V, 3) world, faces (F, 3)) and the shapes.
 
         ``shape_padding`` (S,) and ``face_padding`` (F,) (m, >= 0) inflate shapes and triangles: the result is
         the smallest ``d(triangle, shape) - pad_shape - pad_triangle`` (clamped at 0), with its points on the
-        unpadded geometry. Pruning is lossless with paddings too (each padded distance is 1-Lipschitz)."""
+        unpadded geometry. Pruning is lossless with paddings too (each padded distance is 1-Lipschitz).
+        ``face_mask`` (F,) bool: only these triangles count (ValueError if none does); the topology stays the
+        one of ``faces``, so a mask that changes per call costs no rebuild."""
         V = np.asarray(vertices, dtype=np.float64)
         F = np.asarray(faces, dtype=np.int64)
         T = np.asarray(T_world_shapes, dtype=np.float64)
@@ -657,17 +660,29 @@ class RobotGeometry:
             pad_f = None
         topo = self._topology(F, len(V))
         indptr, vf_faces = topo.vf_ptr, topo.vf_idx
+        vmask = None  # the vertices of the counted triangles
+        if face_mask is not None:
+            fm = np.asarray(face_mask, dtype=bool)
+            if fm.shape != (len(F),):
+                raise ValueError(f"face_mask must be ({len(F)},), got {fm.shape}")
+            if not fm.any():
+                raise ValueError("face_mask leaves no triangle")
+            if not fm.all():
+                vmask = np.zeros(len(V), bool)
+                vmask[F[fm].ravel()] = True
         # a vertex's padding: the largest of its triangles' (so vertex bounds hold for every triangle around it)
         pad_v = None
         if pad_f is not None:
             last = getattr(self, "_pad_v_of", None)
-            if last is not None and last[0] is pad_f and last[1] == len(V):
+            if vmask is None and last is not None and last[0] is pad_f and last[1] == len(V):
                 pad_v = last[2]  # the same padding array as last time (callers keep it; it is not modified)
-            else:
+            else:  # (with a mask: the largest of its counted triangles', so that the bound stays attained)
                 pad_v = np.zeros(len(V))
                 used = indptr[1:] > indptr[:-1]
-                pad_v[used] = np.maximum.reduceat(pad_f[vf_faces], indptr[:-1][used])
-                self._pad_v_of = (pad_f, len(V), pad_v)
+                pf = pad_f if vmask is None else np.where(fm, pad_f, 0.0)
+                pad_v[used] = np.maximum.reduceat(pf[vf_faces], indptr[:-1][used])
+                if vmask is None:
+                    self._pad_v_of = (pad_f, len(V), pad_v)
         # the longest edge: every point of a triangle lies within it of each of the triangle's vertices
         # 1. broad phase: every vertex against every shape (compiled), and each vertex's reach, its longest
         # edge. Every point p of a triangle with corner c has d(p) >= d(c) - reach(c) (a triangle's farthest
@@ -688,11 +703,13 @@ class RobotGeometry:
             vd[:, k] = point_shape_distance(self.shapes[k], (V - t) @ R) - pad_s[k]
             if pad_v is not None:
                 vd[:, k] -= pad_v
+        if vmask is not None:  # a vertex of no counted triangle bounds nothing
+            vdT[:, ~vmask] = np.inf
         flat = int(np.argmin(vdT))
         best_vd, best_vk = float(vdT.flat[flat]), (flat % len(V), flat // len(V))
         best_v, best_k = best_vk
         if best_vd <= 0.0:  # a vertex inside a (padded) shape: contact
-            face = int(vf_faces[indptr[best_v]]) if indptr[best_v + 1] > indptr[best_v] else -1
+            face = self._vertex_face(best_v, indptr, vf_faces, fm if vmask is not None else None, pad_f)
             return DistanceResult(0.0, V[best_v].copy(), V[best_v].copy(), int(best_k), face, 0)
         # 2. prune: only triangles with a corner c where d(c) - reach(c) < best can beat the best; then, per
         # triangle, every point p satisfies d(p) >= d(c) - (the longer of the two edges at c) for each corner
@@ -706,6 +723,8 @@ class RobotGeometry:
             lens = indptr[near + 1] - indptr[near]
             pos = np.repeat(indptr[near] - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(lens.sum())
             cand = np.unique(vf_faces[pos])
+            if vmask is not None:
+                cand = cand[fm[cand]]
             if len(cand) == 0:
                 continue
             vd_k = vdT[k] if pad_v is None else vdT[k] + pad_v  # shape-padded only
@@ -738,7 +757,7 @@ class RobotGeometry:
                     best = (float(dd), p0, p1, int(k), int(grp[face_local]) if 0 <= face_local < len(grp) else -1)
         dist, ph, pr, k, face = best
         if pr is None:  # the vertex bound was already optimal: the robot point is the vertex's projection
-            face = int(vf_faces[indptr[best_v]])
+            face = self._vertex_face(best_v, indptr, vf_faces, fm if vmask is not None else None, pad_f)
             pr = self._refine(k, T[k], V[F[face]], ph)[1]
         else:
             ph, pr = self._order_points(ph, pr, V, F, face)
@@ -914,6 +933,23 @@ class RobotGeometry:
         """Build the mesh topology of faces ``F`` (T, 3) over ``n_vertices`` now (~80 ms for the body model),
         so the first :meth:`distance` with them does not pay it."""
         self._topology(F, n_vertices)
+
+    @staticmethod
+    def _vertex_face(
+        v: int,
+        indptr: NDArray[np.int64],
+        vf_faces: NDArray[np.int64],
+        mask: NDArray[np.bool_] | None,
+        pad: NDArray[np.float64] | None,
+    ) -> int:
+        """The triangle around vertex ``v`` whose padding the vertex's bound used (the largest; counted, with
+        ``mask``); -1 if it has none."""
+        around = vf_faces[indptr[v] : indptr[v + 1]]
+        if mask is not None:
+            around = around[mask[around]]
+        if len(around) == 0:
+            return -1
+        return int(around[np.argmax(pad[around])]) if pad is not None else int(around[0])
 
     def _topology(self, F: NDArray[np.int64], n_vertices: int) -> _Topology:
         """The mesh's unique edges and its vertex -> edges / vertex -> faces adjacency (CSR), built once per

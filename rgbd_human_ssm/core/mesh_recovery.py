@@ -92,6 +92,9 @@ class MeshRecoveryConfig:
     velocity_trust_std: float = 0.3
     mesh_explains: float = 0.1  # m: unknown foreground this close to the fitted mesh is the person's (0 = never)
     mesh_gate: float = 0.3  # m: without a learned background, person points farther from the mesh are dropped
+    # m (plus the depth noise's sigmas): a mesh vertex measured within this along its ray is seen, one the camera
+    # measured this far beyond (its whole 3x3 cell neighbourhood) is seen through (``HumanEstimate.support``)
+    support_tolerance: float = 0.03
     max_fit_residual: float = 0.12  # m, an alignment whose inlier RMS exceeds this is not trusted
     q_position: float = 0.5  # m²/s³
     r_position: float = 0.03**2
@@ -122,6 +125,9 @@ class HumanEstimate:
     timings_ms: dict[str, float] = field(default_factory=dict)
     withheld: str = ""  # why no human/mesh may go out for this frame ("" = it may), see MeshRecovery.process
     scene: SceneSegmentation | None = None  # the measured layers of this frame (with a DepthScene)
+    # (V,) int8 per vertex, what the frame's depth says of it (with a DepthScene): depth_scene.SUPPORT_HIDDEN
+    # (nothing: hidden, unmeasured), SUPPORT_SEEN (measured there), SUPPORT_FREE (the camera saw through it)
+    support: NDArray[np.int8] | None = None
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -424,6 +430,9 @@ class MeshRecovery:
         if self._seg is not None:
             t1 = time.perf_counter()
             est.scene = self._explained_by_mesh(self._seg, est.vertices)
+            if est.vertices is not None:
+                assert self.scene is not None
+                est.support = self.scene.surface_support(self._seg, est.vertices, self.cfg.support_tolerance)
             est.timings_ms["scene"] = t_scene + (time.perf_counter() - t1) * 1e3
             est.timings_ms["total"] += est.timings_ms["scene"]
         est.withheld = self._unaccounted(est)

@@ -11,13 +11,14 @@ Between camera frames the mesh is moved by the velocity to the robot stamp and i
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .body_model import BODY_PARTS
+from .depth_scene import SUPPORT_FREE, SUPPORT_SEEN
 from .distance import DistanceResult, RobotGeometry
 from .robot_model import CollisionShape
 from .ssm import SSMMonitor, SSMOutput, SSMParams, allowed_speed, human_speed
@@ -65,6 +66,7 @@ class SeparationEvaluator:
         self.monitor = SSMMonitor(params)
         self._zd: dict[str, float] = {}  # the last evaluation's margin per layer (m)
         self._meshes: list[tuple[int, NDArray[np.float64]]] = []  # (stamp ns, vertices) of the last 0.3 s
+        self._mesh_seen: bool | None = None  # the last mesh distance's triangle was measured (None: no support)
 
     def evaluate(
         self,
@@ -76,6 +78,7 @@ class SeparationEvaluator:
         velocity: tuple[int, NDArray[np.float64]] | None = None,
         fault: str | None = None,
         points: dict[str, tuple[int, NDArray[np.float64], NDArray[np.float64]]] | None = None,
+        support: NDArray[np.int8] | None = None,
     ) -> Evaluation:
         """Evaluate at ``now_s`` (the caller's monotonic or bag clock, s). ``mesh`` None or with no vertices:
         nobody in view (safe, unless a points layer has points). ``fault``: stop with that reason.
@@ -85,7 +88,12 @@ class SeparationEvaluator:
         and ``unknown_points`` (foreground no person explains: a person at the unknown speed). Each layer gives
         its distance (the points with ``body_thickness`` of occupied space behind each along its ray) and its
         own margin (``Z_d``, ``Z_d_points``, ``Z_d_unknown``, plus ``v_h age`` where the layer is not
-        predicted by a velocity); the layer that allows the least speed is the one the monitor acts on."""
+        predicted by a velocity); the layer that allows the least speed is the one the monitor acts on.
+
+        ``support``: (V,) int8 per vertex of ``mesh`` (the same frame's), what the depth said of it
+        (``depth_scene.SUPPORT_*``): a triangle the camera saw through at all three corners is not there and
+        is left out (unless that is all of them); one measured at all three corners has the measured surface's
+        margin ``Z_d_seen``; the rest (hidden, unmeasured) the mesh's ``Z_d``. None: every triangle ``Z_d``."""
         if fault is not None:
             return Evaluation(self.monitor.step(now_s, fault=fault))
         st_robot, T = robot
@@ -109,7 +117,25 @@ class SeparationEvaluator:
                     self._face_pad = self.part_pad[parts][faces].max(axis=1)
                     self._pad_key = key
                 face_pad = self._face_pad
-            res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad)
+            face_mask, seen, z_d_mesh = None, None, p.Z_d
+            if support is not None and len(support) == len(V) and p.Z_d_seen < p.Z_d:
+                face_mask, seen = self._support_faces(st_mesh, support, faces)
+                extra = np.where(seen, 0.0, p.Z_d - p.Z_d_seen)  # the hidden triangles' larger margin
+                face_pad = extra if face_pad is None else face_pad + extra
+                z_d_mesh = p.Z_d_seen
+            elif support is not None and len(support) == len(V):
+                face_mask, _ = self._support_faces(st_mesh, support, faces)
+            res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad, face_mask)
+            self._mesh_seen = bool(seen[res.face_index]) if seen is not None and res.face_index >= 0 else None
+            if seen is not None and res.face_index >= 0 and not seen[res.face_index]:
+                # a hidden triangle: its distance without the margin difference, and the mesh's own margin
+                pad = self.shape_pad[res.shape_index] + (
+                    self._face_pad[res.face_index] if parts is not None and self.part_pad.any() else 0.0
+                )
+                gap = float(np.linalg.norm(res.point_human - res.point_robot))
+                d = max(0.0, gap - pad) if res.distance > 0 else 0.0
+                res = replace(res, distance=d)
+                z_d_mesh = p.Z_d
             part = (
                 BODY_PARTS[int(parts[faces[res.face_index, 0]])]
                 if parts is not None and res.face_index >= 0
@@ -117,7 +143,7 @@ class SeparationEvaluator:
             )
             self._remember_mesh(st_mesh, mesh[1])
             v_part = self._part_velocity(faces[res.face_index]) if res.face_index >= 0 else None
-            cands.append(self._candidate("mesh", res, vel, age, p.Z_d, T, prev_robot, st_robot, part, v_part))
+            cands.append(self._candidate("mesh", res, vel, age, z_d_mesh, T, prev_robot, st_robot, part, v_part))
         for name, (st_pts, P, rays) in (points or {}).items():
             if len(P) == 0:
                 continue
@@ -142,7 +168,25 @@ class SeparationEvaluator:
             now_s, distance=res.distance, v_h_toward=v_h, v_r_toward=v_r, age=age, z_d=self._zd[layer]
         )
         per_layer = {c[2]: c[1] for c in cands}  # each layer's own distance (m), for the accounting
-        return Evaluation(out, res, self.links[res.shape_index], part, age, layer, {"layer_distance_m": per_layer})
+        detail: dict[str, Any] = {"layer_distance_m": per_layer}
+        if has_mesh and self._mesh_seen is not None:
+            detail["mesh_seen"] = self._mesh_seen  # the mesh's closest triangle was measured (Z_d_seen)
+        return Evaluation(out, res, self.links[res.shape_index], part, age, layer, detail)
+
+    def _support_faces(
+        self, stamp_ns: int, support: NDArray[np.int8], faces: NDArray[np.int64]
+    ) -> tuple[NDArray[np.bool_] | None, NDArray[np.bool_]]:
+        """The triangles that count (None: all; those seen through at all three corners do not, unless all
+        are) and those measured at all three corners, for this mesh (kept while the mesh is: the monitor
+        evaluates one mesh at every robot state)."""
+        key = (stamp_ns, id(support), id(faces))
+        if getattr(self, "_support_key", None) != key:
+            sf = support[faces]
+            free = (sf == SUPPORT_FREE).all(axis=1)
+            mask = None if free.all() or not free.any() else ~free
+            self._support_faces_of = (mask, (sf == SUPPORT_SEEN).all(axis=1))
+            self._support_key = key
+        return self._support_faces_of
 
     def _remember_mesh(self, stamp_ns: int, V: NDArray[np.float64]) -> None:
         """Keep the meshes of the last ``PART_VELOCITY_WINDOW`` s, one per stamp (as published)."""

@@ -62,6 +62,9 @@ class SSMParams:
     v_max: float = 1.0  # robot's top speed toward the person at scale 1
     C: float = 0.1  # intrusion distance
     Z_d: float = 0.3  # perception uncertainty of the mesh layer (the measured mesh joint error p95: the README)
+    # of the mesh's triangles that the depth measured at all three corners (within the support tolerance and
+    # the depth noise; ``human/mesh``'s ``support`` field), m; the hidden ones keep Z_d
+    Z_d_seen: float = 0.1
     Z_d_points: float = 0.05  # of the measured person points (depth noise, grid spacing), m
     Z_d_unknown: float = 0.05  # of the unknown-occupancy points, m
     body_thickness: float = 0.1  # m occupied behind a measured point along its ray (a limb; the mesh adds the torso)
@@ -79,8 +82,8 @@ class SSMParams:
     def validate(self) -> None:
         """Raise ValueError naming the first inconsistent value."""
         for name in (
-            "T_r", "T_s", "C", "Z_d", "Z_d_points", "Z_d_unknown", "body_thickness", "Z_r", "a_h", "v_h_floor",
-            "contact_distance", "warning_margin",
+            "T_r", "T_s", "C", "Z_d", "Z_d_seen", "Z_d_points", "Z_d_unknown", "body_thickness", "Z_r", "a_h",
+            "v_h_floor", "contact_distance", "warning_margin",
         ):  # fmt: skip
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):

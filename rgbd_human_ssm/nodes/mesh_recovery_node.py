@@ -6,7 +6,9 @@ Subscribes (sensor-data QoS): ``camera/color/image_raw``, ``camera/aligned_depth
 ``camera/color/camera_info``, and (latched) ``camera/pose`` unless ``camera_pose_topic`` is empty.
 Publishes, stamped with the image stamp, in ``world_frame``:
     ``human/mesh`` (sensor_msgs/PointCloud2): the 13,718 body vertices (x, y, z float32), Anny's vertex order,
-        and ``part`` (float32 index into ``core.body_model.BODY_PARTS``: head, torso, ..., hand_left, ...).
+        and ``part`` (float32 index into ``core.body_model.BODY_PARTS``: head, torso, ..., hand_left, ...);
+        with the depth scene also ``support`` (float32, what the frame's depth says of the vertex:
+        0 hidden or unmeasured, 1 measured there, 2 seen through; ``core.depth_scene.SUPPORT_*``).
     ``human/faces`` (shape_msgs/Mesh, latched): the triangles over those vertices (published once).
     ``human/joints`` (sensor_msgs/PointCloud2): the 23 keypoints in COCO(+feet) order (README) with fields
         x, y, z and ``valid`` (1.0 / 0.0).
@@ -413,7 +415,10 @@ class MeshRecoveryNode(Node):
         if not mesh:
             pass
         elif est.vertices is not None and self.body is not None:
-            self.pub_mesh.publish(point_cloud(est.vertices, header, {"part": self._parts}))
+            fields = {"part": self._parts}
+            if est.support is not None:
+                fields["support"] = est.support.astype(np.float64)
+            self.pub_mesh.publish(point_cloud(est.vertices, header, fields))
         else:
             self.pub_mesh.publish(point_cloud(np.zeros((0, 3)), header, {"part": np.zeros(0)}))
         if est.keypoints is not None and est.keypoint_valid is not None:

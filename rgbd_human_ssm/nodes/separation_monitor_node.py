@@ -3,7 +3,8 @@
 """``separation_monitor``: minimum human-robot distance and ISO/TS 15066 speed-and-separation monitoring.
 
 Subscribes: ``robot_description`` (std_msgs/String, latched: the shapes' order), ``robot/collision_poses``
-(PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part], reliable; empty = no person),
+(PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part] [, support], reliable; empty = no
+person; ``support``: what the depth said of each vertex, ``core.depth_scene.SUPPORT_*``),
 ``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped), and the measured layers
 ``human/points`` and ``scene/unknown_points`` (PointCloud2 x, y, z, vx, vy, vz: the person's foreground
 points and foreground no person explains, each with its viewing direction; reliable). The monitor takes the
@@ -45,6 +46,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
 from ..core.body_model import BODY_PARTS
+from ..core.depth_scene import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN
 from ..core.distance import RobotGeometry, compile_kernels
 from ..core.freshness import FreshnessLimits, InputFreshness
 from ..core.robot_model import URDFError, load_robot_model
@@ -88,6 +90,13 @@ PARAMS = (
     ParamSpec("C", 0.1, "Intrusion distance (ISO 13855), m.", minimum=0.0, maximum=2.0),
     ParamSpec("Z_d", 0.3, "Perception uncertainty (the measured mesh error p95, README), m.", minimum=0.0, maximum=2.0),
     ParamSpec(
+        "Z_d_seen",
+        0.1,
+        "Perception uncertainty of the mesh's triangles the depth measured (human/mesh's support field), m.",
+        minimum=0.0,
+        maximum=2.0,
+    ),
+    ParamSpec(
         "Z_d_points",
         0.05,
         "Perception uncertainty of the measured person points (human/points), m.",
@@ -103,7 +112,7 @@ PARAMS = (
     ),
     ParamSpec(
         "body_thickness",
-        0.3,
+        0.1,
         "Occupied space behind each measured point along its ray (the hidden body), m.",
         minimum=0.0,
         maximum=2.0,
@@ -173,7 +182,8 @@ class SeparationMonitorNode(Node):
             )
         ssm = SSMParams(
             T_r=p["T_r"], T_s=p["T_s"], a_max=p["a_max"], v_max=p["v_max"], C=p["C"], Z_d=p["Z_d"], Z_r=p["Z_r"],
-            Z_d_points=p["Z_d_points"], Z_d_unknown=p["Z_d_unknown"], body_thickness=p["body_thickness"],
+            Z_d_seen=p["Z_d_seen"], Z_d_points=p["Z_d_points"], Z_d_unknown=p["Z_d_unknown"],
+            body_thickness=p["body_thickness"],
             a_h=p["a_h"], v_h_floor=p["v_h_floor"], v_h_unknown=p["v_h_unknown"],
             contact_distance=p["contact_distance"], warning_margin=p["warning_margin"], hysteresis=p["hysteresis"],
             ramp_up=p["ramp_up"],
@@ -197,6 +207,7 @@ class SeparationMonitorNode(Node):
         self.poses: tuple[int, np.ndarray] | None = None  # (stamp ns, (S, 4, 4))
         self.prev_poses: tuple[int, np.ndarray] | None = None
         self.mesh: tuple[int, np.ndarray, np.ndarray | None] | None = None  # (stamp, (V, 3), parts (V,))
+        self.support: np.ndarray | None = None  # (V,) int8 of self.mesh: what the depth said of each vertex
         self.faces: np.ndarray | None = None
         self.velocity: tuple[int, np.ndarray] | None = None
         # the measured layers: name -> (stamp ns, points (N, 3), unit rays (N, 3)), world
@@ -301,14 +312,16 @@ class SeparationMonitorNode(Node):
     def _on_mesh(self, msg: PointCloud2) -> None:
         st = stamp_to_ns(msg.header.stamp)
         try:  # (an empty cloud too must be a point cloud: x, y, z fields; a bare message is not "nobody")
-            has_part = any(f.name == "part" for f in msg.fields)
-            cols = cloud_fields(msg, ("x", "y", "z", "part") if has_part else ("x", "y", "z")).astype(np.float64)
+            names = {f.name for f in msg.fields}
+            extra = tuple(n for n in ("part", "support") if n in names)
+            cols = cloud_fields(msg, ("x", "y", "z", *extra)).astype(np.float64)
         except Exception as exc:
             self._bad("mesh", f"human/mesh: {exc}")
             return
         if len(cols) == 0:  # nobody in view
             self.input_faults.pop("mesh", None)
             self.mesh = (st, np.zeros((0, 3)), None)
+            self.support = None
             self.fresh.human(st, time.monotonic())
             self.evaluate()
             return
@@ -321,11 +334,16 @@ class SeparationMonitorNode(Node):
             # fewer: the faces index beyond the mesh; more: points no face covers, left out of the distance
             self._bad("mesh", f"human/mesh has {len(V)} points, the faces index {int(self.faces.max()) + 1}")
             return
-        parts = cols[:, 3].astype(np.int64) if cols.shape[1] == 4 else None
+        parts = cols[:, 3 + extra.index("part")].astype(np.int64) if "part" in extra else None
         if parts is not None and ((parts < 0) | (parts >= len(BODY_PARTS))).any():
             parts = None
+        # what the depth said of each vertex (depth_scene.SUPPORT_*); anything else: no support at all
+        support = cols[:, 3 + extra.index("support")] if "support" in extra else None
+        if support is not None and not np.isin(support, (SUPPORT_HIDDEN, SUPPORT_SEEN, SUPPORT_FREE)).all():
+            support = None
         self.input_faults.pop("mesh", None)
         self.mesh = (st, V, parts)
+        self.support = support.astype(np.int8) if support is not None else None
         self.fresh.human(st, time.monotonic())
         self.evaluate()  # a new person estimate is acted on at once, not at the next robot state or tick
 
@@ -401,7 +419,14 @@ class SeparationMonitorNode(Node):
             else:
                 assert self.evaluator is not None and self.poses is not None
                 ev = self.evaluator.evaluate(
-                    now, self.poses, self.prev_poses, self.mesh, self.faces, self.velocity, points=self.points
+                    now,
+                    self.poses,
+                    self.prev_poses,
+                    self.mesh,
+                    self.faces,
+                    self.velocity,
+                    points=self.points,
+                    support=self.support,
                 )
                 out = ev.out
         except Exception as exc:  # the safe state for anything unexpected

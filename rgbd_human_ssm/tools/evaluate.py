@@ -117,6 +117,7 @@ TIMELINE_COLUMNS: dict[str, str] = {
     "mesh_distance_m": "the mesh layer's own distance, m (empty: no mesh)",
     "person_points_distance_m": "the measured person points' own distance incl. the body behind them, m",
     "unknown_points_distance_m": "the unknown-occupancy points' own distance incl. the space behind them, m",
+    "mesh_seen": "1: the mesh's closest triangle was measured by the depth (margin Z_d_seen), 0: hidden (Z_d)",
     "closest_part": "the estimate's closest body part",
     "closest_link": "the estimate's closest robot link",
     "true_part": "the truth's closest body part",
@@ -151,6 +152,9 @@ class RunConfig:
     # unknown_points only with a background model (else it is left out, with a warning)
     layers: tuple[str, ...] = ("mesh", "person_points", "unknown_points")
     background: str = ""  # background.npz of the empty cell (default: the one beside the bag, if any)
+    # the mesh's triangles judged by the depth (human/mesh's support field, as the live graph): seen through =
+    # left out, measured = Z_d_seen (core/separation.py); False: every triangle has the mesh's Z_d
+    mesh_support: bool = True
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self) -> None:
@@ -363,7 +367,9 @@ def run_bag(
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
-    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None, "points": None}
+    state: dict[str, Any] = {
+        "robot": None, "prev": None, "mesh": None, "vel": None, "last": None, "points": None, "support": None,
+    }  # fmt: skip
     # the live monitor's freshness rules on the bag's clock (arrival = stamp: nothing queues offline)
     fresh = InputFreshness(FreshnessLimits(cfg.robot_timeout, cfg.human_timeout, camera_expected=True))
     ji = 0
@@ -377,7 +383,15 @@ def run_bag(
         t = time.perf_counter()
         fault = fresh.fault(stamp_ns * 1e-9)
         ev = sep.evaluate(
-            stamp_ns * 1e-9, state["robot"], state["prev"], state["mesh"], faces, state["vel"], fault, state["points"]
+            stamp_ns * 1e-9,
+            state["robot"],
+            state["prev"],
+            state["mesh"],
+            faces,
+            state["vel"],
+            fault,
+            state["points"],
+            state["support"] if cfg.mesh_support else None,
         )
         if ev.result is not None:
             res.layer_counts[ev.layer] += 1
@@ -463,6 +477,7 @@ def run_bag(
                 found = est.vertices is not None
                 state["mesh"] = (st, est.vertices, parts) if found else (st, np.zeros((0, 3)), None)
                 state["vel"] = (st, est.velocity) if found and est.velocity is not None else None
+                state["support"] = est.support if found else None
                 fresh.human(st, st * 1e-9)
             ev = eval_at(st, "frame") if state["robot"] is not None else None
             gt = truth.get(st, {})
@@ -633,6 +648,8 @@ def _timeline_row(ev: Any, kind: str, t_s: float, state: dict[str, Any], human_n
     }
     for name, d in ev.detail.get("layer_distance_m", {}).items():
         row[f"{name}_distance_m"] = d
+    if "mesh_seen" in ev.detail:
+        row["mesh_seen"] = int(ev.detail["mesh_seen"])
     if terms is not None:
         row |= {
             "S_p_m": terms.S_p, "S_h_m": terms.S_h, "S_r_m": terms.S_r, "S_s_m": terms.S_s, "C_m": terms.C,
@@ -734,6 +751,23 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
         )
         if e.size:
             per_layer[name] = {
+                "frames": int(e.size),
+                "median_abs_m": _pct(np.abs(e), 50),
+                "overestimate_p95_m": _pct(np.maximum(e, 0.0), 95),
+                "overestimate_max_m": float(np.max(np.maximum(e, 0.0))),
+                "bias_m": float(np.mean(e)),
+            }
+    # the mesh's error split by whether its closest triangle was measured (Z_d_seen covers it) or hidden (Z_d)
+    for key, want in (("mesh_seen", 1), ("mesh_hidden", 0)):
+        e = np.array(
+            [
+                row["mesh_distance_m"] - row["true_distance_m"]
+                for row in judged
+                if row.get("mesh_seen") == want and "mesh_distance_m" in row and np.isfinite(row["true_distance_m"])
+            ]
+        )
+        if e.size:
+            per_layer[key] = {
                 "frames": int(e.size),
                 "median_abs_m": _pct(np.abs(e), 50),
                 "overestimate_p95_m": _pct(np.maximum(e, 0.0), 95),
