@@ -46,6 +46,8 @@ KEYS = (
     "frames_stop_due_but_moving",
     "stop_fraction_frames",
     "stop_fraction_truth_fed",
+    "stop_fraction_true_speed",
+    "stop_fraction_true_geometry",
     "distance_error_median_abs_m",
     "distance_overestimate_p95_m",
     "closest_point_visible",

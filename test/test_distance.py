@@ -184,3 +184,26 @@ def test_closest_point_on_triangle_against_trimesh():
         ours = closest_point_on_triangle(p, tri[0], tri[1], tri[2])
         ref = trimesh.triangles.closest_point(tri[None], p[None])[0]
         assert np.linalg.norm(ours - p) == pytest.approx(np.linalg.norm(ref - p), abs=1e-9)
+
+
+def test_translation_and_the_per_mesh_caches_against_a_fresh_geometry():
+    """``translation`` equals moving the vertices; what is kept between calls (edge reach, vertex paddings)
+    never makes a call differ from the same call on a fresh RobotGeometry, also when the caller modifies
+    its arrays in place between calls."""
+    rng = np.random.default_rng(5)
+    V, F = _human(np.array([0.8, 0.0, 0.0]), subdivisions=2)
+    shapes = [shape("sphere", radius=0.15), shape("box", size=np.array([0.3, 0.2, 0.2]))]
+    poses = np.stack([pose_to_matrix(rng.uniform(-0.2, 0.2, 3), _unit(rng)) for _ in shapes])
+    geo = RobotGeometry(shapes)
+    pad_f = np.where(rng.uniform(size=len(F)) < 0.3, 0.05, 0.0)
+    mask = np.ones(len(F), bool)
+    for step in range(6):
+        t = rng.uniform(-0.3, 0.1, 3)
+        got = geo.distance(V, F, poses, None, pad_f, mask, t)
+        ref = RobotGeometry(shapes).distance(V + t, F, poses, None, pad_f.copy(), mask.copy())
+        assert got.distance == pytest.approx(ref.distance, abs=1e-9)
+        np.testing.assert_allclose(got.point_human, ref.point_human, atol=1e-7)
+        # the caller's arrays change in place: the next call must see it
+        V[: len(V) // 2] *= 1.0 + 0.2 * rng.uniform()
+        pad_f[rng.uniform(size=len(F)) < 0.2] = 0.1 * step
+        mask[:] = rng.uniform(size=len(F)) < 0.8

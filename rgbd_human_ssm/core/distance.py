@@ -638,6 +638,7 @@ class RobotGeometry:
         shape_padding: NDArray[np.float64] | None = None,
         face_padding: NDArray[np.float64] | None = None,
         face_mask: NDArray[np.bool_] | None = None,
+        translation: NDArray[np.float64] | None = None,
     ) -> DistanceResult:
         """Exact minimum distance between the mesh (vertices (V, 3) world, faces (F, 3)) and the shapes.
 
@@ -645,8 +646,12 @@ class RobotGeometry:
         the smallest ``d(triangle, shape) - pad_shape - pad_triangle`` (clamped at 0), with its points on the
         unpadded geometry. Pruning is lossless with paddings too (each padded distance is 1-Lipschitz).
         ``face_mask`` (F,) bool: only these triangles count (ValueError if none does); the topology stays the
-        one of ``faces``, so a mask that changes per call costs no rebuild."""
-        V = np.asarray(vertices, dtype=np.float64)
+        one of ``faces``, so a mask that changes per call costs no rebuild. ``translation`` (3,) m: the mesh
+        is ``vertices + translation`` (moved rigidly, e.g. predicted by the person's velocity); what depends
+        only on its shape (each vertex's longest edge) is kept between calls with equal ``vertices``, as
+        are the vertex paddings for equal paddings and mask (compared in full: a few tens of microseconds)."""
+        V0 = np.asarray(vertices, dtype=np.float64)
+        V = V0 if translation is None else V0 + np.asarray(translation, dtype=np.float64).reshape(1, 3)
         F = np.asarray(faces, dtype=np.int64)
         T = np.asarray(T_world_shapes, dtype=np.float64)
         S = len(self.shapes)
@@ -674,15 +679,14 @@ class RobotGeometry:
         pad_v = None
         if pad_f is not None:
             last = getattr(self, "_pad_v_of", None)
-            if vmask is None and last is not None and last[0] is pad_f and last[1] == len(V):
-                pad_v = last[2]  # the same padding array as last time (callers keep it; it is not modified)
-            else:  # (with a mask: the largest of its counted triangles', so that the bound stays attained)
+            pf = pad_f if vmask is None else np.where(fm, pad_f, 0.0)  # (masked: only counted triangles')
+            if last is not None and last[0] is topo and len(last[1]) == len(pf) and np.array_equal(last[1], pf):
+                pad_v = last[2]  # the same paddings as last time
+            else:  # so that the vertex bound stays attained by one of its (counted) triangles
                 pad_v = np.zeros(len(V))
                 used = indptr[1:] > indptr[:-1]
-                pf = pad_f if vmask is None else np.where(fm, pad_f, 0.0)
                 pad_v[used] = np.maximum.reduceat(pf[vf_faces], indptr[:-1][used])
-                if vmask is None:
-                    self._pad_v_of = (pad_f, len(V), pad_v)
+                self._pad_v_of = (topo, pf.copy(), pad_v)
         # the longest edge: every point of a triangle lies within it of each of the triangle's vertices
         # 1. broad phase: every vertex against every shape (compiled), and each vertex's reach, its longest
         # edge. Every point p of a triangle with corner c has d(p) >= d(c) - reach(c) (a triangle's farthest
@@ -691,7 +695,13 @@ class RobotGeometry:
         E0, E1 = topo.E0, topo.E1
         X, Y, Z = (np.ascontiguousarray(V[:, i]) for i in range(3))
         ve_ptr, ve_idx = topo.ve_ptr, topo.ve_idx
-        reach = _vertex_reach(X, Y, Z, E0, E1, ve_ptr, ve_idx) * (1 + 1e-9) + 1e-12
+        last_reach = getattr(self, "_reach_of", None)
+        if last_reach is not None and last_reach[0] is topo and np.array_equal(last_reach[1], V0):
+            reach = last_reach[2]  # the same mesh (translated or not): its edge lengths are the same
+        else:
+            X0, Y0, Z0 = (np.ascontiguousarray(V0[:, i]) for i in range(3))
+            reach = _vertex_reach(X0, Y0, Z0, E0, E1, ve_ptr, ve_idx) * (1 + 1e-9) + 1e-12
+            self._reach_of = (topo, V0.copy(), reach)
         vdT = np.empty((S, len(V)))  # shape-major: each shape's column is contiguous
         _primitive_distances(
             X, Y, Z, T[:, :3, :3].copy(), T[:, :3, 3].copy(), self._kind, self._par, pad_s,

@@ -107,9 +107,10 @@ class SeparationEvaluator:
                 return Evaluation(self.monitor.step(now_s, fault="human/mesh without human/faces"))
             st_mesh, V, parts = mesh
             age = max(0.0, (st_robot - st_mesh) * 1e-9)
+            shift = None
             if velocity is not None and velocity[0] == st_mesh:  # this frame's (a new track has none yet)
                 vel = velocity[1]
-                V = V + vel * age  # the mesh predicted to the robot state's time
+                shift = vel * age  # the mesh predicted to the robot state's time
             face_pad = None
             if parts is not None and self.part_pad.any():
                 key = (id(parts), id(faces), parts.shape, faces.shape)
@@ -125,7 +126,7 @@ class SeparationEvaluator:
                 z_d_mesh = p.Z_d_seen
             elif support is not None and len(support) == len(V):
                 face_mask, _ = self._support_faces(st_mesh, support, faces)
-            res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad, face_mask)
+            res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad, face_mask, shift)
             self._mesh_seen = bool(seen[res.face_index]) if seen is not None and res.face_index >= 0 else None
             if seen is not None and res.face_index >= 0 and not seen[res.face_index]:
                 # a hidden triangle: its distance without the margin difference, and the mesh's own margin

@@ -125,6 +125,8 @@ TIMELINE_COLUMNS: dict[str, str] = {
     "true_entity": "the truth's closest entity (person0, person1, object0, ...), when the bag names it",
     "true_v_h_mps": "the true human speed toward the robot used for true_safe_scale, m/s",
     "truth_fed_stop": "1 when the same state machine fed the true geometry (Z_d = 0) stops, at frames",
+    "true_speed_fed_stop": "1 when it is fed the estimated separation (distance, Z_d) with the true human speed",
+    "true_geometry_fed_stop": "1 when it is fed the true distance (Z_d = 0) with the estimated human speed",
     "true_visible": "1 when the true closest point is what the camera measured at its pixel (not hidden)",
 }
 
@@ -594,6 +596,9 @@ def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]],
     """The truth columns of the frame evaluations (see the module docstring), the true S_p per frame, and the
     truth-fed monitor (the same state machine with Z_d = 0), stepped at the frames in order."""
     truth_mon = SSMMonitor(replace(p, Z_d=0.0))
+    # where the stops come from: the same state machine fed the estimated separation (distance, margin, age)
+    # with the true human speed, and the true distance (Z_d = 0) with the estimated human speed
+    speed_mon, geom_mon = SSMMonitor(p), SSMMonitor(replace(p, Z_d=0.0))
     for i, (st, gt, row_i, v_r) in enumerate(judged):
         sepd = gt.get("separation", {})
         true_d = float(sepd["min_distance"]) if "min_distance" in sepd else math.nan
@@ -613,7 +618,24 @@ def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]],
         tm = truth_mon.step(
             st * 1e-9, distance=None if nobody else true_d, v_h_toward=vh_true, v_r_toward=v_r, no_person=nobody
         )
+        v_est = row.get("v_h_mps")
+        if isinstance(v_est, float) and math.isfinite(v_est) and isinstance(row.get("est_distance_m"), float):
+            est_d = row["est_distance_m"]
+            sm = speed_mon.step(
+                st * 1e-9, distance=None if math.isinf(est_d) else est_d, v_h_toward=vh_true, v_r_toward=v_r,
+                age=0.0, z_d=row["Z_d_m"], no_person=math.isinf(est_d),
+            )  # fmt: skip
+        elif isinstance(row.get("est_distance_m"), float) and math.isinf(row["est_distance_m"]):
+            sm = speed_mon.step(st * 1e-9, no_person=True)
+        else:  # a fault (stale or missing input): the monitor stops whatever the speed
+            sm = speed_mon.step(st * 1e-9, fault=row.get("reason") or "fault")
+        gm = geom_mon.step(
+            st * 1e-9, distance=None if nobody else true_d, no_person=nobody, v_r_toward=v_r,
+            v_h_toward=v_est if isinstance(v_est, float) and math.isfinite(v_est) else None,
+        )  # fmt: skip
         row |= {
+            "true_speed_fed_stop": int(sm.protective_stop),
+            "true_geometry_fed_stop": int(gm.protective_stop),
             "true_distance_m": true_d,
             "true_safe_scale": safe,
             "unsafe": int(row["scale"] > safe + UNSAFE_TOLERANCE),
@@ -796,6 +818,12 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
     out["stop_fraction"] = float(np.mean(np.asarray(r.eval_stop))) if r.eval_stop else math.nan
     out["stop_fraction_frames"] = float(np.mean([row["stop"] for row in judged])) if judged else math.nan
     out["stop_fraction_truth_fed"] = float(np.mean([row["truth_fed_stop"] for row in judged])) if judged else math.nan
+    # attribution: the estimate with the true speed, the true geometry with the estimated speed
+    for key, col in (
+        ("stop_fraction_true_speed", "true_speed_fed_stop"),
+        ("stop_fraction_true_geometry", "true_geometry_fed_stop"),
+    ):
+        out[key] = float(np.mean([row[col] for row in judged])) if judged else math.nan
     finite = td[np.isfinite(td)]
     out["min_true_distance_m"] = float(finite.min()) if finite.size else math.inf
     return out

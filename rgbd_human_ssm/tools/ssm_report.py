@@ -105,7 +105,9 @@ def format_run_summary(m: dict[str, Any]) -> str:
             f"stop zone: {s['crossings']} entries, longest time to stop {s['time_to_stop_max_s']:.3f} s, "
             f"{s['frames_stop_due_but_moving']} frames moving while a stop was due",
             f"productivity: stopped {100 * s['stop_fraction_frames']:.0f} % of the time; the same monitor fed the "
-            f"true geometry (Z_d = 0) {100 * s['stop_fraction_truth_fed']:.0f} %",
+            f"true geometry (Z_d = 0) {100 * s['stop_fraction_truth_fed']:.0f} %; with the true human speed "
+            f"alone {100 * s['stop_fraction_true_speed']:.0f} %, the true distance alone "
+            f"{100 * s['stop_fraction_true_geometry']:.0f} %",
             f"min-distance error: median |e| {s['distance_error_median_abs_m'] * 100:.1f} cm, p95 "
             f"{s['distance_error_p95_abs_m'] * 100:.1f} cm, bias {s['distance_error_bias_m'] * 100:+.1f} cm "
             f"(overestimated in {100 * s['distance_overestimated_fraction']:.0f} % of {s['distance_error_frames']})",
