@@ -53,6 +53,11 @@ separation_monitor:
     human_timeout: 0.5
     # Largest age of the robot state, s. Range [0.005, 10.0].
     robot_timeout: 0.1
+    # Between new human data, a layer's last exact distance is reused, lowered by a bound on how far the robot
+    # and the predicted person can have moved since (|t - t0| + ||R - R0|| r per shape), while that bound is at
+    # most this, m: the published distance is never above the exact one and at most twice this below it.
+    # 0: every evaluation exact. Range [0.0, 0.2].
+    distance_reuse_tolerance: 0.05
     # QoS deadline offered on the ssm/* outputs, s: a controller may request it or longer and gets a
     # deadline-missed event when no message came within it (the monitor is gone). At least 2 / rate; 0: none
     # offered. Range [0.0, 10.0].

@@ -304,8 +304,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The separation monitor's node parameters that ``--set monitor.<name>=v`` gives ``evaluate``.
+MONITOR_SETTINGS = ("human_timeout", "robot_timeout", "distance_reuse_tolerance")
+
+
 def _apply_settings(cfg, settings: list[str]):  # type: ignore[no-untyped-def]
-    """``mesh.<field>=v`` / ``ssm.<field>=v`` / ``monitor.human_timeout=v`` overrides of a RunConfig (numbers,
+    """``mesh.<field>=v`` / ``ssm.<field>=v`` / ``monitor.<name>=v`` overrides of a RunConfig (numbers,
     true/false, strings)."""
     from dataclasses import fields, replace
 
@@ -313,13 +317,14 @@ def _apply_settings(cfg, settings: list[str]):  # type: ignore[no-untyped-def]
     for item in settings:
         key, sep, raw = item.partition("=")
         group, _, name = key.partition(".")
-        if sep and group == "monitor" and name == "human_timeout":  # RunConfig checks the range
-            cfg = replace(cfg, human_timeout=float(raw))
+        if sep and group == "monitor" and name in MONITOR_SETTINGS:  # RunConfig checks the range
+            cfg = replace(cfg, **{name: float(raw)})
             continue
         target = {"mesh": mesh, "ssm": ssm}.get(group)
         if not sep or target is None or name not in {f.name for f in fields(target)}:
             raise ValueError(
-                f"--set {item!r}: use mesh.<field>=value, ssm.<field>=value or monitor.human_timeout=value"
+                f"--set {item!r}: use mesh.<field>=value, ssm.<field>=value or monitor.<name>=value "
+                f"({', '.join(MONITOR_SETTINGS)})"
             )
         cur = getattr(target, name)
         if isinstance(cur, bool):

@@ -125,3 +125,45 @@ def test_the_mesh_triangles_the_depth_judged(ev):
     # a support array of another mesh size is not used
     e = ev.evaluate(10.0, robot, None, (12 * S, V, None), F, None, support=np.zeros(3, np.int8))
     assert e.out.terms.Z_d == pytest.approx(p.Z_d)
+
+
+def test_a_reused_distance_is_never_above_the_exact_one():
+    """With ``reuse_tolerance`` the layers' last exact distances are reused between new data, lowered by the
+    bound on the robot's (and the predicted person's) motion: never above the exact distance of the same
+    evaluation (oracle: an evaluator that computes every one), never more than twice the tolerance below it, and
+    recomputed once the motion bound passes the tolerance or new data arrives."""
+    box = CollisionShape(
+        index=0, link="tool", name="tool/0", kind="box", origin=np.eye(4), size=np.array([0.3, 0.1, 0.2])
+    )
+    params = SSMParams(restart_clear_time=0.0)
+    reuse = SeparationEvaluator([box], params, part_padding={}, reuse_tolerance=0.02)
+    exact = SeparationEvaluator([box], params, part_padding={})
+    V, F = _mesh_at(0.8)
+    pts = np.array([[0.0, 0.6, 0.0], [0.1, 0.7, 0.1]])
+    rays = np.tile([0.0, 1.0, 0.0], (2, 1))
+    rng = np.random.default_rng(3)
+    T = np.eye(4)[None].copy()
+    mesh = None
+    for i in range(200):
+        step = np.eye(4)
+        step[:3, 3] = rng.normal(0.0, 0.002, 3)  # 2 mm steps, and small turns
+        c, s_ = np.cos(rng.normal(0, 0.01)), np.sin(rng.normal(0, 0.01))
+        step[:2, :2] = [[c, -s_], [s_, c]]
+        T = step @ T
+        stamp = 10 * S + i * 2_000_000
+        data_stamp = 10 * S + (i // 25) * 50_000_000  # new data every 25 robot states
+        if i % 25 == 0:
+            mesh = (data_stamp, V + (i // 25) * np.array([0.01, 0.0, 0.0]), None)
+        layers = {"person_points": (data_stamp, pts, rays)}
+        a = reuse.evaluate(stamp * 1e-9, (stamp, T.copy()), None, mesh, F, None, points=layers)
+        b = exact.evaluate(stamp * 1e-9, (stamp, T.copy()), None, mesh, F, None, points=layers)
+        for name in ("mesh", "person_points"):
+            da, db = a.detail["layer_distance_m"][name], b.detail["layer_distance_m"][name]
+            # (the bound lowers it by at most the tolerance, and the exact one can have risen as much)
+            assert da <= db + 1e-9 and da >= db - 2 * 0.02 - 1e-9, (i, name, da, db)
+        assert a.out.speed_scale <= b.out.speed_scale + 1e-9
+        if i % 25 == 0:  # new data: computed exactly
+            assert a.detail["layer_distance_m"] == pytest.approx(b.detail["layer_distance_m"], abs=1e-12)
+    assert 100 < reuse.reused < 400  # most evaluations reused, some recomputed as the robot wandered
+    with pytest.raises(ValueError, match="reuse_tolerance"):
+        SeparationEvaluator([box], params, reuse_tolerance=-1.0)

@@ -54,8 +54,11 @@ class SeparationEvaluator:
         params: SSMParams,
         link_padding: dict[str, float] | None = None,
         part_padding: dict[str, float] | None = None,
+        reuse_tolerance: float = 0.0,
     ) -> None:
         params.validate()
+        if not (np.isfinite(reuse_tolerance) and 0.0 <= reuse_tolerance <= 0.2):
+            raise ValueError(f"reuse_tolerance must be within [0, 0.2] m, got {reuse_tolerance}")
         unknown = sorted(set(part_padding or {}) - set(BODY_PARTS))
         if unknown:
             raise ValueError(f"unknown body parts {unknown} (known: {', '.join(BODY_PARTS)})")
@@ -67,6 +70,12 @@ class SeparationEvaluator:
         self._zd: dict[str, float] = {}  # the last evaluation's margin per layer (m)
         self._meshes: list[tuple[int, NDArray[np.float64]]] = []  # (stamp ns, vertices) of the last 0.3 s
         self._mesh_seen: bool | None = None  # the last mesh distance's triangle was measured (None: no support)
+        # a layer's last exact distance is reused, lowered by how far the robot (and the predicted person) can
+        # have moved since, while that is at most reuse_tolerance (m; 0: every evaluation exact)
+        self.reuse_tolerance = float(reuse_tolerance)
+        self._radius = np.array([sh.bounding_radius() for sh in shapes], dtype=np.float64) * (1 + 1e-9) + 1e-12
+        self._exact: dict[str, tuple[Any, ...]] = {}  # layer -> (key, poses, shift, (result, extra), kept data)
+        self.reused = 0  # evaluations (per layer) answered from a bound rather than an exact distance
 
     def evaluate(
         self,
@@ -118,30 +127,37 @@ class SeparationEvaluator:
                     self._face_pad = self.part_pad[parts][faces].max(axis=1)
                     self._pad_key = key
                 face_pad = self._face_pad
-            face_mask, seen, z_d_mesh = None, None, p.Z_d
-            if support is not None and len(support) == len(V) and p.Z_d_seen < p.Z_d:
-                face_mask, seen = self._support_faces(st_mesh, support, faces)
-                extra = np.where(seen, 0.0, p.Z_d - p.Z_d_seen)  # the hidden triangles' larger margin
-                face_pad = extra if face_pad is None else face_pad + extra
-                z_d_mesh = p.Z_d_seen
-            elif support is not None and len(support) == len(V):
-                face_mask, _ = self._support_faces(st_mesh, support, faces)
-            res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad, face_mask, shift)
-            self._mesh_seen = bool(seen[res.face_index]) if seen is not None and res.face_index >= 0 else None
-            if seen is not None and res.face_index >= 0 and not seen[res.face_index]:
-                # a hidden triangle: its distance without the margin difference, and the mesh's own margin
-                pad = self.shape_pad[res.shape_index] + (
-                    self._face_pad[res.face_index] if parts is not None and self.part_pad.any() else 0.0
+            rkey = ("mesh", st_mesh, id(V), id(faces), id(support), id(parts))
+            shift_v = np.zeros(3) if shift is None else shift
+            hit = self._reusable(rkey, T, shift_v)
+            if hit is not None:
+                res, (z_d_mesh, part, self._mesh_seen) = hit
+            else:
+                face_mask, seen, z_d_mesh = None, None, p.Z_d
+                if support is not None and len(support) == len(V) and p.Z_d_seen < p.Z_d:
+                    face_mask, seen = self._support_faces(st_mesh, support, faces)
+                    extra = np.where(seen, 0.0, p.Z_d - p.Z_d_seen)  # the hidden triangles' larger margin
+                    face_pad = extra if face_pad is None else face_pad + extra
+                    z_d_mesh = p.Z_d_seen
+                elif support is not None and len(support) == len(V):
+                    face_mask, _ = self._support_faces(st_mesh, support, faces)
+                res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad, face_mask, shift)
+                self._mesh_seen = bool(seen[res.face_index]) if seen is not None and res.face_index >= 0 else None
+                if seen is not None and res.face_index >= 0 and not seen[res.face_index]:
+                    # a hidden triangle: its distance without the margin difference, and the mesh's own margin
+                    pad = self.shape_pad[res.shape_index] + (
+                        self._face_pad[res.face_index] if parts is not None and self.part_pad.any() else 0.0
+                    )
+                    gap = float(np.linalg.norm(res.point_human - res.point_robot))
+                    d = max(0.0, gap - pad) if res.distance > 0 else 0.0
+                    res = replace(res, distance=d)
+                    z_d_mesh = p.Z_d
+                part = (
+                    BODY_PARTS[int(parts[faces[res.face_index, 0]])]
+                    if parts is not None and res.face_index >= 0
+                    else "unknown"
                 )
-                gap = float(np.linalg.norm(res.point_human - res.point_robot))
-                d = max(0.0, gap - pad) if res.distance > 0 else 0.0
-                res = replace(res, distance=d)
-                z_d_mesh = p.Z_d
-            part = (
-                BODY_PARTS[int(parts[faces[res.face_index, 0]])]
-                if parts is not None and res.face_index >= 0
-                else "unknown"
-            )
+                self._store(rkey, T, shift_v, res, (z_d_mesh, part, self._mesh_seen), (V, faces, support, parts))
             self._remember_mesh(st_mesh, mesh[1])
             v_part = self._part_velocity(faces[res.face_index]) if res.face_index >= 0 else None
             cands.append(self._candidate("mesh", res, vel, age, z_d_mesh, T, prev_robot, st_robot, part, v_part))
@@ -151,14 +167,20 @@ class SeparationEvaluator:
             age = max(0.0, (st_robot - st_pts) * 1e-9)
             # the person's points move with the person's velocity of the same frame
             v = vel if name == "person_points" and mesh is not None and st_pts == mesh[0] else None
-            Pp = P + v * age if v is not None else P
-            r = self.geometry.points_distance(Pp, T, self.shape_pad, rays, p.body_thickness)
-            res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
+            shift_p = v * age if v is not None else np.zeros(3)
+            rkey = (name, st_pts, id(P), id(rays))
+            hit = self._reusable(rkey, T, shift_p)
+            if hit is not None:
+                res = hit[0]
+            else:
+                r = self.geometry.points_distance(P + shift_p, T, self.shape_pad, rays, p.body_thickness)
+                res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
+                self._store(rkey, T, shift_p, res, None, (P, rays))
             z_d = p.Z_d_points if name == "person_points" else p.Z_d_unknown
             part = "unknown" if name == "unknown_points" else "measured"
             v_part = None
             if v is not None and mesh is not None:  # the body part nearest the measured point, its velocity
-                k = int(np.argmin(np.sum((mesh[1] - r.point) ** 2, axis=1)))
+                k = int(np.argmin(np.sum((mesh[1] - (res.point_human - shift_p)) ** 2, axis=1)))
                 v_part = self._part_velocity(np.array([k]))
             cands.append(self._candidate(name, res, v, age, z_d, T, prev_robot, st_robot, part, v_part))
         if not cands:
@@ -173,6 +195,52 @@ class SeparationEvaluator:
         if has_mesh and self._mesh_seen is not None:
             detail["mesh_seen"] = self._mesh_seen  # the mesh's closest triangle was measured (Z_d_seen)
         return Evaluation(out, res, self.links[res.shape_index], part, age, layer, detail)
+
+    def _reusable(
+        self, key: tuple[Any, ...], T: NDArray[np.float64], shift: NDArray[np.float64]
+    ) -> tuple[DistanceResult, Any] | None:
+        """The layer's last exact result for the same data (``key``), lowered by a bound on how far any robot
+        surface point and the predicted person have moved since: for a shape within radius r of its origin,
+        ``|t - t0| + ||R - R0||_F r``; the largest over the shapes plus ``|shift - shift0|``. Every distance
+        of the layer then is at least the old minimum minus that, so the result never exceeds the exact one
+        (its points follow: the robot point with its shape, the person point by the shift). None when the
+        data changed, the bound exceeds ``reuse_tolerance``, or reuse is off."""
+        if self.reuse_tolerance <= 0.0:
+            return None
+        last = self._exact.get(key[0])
+        if last is None or last[0] != key:
+            return None
+        _, T0, shift0, (res0, extra), _ = last
+        move = np.linalg.norm(T[:, :3, 3] - T0[:, :3, 3], axis=1)
+        move += np.linalg.norm(T[:, :3, :3] - T0[:, :3, :3], axis=(1, 2)) * self._radius
+        bound = float(move.max(initial=0.0)) + float(np.linalg.norm(shift - shift0))
+        if bound > self.reuse_tolerance:
+            return None
+        k = res0.shape_index
+        local = np.linalg.solve(T0[k], np.append(res0.point_robot, 1.0))
+        res = replace(
+            res0,
+            distance=max(0.0, res0.distance - bound),
+            point_robot=(T[k] @ local)[:3],
+            point_human=res0.point_human + (shift - shift0),
+            candidates=0,
+        )
+        self.reused += 1
+        return res, extra
+
+    def _store(
+        self,
+        key: tuple[Any, ...],
+        T: NDArray[np.float64],
+        shift: NDArray[np.float64],
+        res: DistanceResult,
+        extra: Any,
+        keep: tuple[Any, ...],
+    ) -> None:
+        """Remember a layer's exact result; ``keep`` holds the data arrays the key names by identity, so that
+        no other array can take their identity while the result is kept."""
+        if self.reuse_tolerance > 0.0:
+            self._exact[key[0]] = (key, T.copy(), shift.copy(), (res, extra), keep)
 
     def _support_faces(
         self, stamp_ns: int, support: NDArray[np.int8], faces: NDArray[np.int64]

@@ -139,6 +139,15 @@ PARAMS = (
     ),
     ParamSpec("robot_timeout", 0.1, "Largest age of the robot state, s.", minimum=0.005, maximum=10.0),
     ParamSpec(
+        "distance_reuse_tolerance",
+        0.05,
+        "Between new human data, a layer's last exact distance is reused, lowered by a bound on how far the "
+        "robot and the predicted person can have moved since, while that bound is at most this, m "
+        "(the published distance is never above the exact one); 0: every evaluation exact.",
+        minimum=0.0,
+        maximum=0.2,
+    ),
+    ParamSpec(
         "output_deadline",
         0.05,
         "QoS deadline offered on the ssm/* outputs, s: a controller may request it or longer and is then told "
@@ -269,7 +278,10 @@ class SeparationMonitorNode(Node):
     def _on_description(self, msg: String) -> None:
         try:
             model = load_robot_model(robot_description=msg.data)
-            ev = SeparationEvaluator(model.collision_shapes, self.ssm, self.link_padding, self.part_padding)
+            ev = SeparationEvaluator(
+                model.collision_shapes, self.ssm, self.link_padding, self.part_padding,
+                reuse_tolerance=self.p["distance_reuse_tolerance"],
+            )  # fmt: skip
         except (URDFError, ValueError) as exc:
             self._bad("description", f"robot_description: {exc}")
             return

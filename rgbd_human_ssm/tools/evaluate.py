@@ -157,11 +157,16 @@ class RunConfig:
     # the mesh's triangles judged by the depth (human/mesh's support field, as the live graph): seen through =
     # left out, measured = Z_d_seen (core/separation.py); False: every triangle has the mesh's Z_d
     mesh_support: bool = True
+    # m, the separation monitor's: a layer's exact distance reused between new data while the motion bound is
+    # at most this (core/separation.py); 0: every evaluation exact
+    distance_reuse_tolerance: float = 0.05
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.human_timeout) and 0.01 <= self.human_timeout <= 10.0):  # the node's range
             raise ValueError(f"human_timeout must be within [0.01, 10] s, got {self.human_timeout}")
+        if not (math.isfinite(self.distance_reuse_tolerance) and 0.0 <= self.distance_reuse_tolerance <= 0.2):
+            raise ValueError(f"distance_reuse_tolerance must be within [0, 0.2] m, got {self.distance_reuse_tolerance}")
         if not (math.isfinite(self.robot_timeout) and 0.005 <= self.robot_timeout <= 10.0):
             raise ValueError(f"robot_timeout must be within [0.005, 10] s, got {self.robot_timeout}")
         unknown = sorted(set(self.layers) - set(LAYERS))
@@ -300,7 +305,9 @@ def run_bag(
     check_topics(bag)
     model = load_robot_model(urdf)
     twin = RobotTwin(model, calib.T_world_robot)
-    sep = SeparationEvaluator(model.collision_shapes, cfg.ssm, cfg.link_padding, cfg.part_padding)
+    sep = SeparationEvaluator(
+        model.collision_shapes, cfg.ssm, cfg.link_padding, cfg.part_padding, cfg.distance_reuse_tolerance
+    )
     from ..ros.conversions import stamp_to_ns
 
     res = RunResult(str(bag))
