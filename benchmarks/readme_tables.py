@@ -49,8 +49,9 @@ def scenarios_table(doc: dict[str, Any]) -> str:
     lines = [
         "| scenario | seeds | unsafe: published / raw / between frames | mesh only: unsafe published | longest "
         "time to stop | stopped: all layers / mesh only / truth-fed | closest point visible: median, overestimate "
-        "p95 (cm) | hidden: median, overestimate p95 (cm) |",
-        "|---|---|---|---|---|---|---|---|",
+        "p95 (cm) | hidden: median, overestimate p95 (cm) | measured points where the closest point is visible: "
+        "median, overestimate p95 (cm) | stopped with the true speed / with the true distance |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, runs in by.items():
         a = [r["all_layers"] for r in runs]
@@ -58,6 +59,7 @@ def scenarios_table(doc: dict[str, Any]) -> str:
         tts = _max([x.get("time_to_stop_max_s") for x in a])
         vis = [x.get("closest_point_visible") or {} for x in a]
         hid = [x.get("closest_point_occluded") or {} for x in a]
+        pts = [(x.get("layer_errors") or {}).get("person_points_visible") or {} for x in a]
 
         def err(e: list[dict[str, Any]]) -> str:
             med = _mean([v.get("median_abs_m") for v in e])
@@ -72,7 +74,9 @@ def scenarios_table(doc: dict[str, Any]) -> str:
             f"{_pct(_mean([x['stop_fraction_frames'] for x in a]))} / "
             f"{_pct(_mean([x.get('stop_fraction_frames') for x in m]))} / "
             f"{_pct(_mean([x['stop_fraction_truth_fed'] for x in a]))} | "
-            f"{err(vis)} | {err(hid)} |"
+            f"{err(vis)} | {err(hid)} | {err(pts)} | "
+            f"{_pct(_mean([x.get('stop_fraction_true_speed') for x in a]))} / "
+            f"{_pct(_mean([x.get('stop_fraction_true_geometry') for x in a]))} |"
         )
     lines.append("")
     lines.append(

@@ -786,13 +786,20 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
                 "overestimate_max_m": float(np.max(np.maximum(e, 0.0))),
                 "bias_m": float(np.mean(e)),
             }
-    # the mesh's error split by whether its closest triangle was measured (Z_d_seen covers it) or hidden (Z_d)
-    for key, want in (("mesh_seen", 1), ("mesh_hidden", 0)):
+    # the mesh's error split by whether its closest triangle was measured (Z_d_seen covers it) or hidden (Z_d);
+    # the measured points' where the true closest point is in the camera's view and where it is hidden
+    splits = (
+        ("mesh_seen", "mesh", "mesh_seen", 1),
+        ("mesh_hidden", "mesh", "mesh_seen", 0),
+        ("person_points_visible", "person_points", "true_visible", 1),
+        ("person_points_hidden", "person_points", "true_visible", 0),
+    )
+    for key, layer, col, want in splits:
         e = np.array(
             [
-                row["mesh_distance_m"] - row["true_distance_m"]
+                row[f"{layer}_distance_m"] - row["true_distance_m"]
                 for row in judged
-                if row.get("mesh_seen") == want and "mesh_distance_m" in row and np.isfinite(row["true_distance_m"])
+                if row.get(col) == want and f"{layer}_distance_m" in row and np.isfinite(row["true_distance_m"])
             ]
         )
         if e.size:
