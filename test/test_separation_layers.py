@@ -167,3 +167,41 @@ def test_a_reused_distance_is_never_above_the_exact_one():
     assert 100 < reuse.reused < 400  # most evaluations reused, some recomputed as the robot wandered
     with pytest.raises(ValueError, match="reuse_tolerance"):
         SeparationEvaluator([box], params, reuse_tolerance=-1.0)
+
+
+def test_a_measured_point_the_mesh_does_not_explain_moves_at_the_unknown_speed(ev):
+    """The person's points take the mesh's velocity only near the mesh: a closest point farther than
+    ``points_explained`` from it (a hand the fit missed) is judged at the unknown speed, with its age."""
+    p = ev.monitor.p
+    V, F = _mesh_at(1.5)  # the fitted body 1.3 m from the sphere's surface
+    robot = (10 * S, np.eye(4)[None])
+    vel = (10 * S, np.array([0.0, 0.0, 0.0]))
+    near_mesh = np.array([[1.2, 0.0, 0.0]])  # 0.2 m from the mesh: inside the gate
+    far_from_mesh = np.array([[0.6, 0.0, 0.0]])  # 0.8 m from the mesh
+    rays = np.array([[-1.0, 0.0, 0.0]])  # seen from beyond the robot: the body behind reaches toward it
+    e = ev.evaluate(10.0, robot, None, (10 * S, V, None), F, vel, points={"person_points": (10 * S, near_mesh, rays)})
+    assert e.layer == "person_points" and e.out.terms.v_h == pytest.approx(p.v_h_floor)
+    e = ev.evaluate(
+        10.0, robot, None, (10 * S, V, None), F, vel, points={"person_points": (10 * S, far_from_mesh, rays)}
+    )
+    assert e.layer == "person_points" and e.out.terms.v_h == pytest.approx(p.v_h_unknown)
+
+
+def test_the_measured_surface_approach_sets_the_speed_when_faster(ev):
+    """A measured cloud near a still mesh comes 0.45 m/s closer (a hand the fit does not follow): the points
+    layer is judged at the measured approach (the distance of each new cloud to the robot pose of the oldest
+    cloud in the window, per second), not at the mesh's velocity (0, floored to v_h_floor)."""
+    p = ev.monitor.p
+    V, F = _mesh_at(1.5)  # still, its surface 1.3 m from the sphere's
+    rays = np.array([[-1.0, 0.0, 0.0]])  # seen from beyond the robot: the body behind reaches toward it
+    still = np.zeros(3)
+    for i in range(6):  # 15 FPS, 0.03 m closer each frame, within points_explained of the mesh
+        st = 10 * S + i * (S // 15)
+        pts = np.array([[1.3 - 0.03 * i, 0.0, 0.0]])
+        e = ev.evaluate(
+            st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, still),
+            points={"person_points": (st, pts, rays)},
+        )  # fmt: skip
+    assert e.layer == "person_points"
+    assert e.out.terms.v_h == pytest.approx(0.45, abs=1e-3)
+    assert p.v_h_floor < 0.45 < p.v_h_unknown

@@ -89,13 +89,18 @@ class MeshRecoveryConfig:
     max_gap: float = 0.5  # predict through gaps up to this long, then drop the person
     # m/s: the person's velocity goes out only once its standard deviation (largest axis) is at most this; a new
     # or coasting track has none, and the monitor then uses the unknown speed (1.6 m/s, ISO 13855)
+    # (the filter settles at 0.245 m/s at 15 FPS and one missed frame takes it to 0.305; 0.4, which survives
+    # three, with max_fit_residual 0.2 stopped the reach from above 68 % instead of 82 % but let the raw scale
+    # exceed the safe one once, at a hand's acceleration onset: kept at 0.3)
     velocity_trust_std: float = 0.3
     mesh_explains: float = 0.1  # m: unknown foreground this close to the fitted mesh is the person's (0 = never)
     mesh_gate: float = 0.3  # m: without a learned background, person points farther from the mesh are dropped
     # m (plus the depth noise's sigmas): a mesh vertex measured within this along its ray is seen, one the camera
     # measured this far beyond (its whole 3x3 cell neighbourhood) is seen through (``HumanEstimate.support``)
     support_tolerance: float = 0.03
-    max_fit_residual: float = 0.12  # m, an alignment whose inlier RMS exceeds this is not trusted
+    # m, an alignment whose inlier RMS exceeds this is not trusted (from above, the reach scenario's median RMS
+    # is 0.107 m, so 0.12 rejects 42 % of its frames, which then coast; 0.2: see velocity_trust_std)
+    max_fit_residual: float = 0.12
     q_position: float = 0.5  # m²/s³
     r_position: float = 0.03**2
     q_pose: float = 30.0  # rad²/s³ (orientation) and 1/s³ (limb unit vectors)

@@ -76,6 +76,7 @@ class SeparationEvaluator:
         self._radius = np.array([sh.bounding_radius() for sh in shapes], dtype=np.float64) * (1 + 1e-9) + 1e-12
         self._exact: dict[str, tuple[Any, ...]] = {}  # layer -> (key, poses, shift, (result, extra), kept data)
         self.reused = 0  # evaluations (per layer) answered from a bound rather than an exact distance
+        self._clouds: dict[str, list[tuple[Any, ...]]] = {}  # layer -> (stamp, points, rays, poses, d, v) kept
 
     def evaluate(
         self,
@@ -171,18 +172,24 @@ class SeparationEvaluator:
             rkey = (name, st_pts, id(P), id(rays))
             hit = self._reusable(rkey, T, shift_p)
             if hit is not None:
-                res = hit[0]
+                res, measured = hit
             else:
                 r = self.geometry.points_distance(P + shift_p, T, self.shape_pad, rays, p.body_thickness)
                 res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
-                self._store(rkey, T, shift_p, res, None, (P, rays))
+                measured = P[r.point_index]  # the measured point whose hidden segment was closest (frame time)
+                self._store(rkey, T, shift_p, res, measured, (P, rays))
+            v_meas = self._approach(name, st_pts, P, rays, T)
             z_d = p.Z_d_points if name == "person_points" else p.Z_d_unknown
             part = "unknown" if name == "unknown_points" else "measured"
             v_part = None
             if v is not None and mesh is not None:  # the body part nearest the measured point, its velocity
-                k = int(np.argmin(np.sum((mesh[1] - (res.point_human - shift_p)) ** 2, axis=1)))
-                v_part = self._part_velocity(np.array([k]))
-            cands.append(self._candidate(name, res, v, age, z_d, T, prev_robot, st_robot, part, v_part))
+                d2 = np.sum((mesh[1] - measured) ** 2, axis=1)
+                k = int(np.argmin(d2))
+                if d2[k] > p.points_explained**2:  # the mesh does not explain it: neither its velocity nor parts
+                    v = None
+                else:
+                    v_part = self._part_velocity(np.array([k]))
+            cands.append(self._candidate(name, res, v, age, z_d, T, prev_robot, st_robot, part, v_part, v_meas))
         if not cands:
             return Evaluation(self.monitor.step(now_s, no_person=True))
         # the layer that allows the least robot speed (ties: the nearer)
@@ -195,6 +202,31 @@ class SeparationEvaluator:
         if has_mesh and self._mesh_seen is not None:
             detail["mesh_seen"] = self._mesh_seen  # the mesh's closest triangle was measured (Z_d_seen)
         return Evaluation(out, res, self.links[res.shape_index], part, age, layer, detail)
+
+    def _approach(
+        self, name: str, stamp_ns: int, P: NDArray[np.float64], rays: NDArray[np.float64], T: NDArray[np.float64]
+    ) -> float | None:
+        """The measured layer's own approach speed toward the robot (m/s, positive = closer), from its clouds
+        of the last ``PART_VELOCITY_WINDOW`` s: the oldest kept cloud's distance to the robot as it stood then,
+        minus this cloud's distance to that same robot pose, over the time between them (the robot's own
+        motion left out; the measured surface moves however the fitted mesh does). None without an older
+        cloud in the window. Computed once per cloud (two more distances), kept for its evaluations."""
+        hist = self._clouds.setdefault(name, [])
+        if hist and hist[-1][0] == stamp_ns and hist[-1][1] is P:
+            return hist[-1][5]
+        p = self.monitor.p
+        if hist and stamp_ns <= hist[-1][0]:
+            hist.clear()  # a clock reset
+        while hist and (stamp_ns - hist[0][0]) * 1e-9 > PART_VELOCITY_WINDOW:
+            hist.pop(0)
+        d_own = self.geometry.points_distance(P, T, self.shape_pad, rays, p.body_thickness).distance
+        v = None
+        if hist:
+            st0, _, _, T0, d0, _ = hist[0]
+            d1 = self.geometry.points_distance(P, T0, self.shape_pad, rays, p.body_thickness).distance
+            v = (d0 - d1) / ((stamp_ns - st0) * 1e-9)
+        hist.append((stamp_ns, P, rays, T.copy(), d_own, v))
+        return v
 
     def _reusable(
         self, key: tuple[Any, ...], T: NDArray[np.float64], shift: NDArray[np.float64]
@@ -290,11 +322,13 @@ class SeparationEvaluator:
         st_robot: int,
         part: str,
         v_part: NDArray[np.float64] | None = None,
+        v_measured: float | None = None,
     ) -> tuple[float, float, str, DistanceResult, float | None, float, float, str]:
         """One layer's (allowed speed, distance, name, result, v_h toward, v_r toward, age, body part); its
         margin (``z_d`` plus ``v_h age`` when no velocity predicts it) is kept in ``self._zd``. The human
         speed is the person's velocity toward the robot, or the closest body part's (``v_part``, from the
-        last two meshes: a swinging hand moves faster than the body) when that is larger."""
+        last two meshes: a swinging hand moves faster than the body) when that is larger, or the measured
+        layer's own approach (``v_measured``, m/s) when that is larger still."""
         p = self.monitor.p
         n = res.point_human - res.point_robot
         norm = float(np.linalg.norm(n))
@@ -302,6 +336,8 @@ class SeparationEvaluator:
         v_h = None if vel is None else (float(-(vel @ n)) if norm > 1e-9 else float(np.linalg.norm(vel)))
         if v_part is not None and norm > 1e-9:
             v_h = max(p.v_h_unknown if v_h is None else v_h, float(-(v_part @ n)))
+        if v_measured is not None:  # the measured surface's own approach (points layers)
+            v_h = max(p.v_h_unknown if v_h is None else v_h, v_measured)
         v_used = human_speed(v_h, p)
         if vel is None:
             z_d += v_used * age  # not predicted: the person may have come this much closer since the frame

@@ -68,6 +68,9 @@ class SSMParams:
     Z_d_points: float = 0.05  # of the measured person points (depth noise, grid spacing), m
     Z_d_unknown: float = 0.05  # of the unknown-occupancy points, m
     body_thickness: float = 0.1  # m occupied behind a measured point along its ray (a limb; the mesh adds the torso)
+    # m: a measured person point farther than this from the fitted mesh is not the mesh's (a reaching hand the fit
+    # missed): it moves at the unknown speed, not with the mesh's velocity and body parts
+    points_explained: float = 0.25
     Z_r: float = 0.02  # robot position uncertainty
     a_h: float = 2.0  # the person's largest acceleration, for the uncertainty of a predicted mesh
     v_h_floor: float = 0.3  # least human speed toward the robot used when it is measured
@@ -83,7 +86,7 @@ class SSMParams:
         """Raise ValueError naming the first inconsistent value."""
         for name in (
             "T_r", "T_s", "C", "Z_d", "Z_d_seen", "Z_d_points", "Z_d_unknown", "body_thickness", "Z_r", "a_h",
-            "v_h_floor", "contact_distance", "warning_margin",
+            "v_h_floor", "contact_distance", "warning_margin", "points_explained",
         ):  # fmt: skip
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):

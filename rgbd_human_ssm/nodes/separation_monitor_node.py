@@ -139,6 +139,13 @@ PARAMS = (
     ),
     ParamSpec("robot_timeout", 0.1, "Largest age of the robot state, s.", minimum=0.005, maximum=10.0),
     ParamSpec(
+        "points_explained",
+        0.25,
+        "A measured person point (human/points) farther than this from the mesh moves at the unknown speed, m.",
+        minimum=0.0,
+        maximum=2.0,
+    ),
+    ParamSpec(
         "distance_reuse_tolerance",
         0.05,
         "Between new human data, a layer's last exact distance is reused, lowered by a bound on how far the "
@@ -192,7 +199,7 @@ class SeparationMonitorNode(Node):
         ssm = SSMParams(
             T_r=p["T_r"], T_s=p["T_s"], a_max=p["a_max"], v_max=p["v_max"], C=p["C"], Z_d=p["Z_d"], Z_r=p["Z_r"],
             Z_d_seen=p["Z_d_seen"], Z_d_points=p["Z_d_points"], Z_d_unknown=p["Z_d_unknown"],
-            body_thickness=p["body_thickness"],
+            body_thickness=p["body_thickness"], points_explained=p["points_explained"],
             a_h=p["a_h"], v_h_floor=p["v_h_floor"], v_h_unknown=p["v_h_unknown"],
             contact_distance=p["contact_distance"], warning_margin=p["warning_margin"], hysteresis=p["hysteresis"],
             ramp_up=p["ramp_up"],
