@@ -40,6 +40,11 @@ mesh_recovery:
     # A seen wrist reaches its measured depth point by two-bone IK (hands 9.6 -> 4.5 cm median on the walk past
     # the robot, +3.8 ms a frame; false = the arm chain only).
     snap_hands: true
+    # Limbs refined against the measured surface: each segment turned about its proximal joint by projective
+    # ICP on its z-buffer-visible vertices (core/depth_fit.py). Off: on the generated scenarios it lowered
+    # MPJPE (walk past 6.6 -> 6.1 cm median) and the feet (9.8 -> 7.1 cm), but gave one raw-scale unsafe
+    # evaluation on the reach from above (0 without) and costs about 20 ms a frame.
+    depth_fit: false
     # Highest rate of human/markers, Hz (0 = never; only while subscribed).
     marker_rate: 5.0
     # Period of /diagnostics, s.

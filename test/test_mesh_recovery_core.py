@@ -305,3 +305,51 @@ def test_a_new_track_has_no_velocity_until_it_is_trusted():
     for _ in range(10):  # coasting: the uncertainty grows and the velocity is withheld again
         mr.kf_pos.predict(1 / 15)
     assert mr._output(99, model, "predicted", {}).velocity is None
+
+
+def test_depth_fit_turns_a_forearm_to_its_measured_depth():
+    """The depth fit (MeshRecovery._depth_fit): the measured surface is the same body with its right forearm
+    turned 35 degrees toward the camera (an independent render: the true mesh's vertices splatted into a
+    z-buffer); the refined forearm direction is within 12 degrees of the truth, the untouched left arm keeps
+    its direction, the keypoints are Anny's regressor on the refined vertices; no depth leaves the model alone."""
+    from scipy.spatial.transform import Rotation
+
+    from rgbd_human_ssm.core.body_model import AnnyBody
+    from rgbd_human_ssm.core.kalman import ConstantVelocityKalman
+    from rgbd_human_ssm.core.mesh_recovery import SEGMENTS, MeshRecovery, MeshRecoveryConfig
+
+    cam = CameraIntrinsics(320, 240, 160.0, 160.0, 159.5, 119.5)
+    body = AnnyBody()
+    cfg = MeshRecoveryConfig(depth_fit=True, depth_fit_max_angle=40.0)  # the default 20 deg a frame would stop short
+    mr = MeshRecovery(cam, np.eye(4), network=None, body=body, config=cfg)  # type: ignore[arg-type]
+    pose = np.zeros(3 + 3 * len(SEGMENTS))
+    pose[:3] = [0.0, 0.0, -np.pi / 2]  # upright, facing the camera (body up = camera -y)
+    down = np.array([0.0, 1.0, 0.0])
+    for k in range(len(SEGMENTS)):
+        pose[3 + 3 * k : 6 + 3 * k] = down
+    k_fore = [s[0] for s in SEGMENTS].index("lowerarm01.R")
+    k_left = [s[0] for s in SEGMENTS].index("lowerarm01.L")
+    bent = Rotation.from_rotvec(np.radians(-35.0) * np.array([1.0, 0.0, 0.0])).as_matrix() @ down  # toward -z
+    true_pose = pose.copy()
+    true_pose[3 + 3 * k_fore : 6 + 3 * k_fore] = bent
+    mr.kf_shape = ConstantVelocityKalman(1, 1e-6, 1e-4)
+    mr.kf_shape.update([1.0])
+    mr.kf_pos = ConstantVelocityKalman(3, 0.1, 1e-4)
+    mr.kf_pos.update([0.0, 0.0, 2.5])
+    model = mr._posed_model(pose)
+    V = mr._posed_model(true_pose)["vertices"] + [0.0, 0.0, 2.5]
+    uv = np.rint(cam.project(V)).astype(int)
+    depth = np.full((cam.height, cam.width), np.inf)
+    np.minimum.at(depth, (uv[:, 1], uv[:, 0]), V[:, 2])
+    depth = np.where(np.isfinite(depth), depth, np.nan).astype(np.float32)
+    out, new = mr._depth_fit(model, pose, depth, np.isfinite(depth))
+    assert new is not None
+
+    def ang(a, b):
+        return np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1.0, 1.0)))
+
+    assert ang(new[3 + 3 * k_fore : 6 + 3 * k_fore], bent) < 12.0
+    assert ang(new[3 + 3 * k_left : 6 + 3 * k_left], down) < 5.0
+    assert out["keypoints"] == pytest.approx(body.keypoints.regression_weights.double().numpy() @ out["vertices"])
+    same, none = mr._depth_fit(model, pose, np.full_like(depth, np.nan), np.zeros(depth.shape, bool))
+    assert same is model and none is None

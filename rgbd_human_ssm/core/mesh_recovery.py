@@ -15,8 +15,11 @@ Per frame (the reference method):
    model's own offset between its keypoint and its front surface along the same pixel (the nearest
    projected model vertices), then s', t' align the model keypoints to X_m (robust weighted least squares,
    >= 3 joints, else the filter's prediction).
-5. ``s' M + t'`` for every vertex, then ``T_world_camera`` into world.
-6. Constant-velocity Kalman filters: position (t'), pose (orientation angles, limb directions) and shape
+5. Optionally (``depth_fit``, :mod:`.depth_fit`) each limb is turned about its proximal joint to meet the
+   measured surface (projective ICP on the z-buffer-visible vertices, the person's pixels only), then a seen
+   wrist is snapped to its measured depth (two-bone IK).
+6. ``s' M + t'`` for every vertex, then ``T_world_camera`` into world.
+7. Constant-velocity Kalman filters: position (t'), pose (orientation angles, limb directions) and shape
    (s'), each with its own noise; short gaps are predicted with growing uncertainty up to ``max_gap``,
    then the person is dropped. The position filter's velocity is the person's velocity.
 
@@ -36,7 +39,8 @@ from scipy.spatial.transform import Rotation
 from .alignment import AlignmentError, align_scale_translation, translation_from_2d
 from .body_model import COCO_KEYPOINTS, AnnyBody, Phenotype
 from .camera import CameraIntrinsics
-from .depth_scene import DepthScene, SceneSegmentation
+from .depth_fit import CHAINS, DepthFitConfig, refine_limbs
+from .depth_scene import PERSON, DepthScene, SceneSegmentation
 from .kalman import ConstantVelocityKalman
 from .keypoint_depth import sample_keypoint_depth
 from .pose_network import BLAZEPOSE_LANDMARKS, PoseDetection, PoseNetwork
@@ -86,6 +90,26 @@ class MeshRecoveryConfig:
     # walk past the robot (424x240) it moved the ankles' median 10.5 -> 12.2 cm (left), 9.1 -> 6.9 cm (right),
     # their p95 (44 cm: hidden feet) unchanged
     snap_feet: bool = False
+    # limbs refined against the measured surface (core/depth_fit: per segment, rotation about its proximal joint
+    # by projective ICP on the z-buffer-visible vertices), after the alignment and before the hand snap. Off: on 11
+    # generated bags (7 scenarios, 424x240) it lowered MPJPE (median by up to 0.8 cm, p95 by up to 3.5 cm) and
+    # the feet, but added one raw-scale unsafe evaluation (reach, seed 1: a hidden hand's overestimate grew
+    # 6 cm) and raised the hands' p95 by 10 cm while a box is carried
+    depth_fit: bool = False
+    depth_fit_iterations: int = 3
+    depth_fit_gate: float = 0.15  # m, first iteration's correspondence gate
+    depth_fit_gate_final: float = 0.05  # m, last iteration's (and the acceptance test's truncation)
+    depth_fit_max_angle: float = 20.0  # deg, largest turn of one segment in one frame
+    depth_fit_min_points: int = 15  # correspondences a segment needs
+    # of them on the segment's far half (0: no such condition); 5 measured no better (11 bags: the same raw-scale
+    # unsafe evaluation on the reach, one more on swinging arms, MPJPE p95 up to 1.5 cm worse)
+    depth_fit_distal_points: int = 0
+    depth_fit_legs: bool = True  # legs too (else the arms only)
+    depth_fit_feedback: bool = False  # the refined limb directions replace the pose filter's (else output only)
+    # re-pose Anny with the refined directions (one more skinning pass), else the refined vertices as fitted
+    # (each segment turned rigidly about its joint; the keypoints regressed from them)
+    depth_fit_repose: bool = False
+    depth_fit_after_snap: bool = False  # the hand snap first, then the fit (else the fit, then the snap)
     max_gap: float = 0.5  # predict through gaps up to this long, then drop the person
     # m/s: the person's velocity goes out only once its standard deviation (largest axis) is at most this; a new
     # or coasting track has none, and the monitor then uses the unknown speed (1.6 m/s, ISO 13855)
@@ -330,6 +354,18 @@ class MeshRecovery:
         the current limb, the model's lengths kept. The depth at a visible wrist is the best measurement of the
         hand (the body part robots hurt most), which the arm chain (pelvis, orientation, two directions) does
         not reach; a foot the same. Output only: the filters keep their own state. Camera frame, metres."""
+        new = self._snapped_pose(pose_vec, model, meas, valid, observed)
+        return self._posed_model(new) if new is not None else model
+
+    def _snapped_pose(
+        self,
+        pose_vec: NDArray[np.float64],
+        model: dict[str, NDArray[np.float64]],
+        meas: NDArray[np.float64],
+        valid: NDArray[np.bool_],
+        observed: NDArray[np.bool_],
+    ) -> NDArray[np.float64] | None:
+        """The pose vector of :meth:`_snap_hands` (None: nothing snapped)."""
         # the IK moves the COCO keypoints, but the pose aims bones, whose joints lie off the keypoints: a few cm
         # remain (measured: hands median 9.6 -> 4.5 cm on the walk past the robot; a second pass did not help)
         s = float(self.kf_shape.position[0])
@@ -365,7 +401,83 @@ class MeshRecovery:
             new[3 + 3 * k_up : 6 + 3 * k_up] = _unit(E - S)
             new[3 + 3 * k_fore : 6 + 3 * k_fore] = _unit(Wn - E)
             changed = True
-        return self._posed_model(new) if changed else model
+        return new if changed else None
+
+    def _depth_fit(
+        self,
+        model: dict[str, NDArray[np.float64]],
+        pose_vec: NDArray[np.float64],
+        depth_m: NDArray[np.float32],
+        mask: NDArray[np.bool_] | None,
+    ) -> tuple[dict[str, NDArray[np.float64]], NDArray[np.float64] | None]:
+        """The limbs refined against the measured surface (:func:`~.depth_fit.refine_limbs`): the placed model
+        (s', t' of the filters) in the camera frame, the frame's depth on the person's pixels (the network's
+        mask, and with a :class:`DepthScene` its PERSON cells: no robot, no background). Returns the refined
+        model (its vertices as fitted, the keypoints regressed from them; with ``depth_fit_repose`` Anny posed
+        by the refined directions) and the pose vector with the refined limb directions (None: nothing
+        refined, the model is returned as it came)."""
+        assert self.body is not None
+        c = self.cfg
+        s = float(self.kf_shape.position[0])
+        t = self.kf_pos.position
+        valid = np.ones(depth_m.shape, bool) if mask is None else mask.copy()
+        if self._seg is not None:
+            g = self._seg.grid
+            d = g.decimation
+            person = np.repeat(np.repeat(self._seg.labels == PERSON, d, axis=0), d, axis=1)
+            full = np.zeros(depth_m.shape, bool)
+            full[: person.shape[0], : person.shape[1]] = person[: depth_m.shape[0], : depth_m.shape[1]]
+            valid &= full
+        lo, hi = c.depth_range
+        valid &= np.isfinite(depth_m) & (depth_m >= lo) & (depth_m <= hi)
+        bi = self.body._bone_index
+        J = s * model["joints"] + t
+        joints = {}
+        for side, tag in (("left", "L"), ("right", "R")):
+            for name, bone in (
+                ("shoulder", "upperarm01"),
+                ("elbow", "lowerarm01"),
+                ("wrist", "wrist"),
+                ("hip", "upperleg01"),
+                ("knee", "lowerleg01"),
+                ("ankle", "foot"),
+            ):
+                joints[f"{side}_{name}"] = J[bi[f"{bone}.{tag}"]]
+        chains = CHAINS if c.depth_fit_legs else CHAINS[:2]
+        cfg = DepthFitConfig(
+            iterations=c.depth_fit_iterations,
+            gate=c.depth_fit_gate,
+            gate_final=c.depth_fit_gate_final,
+            max_angle_deg=c.depth_fit_max_angle,
+            min_points=c.depth_fit_min_points,
+            distal_points=c.depth_fit_distal_points,
+        )
+        fit = refine_limbs(
+            s * model["vertices"] + t, self.body.part_of_vertex, joints, depth_m, valid, self.camera, cfg, chains
+        )
+        name_of = {
+            "upperarm01": "upper_arm",
+            "lowerarm01": "forearm",
+            "upperleg01": "thigh",
+            "lowerleg01": "shin",
+        }
+        new = pose_vec.copy()
+        changed = False
+        for k, (bone, _, _, _) in enumerate(SEGMENTS):
+            stem, tag = bone.split(".")
+            R = fit.rotations.get(f"{name_of[stem]}_{'left' if tag == 'L' else 'right'}")
+            if R is None or np.allclose(R, np.eye(3)):
+                continue
+            new[3 + 3 * k : 6 + 3 * k] = R @ pose_vec[3 + 3 * k : 6 + 3 * k]
+            changed = True
+        if not changed:
+            return model, None
+        if c.depth_fit_repose:
+            return self._posed_model(new), new
+        if not hasattr(self, "_kp_weights"):  # Anny's keypoints are a fixed linear blend of the vertices
+            self._kp_weights = self.body.keypoints.regression_weights.double().numpy()
+        V = (fit.vertices - t) / s
+        return {**model, "vertices": V, "keypoints": self._kp_weights @ V}, new
 
     def _surface_offsets(
         self,
@@ -617,10 +729,23 @@ class MeshRecovery:
         t_meas = np.mean(meas[a.inliers] - s * m_kp[a.inliers], axis=0)
         self.kf_pos.update(t_meas)
         timings["align"] = (time.perf_counter() - t3) * 1e3
-        if c.snap_hands or c.snap_feet:
-            t4 = time.perf_counter()
-            model = self._snap_hands(model, pose_vec, meas, kd.valid, observed)
-            timings["hands"] = (time.perf_counter() - t4) * 1e3
+        for step in ("fit", "snap") if c.depth_fit and not c.depth_fit_after_snap else ("snap", "fit"):
+            if step == "snap" and (c.snap_hands or c.snap_feet):
+                t4 = time.perf_counter()
+                snapped = self._snapped_pose(pose_vec, model, meas, kd.valid, observed)
+                if snapped is not None:
+                    pose_vec = snapped
+                    model = self._posed_model(snapped)
+                timings["hands"] = (time.perf_counter() - t4) * 1e3
+            if step == "fit" and c.depth_fit:
+                t5 = time.perf_counter()
+                model, fitted = self._depth_fit(model, pose_vec, depth_m, mask)
+                if fitted is not None:
+                    if c.depth_fit_feedback and self.kf_pose.x is not None:
+                        limbs = slice(3, 3 + 3 * len(SEGMENTS))
+                        self.kf_pose.x[limbs] = fitted[limbs]
+                    pose_vec = fitted
+                timings["depth_fit"] = (time.perf_counter() - t5) * 1e3
         est = self._output(stamp_ns, model, "tracked", timings)
         est.valid_depth_joints = int(kd.valid.sum())
         est.fit_residual = a.rms

@@ -148,6 +148,12 @@ PARAMS = (
         True,
         "A seen wrist reaches its measured depth point (hands 9.6 -> 4.5 cm median, +3.8 ms a frame).",
     ),
+    ParamSpec(
+        "depth_fit",
+        False,
+        "Limbs refined against the measured surface (core/depth_fit.py; off: MPJPE and feet better, but one "
+        "raw-scale unsafe evaluation on the reach from above, and ~20 ms a frame).",
+    ),
     ParamSpec("marker_rate", 5.0, "Highest rate of human/markers, Hz (0: never).", minimum=0.0, maximum=100.0),
     ParamSpec("diagnostics_period", 1.0, "Period of /diagnostics, s.", minimum=0.01, maximum=60.0),
 )
@@ -174,6 +180,7 @@ class MeshRecoveryNode(Node):
             max_gap=p["max_gap"],
             velocity_trust_std=p["velocity_trust_std"],
             snap_hands=p["snap_hands"],
+            depth_fit=p["depth_fit"],
         )
         self.body = body if body is not None or p["mode"] == "skeleton" else AnnyBody(threads=1)
         self.network = BlazePose(tracking=True)

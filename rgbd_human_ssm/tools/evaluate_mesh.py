@@ -4,6 +4,7 @@
 
 Both methods see the same BlazePose result per frame. Errors are in world, metres:
 MPJPE over the 17 COCO body keypoints (Anny's regressor on the true mesh is the truth); hands = the two wrists;
+feet = the two ankles;
 V2V = per-vertex distance to the true mesh (same topology); pelvis = the root joint (the skeleton's: the
 mean of its depth-lifted hips, which lie on the surface, one if the other has no depth). Frames count when the person
 is in view (half of the body inside the image, :meth:`Evaluation.rows`) and are split by the truth's
@@ -26,6 +27,7 @@ from .bag_io import BagError, read_calibration
 
 BODY17 = list(range(17))
 HANDS = [COCO_KEYPOINTS.index("left_wrist"), COCO_KEYPOINTS.index("right_wrist")]
+FEET = [COCO_KEYPOINTS.index("left_ankle"), COCO_KEYPOINTS.index("right_ankle")]
 
 
 @dataclass
@@ -46,11 +48,15 @@ class MethodErrors:
         flat = J[np.isfinite(J)]
         hands = J[:, HANDS]
         hands = hands[np.isfinite(hands)]
+        feet = J[:, FEET]
+        feet = feet[np.isfinite(feet)]
         out = {
             "mpjpe_median": _pct(flat, 50),
             "mpjpe_p95": _pct(flat, 95),
             "hands_median": _pct(hands, 50),
             "hands_p95": _pct(hands, 95),
+            "feet_median": _pct(feet, 50),
+            "feet_p95": _pct(feet, 95),
             "joint_coverage": float(np.isfinite(J).mean()) if J.size else 0.0,
         }
         if self.pelvis:

@@ -65,7 +65,17 @@ def mesh_metrics(ev: Evaluation) -> dict[str, Any]:
 
 def format_summary(metrics: dict[str, Any]) -> str:
     """The side-by-side table printed on the terminal (cm)."""
-    keys = ("mpjpe_median", "mpjpe_p95", "hands_median", "hands_p95", "v2v_median", "pelvis_median", "joint_coverage")
+    keys = (
+        "mpjpe_median",
+        "mpjpe_p95",
+        "hands_median",
+        "hands_p95",
+        "feet_median",
+        "feet_p95",
+        "v2v_median",
+        "pelvis_median",
+        "joint_coverage",
+    )
     lines = [f"{'(cm; coverage as a fraction)':<30} {'mesh':>8} {'skeleton':>9}   (occluded: mesh / skeleton)"]
     for k in keys:
         vals = []
