@@ -73,16 +73,23 @@ def _robot_poses(stamp_ns: int) -> PoseArray:
     return pose_array(st.positions, st.quaternions, Header(stamp=ns_to_stamp(stamp_ns), frame_id="world"))
 
 
+def _robot_and_faces(mon, ex, pubs, x: float) -> tuple[np.ndarray, np.ndarray]:
+    """Publish the robot description and a person's faces (the person ``x`` m out); wait until the monitor has
+    both; the person's vertices and faces."""
+    pubs["desc"].publish(String(data=URDF))
+    V, F = _person(x)
+    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    return V, F
+
+
 def _status(msg: DiagnosticArray) -> dict[str, str]:
     return {kv.key: kv.value for kv in msg.status[0].values}
 
 
 def test_distance_scale_and_stop(graph, rclpy_context):
     mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
-    pubs["desc"].publish(String(data=URDF))
-    V, F = _person(1.5)
-    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
-    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    V, F = _robot_and_faces(mon, ex, pubs, 1.5)
     # before any robot state or human data: stopped, with the reason
     assert spin_until(ex, lambda: got["status"] and "no robot state" in _status(got["status"][-1])["reason"])
     assert got["stop"][-1] is True
@@ -121,10 +128,7 @@ def test_distance_scale_and_stop(graph, rclpy_context):
 
 def test_fail_safe_timeouts_and_bad_mesh(graph):
     mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=0.3, robot_timeout=0.2)
-    pubs["desc"].publish(String(data=URDF))
-    V, F = _person(3.0)
-    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
-    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    V, F = _robot_and_faces(mon, ex, pubs, 3.0)
     t = 1_000_000_000
 
     def feed(i: int, mesh: np.ndarray | None = V) -> None:
@@ -172,10 +176,7 @@ def test_more_fail_safe_conditions(graph):
     """A short point cloud, a mesh whose size disagrees with the faces, a robot clock jump, and an exception
     inside the evaluation: each a protective stop with its reason; the node keeps publishing."""
     mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
-    pubs["desc"].publish(String(data=URDF))
-    V, F = _person(3.0)
-    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
-    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    V, F = _robot_and_faces(mon, ex, pubs, 3.0)
     t = 5_000_000_000
 
     def feed(i: int, mesh_msg: PointCloud2 | None = None) -> None:
@@ -240,10 +241,7 @@ def test_the_mesh_support_field_is_read(graph):
     from rgbd_human_ssm.core.depth_scene import SUPPORT_SEEN
 
     mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
-    pubs["desc"].publish(String(data=URDF))
-    V, F = _person(1.5)
-    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
-    assert spin_until(ex, lambda: mon.geometry is not None and mon.faces is not None)
+    V, F = _robot_and_faces(mon, ex, pubs, 1.5)
     t = 1_000_000_000
     cases = [
         ({"support": np.full(len(V), float(SUPPORT_SEEN))}, mon.ssm.Z_d_seen),

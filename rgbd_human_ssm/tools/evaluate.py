@@ -768,38 +768,25 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
     out["distance_error_bias_m"] = float(np.mean(err)) if err.size else math.nan
     out["distance_overestimated_fraction"] = float(np.mean(err > 0)) if err.size else math.nan
     out["distance_error_frames"] = int(both.sum())
-    # each layer's own error at the frames (estimate - truth, m; positive = overestimated): what its Z_d covers
-    per_layer: dict[str, dict[str, float]] = {}
-    for name in LAYERS:
-        e = np.array(
-            [
-                row[f"{name}_distance_m"] - row["true_distance_m"]
-                for row in judged
-                if f"{name}_distance_m" in row and np.isfinite(row["true_distance_m"])
-            ]
-        )
-        if e.size:
-            per_layer[name] = {
-                "frames": int(e.size),
-                "median_abs_m": _pct(np.abs(e), 50),
-                "overestimate_p95_m": _pct(np.maximum(e, 0.0), 95),
-                "overestimate_max_m": float(np.max(np.maximum(e, 0.0))),
-                "bias_m": float(np.mean(e)),
-            }
-    # the mesh's error split by whether its closest triangle was measured (Z_d_seen covers it) or hidden (Z_d);
-    # the measured points' where the true closest point is in the camera's view and where it is hidden
-    splits = (
+    # each layer's own error at the frames (estimate - truth, m; positive = overestimated): what its Z_d covers;
+    # the mesh's split by whether its closest triangle was measured (Z_d_seen covers it) or hidden (Z_d), the
+    # measured points' by whether the true closest point is in the camera's view
+    splits: list[tuple[str, str, str | None, int]] = [(name, name, None, 0) for name in LAYERS]
+    splits += [
         ("mesh_seen", "mesh", "mesh_seen", 1),
         ("mesh_hidden", "mesh", "mesh_seen", 0),
         ("person_points_visible", "person_points", "true_visible", 1),
         ("person_points_hidden", "person_points", "true_visible", 0),
-    )
+    ]
+    per_layer: dict[str, dict[str, float]] = {}
     for key, layer, col, want in splits:
         e = np.array(
             [
                 row[f"{layer}_distance_m"] - row["true_distance_m"]
                 for row in judged
-                if row.get(col) == want and f"{layer}_distance_m" in row and np.isfinite(row["true_distance_m"])
+                if (col is None or row.get(col) == want)
+                and f"{layer}_distance_m" in row
+                and np.isfinite(row["true_distance_m"])
             ]
         )
         if e.size:
