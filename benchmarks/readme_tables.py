@@ -89,7 +89,7 @@ def scenarios_table(doc: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-TABLES = {"scenarios": scenarios_table}
+TABLES = {"scenarios": scenarios_table, "scenarios_tuned": scenarios_table}
 
 
 def render(readme: str) -> str:
