@@ -183,9 +183,8 @@ class SeparationEvaluator:
             part = "unknown" if name == "unknown_points" else "measured"
             v_part = None
             if v is not None and mesh is not None:  # the body part nearest the measured point, its velocity
-                d2 = np.sum((mesh[1] - measured) ** 2, axis=1)
-                k = int(np.argmin(d2))
-                if d2[k] > p.points_explained**2:  # the mesh does not explain it: neither its velocity nor parts
+                k, d2k = self._nearest_vertex(mesh[1], measured)
+                if d2k > p.points_explained**2:  # the mesh does not explain it: neither its velocity nor parts
                     v = None
                 else:
                     v_part = self._part_velocity(np.array([k]))
@@ -203,13 +202,24 @@ class SeparationEvaluator:
             detail["mesh_seen"] = self._mesh_seen  # the mesh's closest triangle was measured (Z_d_seen)
         return Evaluation(out, res, self.links[res.shape_index], part, age, layer, detail)
 
+    def _nearest_vertex(self, V: NDArray[np.float64], q: NDArray[np.float64]) -> tuple[int, float]:
+        """The mesh vertex nearest point ``q`` and its squared distance (m²), kept while both stay the same
+        (the monitor evaluates one mesh and cloud at every robot state)."""
+        last = getattr(self, "_nearest_of", None)
+        if last is not None and last[0] is V and np.array_equal(last[1], q):
+            return last[2], last[3]
+        d2 = np.sum((V - q) ** 2, axis=1)
+        k = int(np.argmin(d2))
+        self._nearest_of = (V, q.copy(), k, float(d2[k]))
+        return k, float(d2[k])
+
     def _approach(
         self, name: str, stamp_ns: int, P: NDArray[np.float64], rays: NDArray[np.float64], T: NDArray[np.float64]
     ) -> float | None:
         """The measured layer's own approach speed toward the robot (m/s, positive = closer), from its clouds
         of the last ``PART_VELOCITY_WINDOW`` s: the oldest kept cloud's distance to the robot as it stood then,
         minus this cloud's distance to that same robot pose, over the time between them (the robot's own
-        motion left out; the measured surface moves however the fitted mesh does). None without an older
+        motion left out; measured, whatever the fitted mesh says). None without an older
         cloud in the window. Computed once per cloud (two more distances), kept for its evaluations."""
         hist = self._clouds.setdefault(name, [])
         if hist and hist[-1][0] == stamp_ns and hist[-1][1] is P:
