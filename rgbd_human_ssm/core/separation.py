@@ -121,33 +121,32 @@ class SeparationEvaluator:
             if velocity is not None and velocity[0] == st_mesh:  # this frame's (a new track has none yet)
                 vel = velocity[1]
                 shift = vel * age  # the mesh predicted to the robot state's time
-            face_pad = None
+            part_face_pad = None  # (F,) the body parts' paddings per triangle (m)
             if parts is not None and self.part_pad.any():
                 key = (id(parts), id(faces), parts.shape, faces.shape)
                 if getattr(self, "_pad_key", None) != key:  # parts and faces stay fixed for a body model
                     self._face_pad = self.part_pad[parts][faces].max(axis=1)
                     self._pad_key = key
-                face_pad = self._face_pad
+                part_face_pad = self._face_pad
             rkey = ("mesh", st_mesh, id(V), id(faces), id(support), id(parts))
             shift_v = np.zeros(3) if shift is None else shift
             hit = self._reusable(rkey, T, shift_v)
             if hit is not None:
                 res, (z_d_mesh, part, self._mesh_seen) = hit
             else:
-                face_mask, seen, z_d_mesh = None, None, p.Z_d
-                if support is not None and len(support) == len(V) and p.Z_d_seen < p.Z_d:
-                    face_mask, seen = self._support_faces(st_mesh, support, faces)
-                    extra = np.where(seen, 0.0, p.Z_d - p.Z_d_seen)  # the hidden triangles' larger margin
-                    face_pad = extra if face_pad is None else face_pad + extra
-                    z_d_mesh = p.Z_d_seen
-                elif support is not None and len(support) == len(V):
-                    face_mask, _ = self._support_faces(st_mesh, support, faces)
+                face_pad, face_mask, seen, z_d_mesh = part_face_pad, None, None, p.Z_d
+                if support is not None and len(support) == len(V):
+                    face_mask, seen_faces = self._support_faces(st_mesh, support, faces)
+                    if p.Z_d_seen < p.Z_d:  # measured triangles: the smaller margin, the rest padded by the gap
+                        seen, z_d_mesh = seen_faces, p.Z_d_seen
+                        extra = np.where(seen, 0.0, p.Z_d - p.Z_d_seen)
+                        face_pad = extra if face_pad is None else face_pad + extra
                 res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad, face_mask, shift)
                 self._mesh_seen = bool(seen[res.face_index]) if seen is not None and res.face_index >= 0 else None
                 if seen is not None and res.face_index >= 0 and not seen[res.face_index]:
                     # a hidden triangle: its distance without the margin difference, and the mesh's own margin
                     pad = self.shape_pad[res.shape_index] + (
-                        self._face_pad[res.face_index] if parts is not None and self.part_pad.any() else 0.0
+                        part_face_pad[res.face_index] if part_face_pad is not None else 0.0
                     )
                     gap = float(np.linalg.norm(res.point_human - res.point_robot))
                     d = max(0.0, gap - pad) if res.distance > 0 else 0.0
