@@ -100,6 +100,8 @@ def soak_run(tmp_path_factory):
 
 def test_every_node_stays_up_and_exits_0(soak_run):
     m, _ = soak_run
+    for name, stacks in (m["nodes_stuck_at_stop"] or {}).items():  # whole (an assertion message is cut short)
+        print(f"{name} did not exit after SIGINT; its Python stacks:\n{stacks}")
     assert m["nodes_died_during_run"] == [], m["node_warnings"]
     assert m["node_exit_codes"] == dict.fromkeys(NODES, 0), (m["node_warnings"], m["nodes_stuck_at_stop"])
     assert m["player_exit_code"] == 0 and m["player"]["stopped_early"] is False
