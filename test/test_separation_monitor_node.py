@@ -260,3 +260,40 @@ def test_the_mesh_support_field_is_read(graph):
             return s.get("human_stamp_ns") == str(st) and "Z_d_m" in s and float(s["Z_d_m"]) == pytest.approx(z_d)
 
         assert spin_until(ex, done), _status(got["status"][-1]) if got["status"] else "no status"
+
+
+def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
+    """A camera frame's mesh and measured layers are separate topics, arriving in no fixed order: a status
+    names a frame (``human_stamp_ns``) only once its mesh and its layers were all used, and a layer that
+    arrives after its mesh is acted on at once (not at the next robot state or tick)."""
+    mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
+    pub_unknown = peer.create_publisher(PointCloud2, "scene/unknown_points", ROBOT_STATE_QOS)
+    V, F = _robot_and_faces(mon, ex, pubs, 1.5)
+    t1, t2 = 1_000_000_000, 1_066_000_000
+    rays = {k: np.full(1, v) for k, v in (("vx", 0.0), ("vy", 0.0), ("vz", -1.0))}
+
+    def unknown(x: float, st: int) -> PointCloud2:
+        return point_cloud(np.array([[x, 0.0, 0.9]]), Header(stamp=ns_to_stamp(st), frame_id="world"), rays)
+
+    def last(key: str) -> str | None:
+        return _status(got["status"][-1]).get(key) if got["status"] else None
+
+    pubs["poses"].publish(_robot_poses(t2))
+    pub_unknown.publish(unknown(1.5, t1))
+    pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(t1), frame_id="world")))
+    assert spin_until(ex, lambda: last("human_stamp_ns") == str(t1) and "S_p_m" in _status(got["status"][-1]))
+    # frame 2's mesh (the person left) before its unknown layer (something near the robot)
+    pubs["mesh"].publish(point_cloud(np.zeros((0, 3)), Header(stamp=ns_to_stamp(t2), frame_id="world")))
+    assert spin_until(ex, lambda: mon.mesh is not None and mon.mesh[0] == t2)
+    n = len(got["status"])
+    assert spin_until(ex, lambda: len(got["status"]) > n)
+    assert last("human_stamp_ns") == str(t1)  # the mesh is frame 2's, the layer still frame 1's
+    # the layer's callback itself evaluates (no spin: no timer or robot state in between)
+    k = mon.evaluations
+    mon._on_points(unknown(0.3, t2), "unknown_points")
+    assert mon.evaluations == k + 1 and mon.last_out.protective_stop
+    assert spin_until(ex, lambda: last("human_stamp_ns") == str(t2))
+    assert last("closest_layer") == "unknown_points" and last("protective_stop") == "True"
+    # the same layer again (a duplicate): nothing new to act on
+    mon._on_points(unknown(0.3, t2), "unknown_points")
+    assert mon.evaluations == k + 1

@@ -378,7 +378,13 @@ class SeparationMonitorNode(Node):
             self._bad(layer, f"{layer}: NaN/inf points ({int((~np.isfinite(cols).all(axis=1)).sum())})")
             return
         self.input_faults.pop(layer, None)
-        self.points[layer] = (stamp_to_ns(msg.header.stamp), cols[:, :3], cols[:, 3:])
+        st = stamp_to_ns(msg.header.stamp)
+        last = self.points.get(layer)
+        self.points[layer] = (st, cols[:, :3], cols[:, 3:])
+        if last is None or st > last[0]:
+            # acted on at once: the camera frame's layers and its mesh are separate topics, and they arrive in
+            # no fixed order (an evaluation on the mesh alone used the previous frame's layers)
+            self.evaluate()
 
     def _on_faces(self, msg: Mesh) -> None:
         F = np.array([t.vertex_indices for t in msg.triangles], dtype=np.int64).reshape(-1, 3)
@@ -457,6 +463,12 @@ class SeparationMonitorNode(Node):
         self._publish(out, ev)
         self.last_eval_ms = (self.last_eval_ms + [(time.perf_counter() - t0) * 1e3])[-500:]
 
+    def _human_stamp(self) -> int:
+        """The stamp of the camera frame the evaluation used, ns: the oldest of the mesh's and the measured
+        layers' (a status reports a frame only once all of that frame's human data was in it)."""
+        assert self.mesh is not None
+        return min([self.mesh[0], *(p[0] for p in self.points.values())])
+
     @property
     def geometry(self) -> RobotGeometry | None:
         """The robot's collision geometry (from the last valid robot_description)."""
@@ -496,7 +508,7 @@ class SeparationMonitorNode(Node):
                     "human_age_s": f"{ev.human_age_s:.3f}",
                 }
         values["robot_stamp_ns"] = str(self.poses[0]) if self.poses else ""
-        values["human_stamp_ns"] = str(self.mesh[0]) if self.mesh else ""  # the camera frame it used
+        values["human_stamp_ns"] = str(self._human_stamp()) if self.mesh else ""
         values["robot_state_age_s"] = f"{self.fresh.robot_age(now):.3f}"
         values["human_data_age_s"] = f"{self.fresh.human_age(now):.3f}"
         level = (
