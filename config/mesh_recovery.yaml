@@ -25,6 +25,10 @@ mesh_recovery:
     # or coasting track) the monitor uses the unknown speed, 1.6 m/s. The filter reaches 0.25 m/s after 4
     # frames at 15 FPS; its velocity follows a step to 63 % in 0.20 s, 90 % in 0.27 s. Range [0.01, 5.0].
     velocity_trust_std: 0.3
+    # A new detection (no track yet) whose visible keypoints have at least this many cells with depth, all
+    # on the static background or the robot (the network saw a person in the robot or the empty cell), is
+    # nobody; with fewer, or one foreground cell, it stands (needs the depth scene; 0: never). Range [0, 33].
+    refute_min_keypoints: 6
     # background.npz of the empty cell (`rgbd-ssm background EMPTY_CELL_BAG`, beside its calibration.yaml); ""
     # = none: the robot still explains its own pixels, but scene/unknown_points (a second person, an object, a
     # missed detection) is not published.

@@ -303,6 +303,80 @@ def test_occluder_between_camera_and_robot_and_keypoints(room_background):
     assert not seg.keypoint_on_robot(far).any()
 
 
+def test_a_detection_is_refuted_only_by_the_empty_cell_and_the_robot(room_background):
+    """``SceneSegmentation.refutes``: keypoints whose measured cells are all the learned background or the
+    rendered robot (at least ``min_measured`` of them) refute a detected person; one cell on the person (a real
+    body in front of them), too few measured cells, or cells without depth (no evidence) do not."""
+    objects = [*ROOM, *robot_objects(), PERSON_BOX]
+    exact, who = render_scene(objects)
+    i_person = len(objects) - 1
+    depth = StereoDepthNoise(flying=0.0).apply(exact, CAM.fx, np.random.default_rng(6))
+    hole = np.zeros_like(depth, dtype=bool)
+    hole[: CAM.height // 2, : CAM.width // 4] = True  # a patch the sensor did not measure
+    depth[hole] = np.nan
+    seg = DepthScene(ROBOT_SHAPES, CAM, T_WC, room_background).segment(depth, ROBOT_POSES, who == i_person)
+    truth, lab = at_grid(who), seg.labels
+    u, v = grid_pixels()
+    rng = np.random.default_rng(0)
+
+    def pick(cells, n):
+        k = rng.choice(np.flatnonzero(cells.ravel()), n, replace=False)
+        return np.stack([u.ravel()[k], v.ravel()[k]], axis=1)
+
+    on_robot = np.isin(truth, [len(ROOM), len(ROOM) + 1]) & (lab == ROBOT)
+    on_wall = (truth == 1) & (lab == BACKGROUND)
+    on_person = (truth == i_person) & (lab == PERSON)
+    unmeasured = at_grid(hole) & ~np.isfinite(seg.depth)
+    assert min(on_robot.sum(), on_wall.sum(), on_person.sum(), unmeasured.sum()) > 20
+    robot_and_wall = np.concatenate([pick(on_robot, 4), pick(on_wall, 3)])
+    assert seg.refutes(robot_and_wall, 6) and seg.refutes(pick(on_robot, 8), 6)
+    assert not seg.refutes(np.concatenate([robot_and_wall, pick(on_person, 1)]), 6)  # one cell of a body
+    assert not seg.refutes(pick(on_person, 12), 6)
+    assert not seg.refutes(pick(on_wall, 5), 6)  # too few measured
+    assert not seg.refutes(np.concatenate([pick(on_wall, 5), pick(unmeasured, 9)]), 6)  # no depth: no evidence
+    assert seg.refutes(np.concatenate([pick(on_wall, 6), pick(unmeasured, 9), [[-50.0, 10.0]]]), 6)
+    assert not seg.refutes(robot_and_wall, 0)  # 0: never
+
+
+def test_mesh_recovery_takes_a_refuted_new_detection_as_nobody(room_background):
+    """The pipeline: a new detection on the robot's pixels (the network saw a person in the robot) is nobody,
+    not a person who cannot be placed (that withholds the mesh, and the monitor stops); one on the person is
+    a person, and a track in progress is never refuted."""
+    from rgbd_human_ssm.core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
+    from rgbd_human_ssm.core.pose_network import PoseDetection
+
+    objects = [*ROOM, *robot_objects(), PERSON_BOX]
+    exact, who = render_scene(objects)
+    depth = StereoDepthNoise(flying=0.0).apply(exact, CAM.fx, np.random.default_rng(7)).astype(np.float32)
+    truth = at_grid(who)
+    u, v = grid_pixels()
+
+    def detection(cells):
+        k = np.flatnonzero(cells.ravel())[np.linspace(0, cells.sum() - 1, 33).astype(int)]
+        uv = np.stack([u.ravel()[k], v.ravel()[k]], axis=1)
+        return PoseDetection(uv, np.ones(33), np.zeros((33, 3)), None)
+
+    on_robot = detection(np.isin(truth, [len(ROOM), len(ROOM) + 1]))
+    on_person = detection(truth == len(objects) - 1)
+    scene = DepthScene(ROBOT_SHAPES, CAM, T_WC, room_background)
+    rgb = np.zeros((CAM.height, CAM.width, 3), np.uint8)
+
+    def run(det, **cfg):
+        mr = MeshRecovery(CAM, T_WC, network=None, body=None, config=MeshRecoveryConfig(mode="skeleton", **cfg),
+                          scene=scene)  # fmt: skip
+        return mr, mr.process(rgb, depth, 1, det, ROBOT_POSES)
+
+    mr, est = run(on_robot)
+    assert est.refuted and est.status == "no_person" and est.withheld == ""
+    _, est = run(on_robot, refute_min_keypoints=0)  # never: the keypoints measure the robot, not a body
+    assert not est.refuted and est.status != "no_person"
+    _, est = run(on_person)
+    assert not est.refuted and est.status == "tracked"
+    mr.kf_pos.update([0.0, 0.0, 3.0])  # a track in progress
+    est = mr.process(rgb, depth, 2, on_robot, ROBOT_POSES)
+    assert not est.refuted and est.status == "tracked"
+
+
 @pytest.mark.parametrize("static_occluders", [True, False])
 def test_static_object_in_front_of_the_robot(static_occluders):
     """A board that was there when the background was learned, between the camera and the robot: background

@@ -789,6 +789,18 @@ class SceneSegmentation:
     depth: NDArray[np.float64]
     robot_cover: NDArray[np.bool_]
 
+    def refutes(self, uv: NDArray[np.float64], min_measured: int) -> bool:
+        """Whether the depth refutes a detected person whose visible keypoints are at full-resolution pixels
+        ``uv`` (K, 2): at least ``min_measured`` of their cells measured, and every measured one the static
+        background or the robot (BACKGROUND, ROBOT: the camera saw the empty cell or the twin where the network
+        puts a body; a real person there would be foreground in front of them). A cell without depth, noise or
+        outside the image is no evidence either way; one foreground cell (PERSON, UNKNOWN, OCCLUDER) keeps it."""
+        flat, inside = self.grid.cells(uv)
+        lab = self.labels.ravel()[flat[inside]]
+        measured = np.isin(lab, (BACKGROUND, ROBOT, PERSON, UNKNOWN, OCCLUDER))
+        seen_through = np.isin(lab, (BACKGROUND, ROBOT))
+        return bool(min_measured > 0 and measured.sum() >= min_measured and seen_through.sum() == measured.sum())
+
     def keypoint_on_robot(self, uv: NDArray[np.float64]) -> NDArray[np.bool_]:
         """(K,) bool for full-resolution pixels ``uv`` (K, 2) (u, v): true where the cell is ROBOT, or where
         the robot is rendered and nothing was measured in front of it (the keypoint is on, or occluded by,

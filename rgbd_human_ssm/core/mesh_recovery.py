@@ -122,6 +122,11 @@ class MeshRecoveryConfig:
     # m (plus the depth noise's sigmas): a mesh vertex measured within this along its ray is seen, one the camera
     # measured this far beyond (its whole 3x3 cell neighbourhood) is seen through (``HumanEstimate.support``)
     support_tolerance: float = 0.03
+    # a new detection (no track yet) whose visible fit keypoints have at least this many measured cells, all on
+    # the static background or the robot, is refuted: nobody (the pose network saw a person in the robot or the
+    # empty cell; without this it could not be placed, and the withheld mesh stopped the robot: 19 % of the empty
+    # cell's time); a track in progress is never refuted, and unknown foreground stays unknown occupancy; 0: never
+    refute_min_keypoints: int = 6
     # m, an alignment whose inlier RMS exceeds this is not trusted (from above, the reach scenario's median RMS
     # is 0.107 m, so 0.12 rejects 42 % of its frames, which then coast; 0.2: see velocity_trust_std)
     max_fit_residual: float = 0.12
@@ -157,6 +162,7 @@ class HumanEstimate:
     # (V,) int8 per vertex, what the frame's depth says of it (with a DepthScene): depth_scene.SUPPORT_HIDDEN
     # (nothing: hidden, unmeasured), SUPPORT_SEEN (measured there), SUPPORT_FREE (the camera saw through it)
     support: NDArray[np.int8] | None = None
+    refuted: bool = False  # the network's detection was refuted by the depth (``refute_min_keypoints``): nobody
 
 
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -541,7 +547,9 @@ class MeshRecovery:
             mask = det.mask > self.cfg.mask_threshold if det is not None and det.mask is not None else None
             self._seg = self.scene.segment(depth_m, robot_poses, mask, robot_dt)
             t_scene = (time.perf_counter() - t1) * 1e3
-        est = self._process(depth_m, stamp_ns, det)
+        refuted = self._refuted(det)
+        est = self._process(depth_m, stamp_ns, None if refuted else det)
+        est.refuted = refuted
         est.timings_ms["network"] = t_net
         est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + t_net
         if self._seg is not None:
@@ -554,6 +562,15 @@ class MeshRecovery:
             est.timings_ms["total"] += est.timings_ms["scene"]
         est.withheld = self._unaccounted(est)
         return est
+
+    def _refuted(self, det: PoseDetection | None) -> bool:
+        """A new detection the frame's depth refutes (``refute_min_keypoints``; needs the depth scene)."""
+        c = self.cfg
+        if det is None or self._seg is None or c.refute_min_keypoints <= 0 or self.kf_pos.initialized:
+            return False
+        uv = det.keypoints_2d[self._bp_fit]
+        vis = det.visibility[self._bp_fit] >= c.min_visibility
+        return self._seg.refutes(uv[vis], c.refute_min_keypoints)
 
     def _explained_by_mesh(self, seg: SceneSegmentation, vertices: NDArray[np.float64] | None) -> SceneSegmentation:
         """The fitted mesh and the measured clouds: unknown foreground within ``mesh_explains`` of the mesh is
@@ -652,7 +669,9 @@ class MeshRecovery:
             kp[self._idx_fit] = kd.points @ T[:3, :3].T + T[:3, 3]
             valid = np.zeros(len(COCO_KEYPOINTS), bool)
             valid[self._idx_fit] = kd.valid
-            pelvis = np.nanmean(kp[[COCO_KEYPOINTS.index("left_hip"), COCO_KEYPOINTS.index("right_hip")]], axis=0)
+            hips = kp[[COCO_KEYPOINTS.index("left_hip"), COCO_KEYPOINTS.index("right_hip")]]
+            hips = hips[np.isfinite(hips).all(axis=1)]
+            pelvis = hips.mean(axis=0) if len(hips) else np.full(3, np.nan)  # NaN: neither hip has depth
             timings["total"] = (time.perf_counter() - t0) * 1e3
             return HumanEstimate(
                 stamp_ns,

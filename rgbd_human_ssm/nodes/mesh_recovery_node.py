@@ -144,6 +144,14 @@ PARAMS = (
         maximum=5.0,
     ),
     ParamSpec(
+        "refute_min_keypoints",
+        6,
+        "A new detection whose visible keypoints have at least this many measured cells, all on the static "
+        "background or the robot, is nobody (needs the depth scene; 0: never).",
+        minimum=0,
+        maximum=33,
+    ),
+    ParamSpec(
         "snap_hands",
         True,
         "A seen wrist reaches its measured depth point (hands 9.6 -> 4.5 cm median, +3.8 ms a frame).",
@@ -179,6 +187,7 @@ class MeshRecoveryNode(Node):
             min_visibility=p["min_visibility"],
             max_gap=p["max_gap"],
             velocity_trust_std=p["velocity_trust_std"],
+            refute_min_keypoints=p["refute_min_keypoints"],
             snap_hands=p["snap_hands"],
             depth_fit=p["depth_fit"],
         )
@@ -234,6 +243,7 @@ class MeshRecoveryNode(Node):
         self.last: HumanEstimate | None = None
         self.withheld = 0  # frames with no output: a person the camera cannot account for (see the docstring)
         self.withheld_reason = ""
+        self.refuted = 0  # detections the depth refuted (MeshRecoveryConfig.refute_min_keypoints)
         self._latency_ms: list[float] = []
         self._last_marker = 0.0
         self.create_timer(p["diagnostics_period"], self._publish_diagnostics)
@@ -393,6 +403,7 @@ class MeshRecoveryNode(Node):
             return
         self._last_stamp_ns = stamp
         self.processed += 1
+        self.refuted += int(est.refuted)
         self.last = est
         if est.scene is not None:  # the measured layers go out before the mesh (the monitor acts on the mesh)
             header = Header(stamp=ns_to_stamp(stamp), frame_id=self.p["world_frame"])
@@ -466,6 +477,7 @@ class MeshRecoveryNode(Node):
             "last_error": self.last_error,
             "withheld_frames": str(self.withheld),
             "withheld_reason": self.withheld_reason,
+            "refuted_detections": str(self.refuted),  # detections the depth refuted (refute_min_keypoints)
             # colour frames never taken: replaced in the keep-last-1 queue while the node was busy (or lost)
             **self.color_gaps.diagnostics("frames", self.count_publishers(self.sub_color.topic_name)),
         } | {f"dropped_{k}": str(v) for k, v in sorted(self.drops.items())}

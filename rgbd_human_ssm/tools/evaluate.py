@@ -204,6 +204,7 @@ class RunResult:
     bag_s: float = 0.0
     rejected_joint_states: int = 0
     withheld_frames: Counter[str] = field(default_factory=Counter)  # reason -> frames with no human/mesh
+    refuted: int = 0  # detections the depth refuted (MeshRecoveryConfig.refute_min_keypoints): nobody
     layers: list[str] = field(default_factory=list)  # the layers evaluated (unknown_points needs a background)
     background: str = ""  # the background model used ("" = the floor only)
     ms_scene: list[float] = field(default_factory=list)  # depth-scene segmentation per frame
@@ -480,6 +481,7 @@ def run_bag(
             res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))
             res.frames += 1
             res.detected += int(det is not None)
+            res.refuted += int(est.refuted)
             if est.withheld:  # no human/mesh goes out: the monitor keeps its last one, which ages
                 res.withheld_frames[est.withheld] += 1
             else:

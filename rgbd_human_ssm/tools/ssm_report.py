@@ -58,6 +58,7 @@ def run_metrics(r: RunResult) -> dict[str, Any]:
         "realtime_factor": r.bag_s / r.wall_s if r.wall_s > 0 else math.nan,
         "rejected_joint_states": r.rejected_joint_states,
         "withheld_frames": sum(r.withheld_frames.values()),
+        "refuted_detections": r.refuted,
         "layers": list(r.layers),
         "background": r.background,
         "closest_layer_counts": dict(r.layer_counts),
@@ -89,6 +90,11 @@ def format_run_summary(m: dict[str, Any]) -> str:
             f"no human/mesh for {m['withheld_frames']} frames (a person in view not accounted for; the monitor "
             "stops once its human data is older than human_timeout): "
             + "; ".join(f"{n} x {why}" for why, n in m.get("withheld_reasons", {}).items())
+        )
+    if m.get("refuted_detections"):
+        lines.append(
+            f"detections refuted by the depth: {m['refuted_detections']} (every measured keypoint on the empty "
+            "cell or the robot: nobody)"
         )
     if s:
         first = s["unsafe_events"][0] if s["unsafe_events"] else None
