@@ -48,6 +48,7 @@ KEYS = (
     "stop_fraction_truth_fed",
     "stop_fraction_true_speed",
     "stop_fraction_true_geometry",
+    "stop_excess",
     "distance_error_median_abs_m",
     "distance_overestimate_p95_m",
     "closest_point_visible",

@@ -50,8 +50,9 @@ def scenarios_table(doc: dict[str, Any]) -> str:
         "| scenario | seeds | unsafe: published / raw / between frames | mesh only: unsafe published | longest "
         "time to stop | stopped: all layers / mesh only / truth-fed | closest point visible: median, overestimate "
         "p95 (cm) | hidden: median, overestimate p95 (cm) | measured points where the closest point is visible: "
-        "median, overestimate p95 (cm) | stopped with the true speed / with the true distance |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "median, overestimate p95 (cm) | stopped with the true speed / with the true distance | stops the "
+        "truth-fed monitor does not make: restart latch / fault / speed / distance / both (points) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, runs in by.items():
         a = [r["all_layers"] for r in runs]
@@ -60,6 +61,13 @@ def scenarios_table(doc: dict[str, Any]) -> str:
         vis = [x.get("closest_point_visible") or {} for x in a]
         hid = [x.get("closest_point_occluded") or {} for x in a]
         pts = [(x.get("layer_errors") or {}).get("person_points_visible") or {} for x in a]
+
+        def excess(a: list[dict[str, Any]]) -> str:
+            ex = [x.get("stop_excess") or {} for x in a]
+            if not any(ex):
+                return "–"
+            causes = ("restart_latch", "fault", "speed", "distance", "both")
+            return " / ".join(f"{100 * _mean([e.get(c) for e in ex]):.0f}" for c in causes)
 
         def err(e: list[dict[str, Any]]) -> str:
             med = _mean([v.get("median_abs_m") for v in e])
@@ -76,7 +84,7 @@ def scenarios_table(doc: dict[str, Any]) -> str:
             f"{_pct(_mean([x['stop_fraction_truth_fed'] for x in a]))} | "
             f"{err(vis)} | {err(hid)} | {err(pts)} | "
             f"{_pct(_mean([x.get('stop_fraction_true_speed') for x in a]))} / "
-            f"{_pct(_mean([x.get('stop_fraction_true_geometry') for x in a]))} |"
+            f"{_pct(_mean([x.get('stop_fraction_true_geometry') for x in a]))} | {excess(a)} |"
         )
     lines.append("")
     lines.append(

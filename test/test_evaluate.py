@@ -208,3 +208,31 @@ def test_the_unsafe_rule_on_hand_built_timelines():
     # every entry into the true stop zone is timed: two entries here, the second never stopped
     s = run([_row(0.0, 0.0, 0.0, 0.2), _row(0.1, 1.0, 1.0, 3.0), _row(0.2, 0.5, 0.5, 0.2), _row(0.3, 0.5, 0.5, 0.2)])
     assert s["crossings"] == 2 and s["time_to_stop_s"] == [0.0, math.inf]
+
+
+def test_the_excess_stops_are_told_apart_by_cause():
+    """``stop_excess``: the frames stopped while the truth-fed monitor is not, each counted once under the
+    first cause that holds (the restart latch, a fault, the speed alone, the distance alone, both)."""
+    from rgbd_human_ssm.tools.evaluate import STOP_EXCESS_CAUSES, stop_excess
+
+    def row(stop, truth, reason, speed_fed=1, geometry_fed=1):
+        return {"stop": stop, "truth_fed_stop": truth, "reason": reason,
+                "true_speed_fed_stop": speed_fed, "true_geometry_fed_stop": geometry_fed}  # fmt: skip
+
+    sep = "separation 0.700 m, S_p at standstill 1.060 m"
+    rows = [
+        row(1, 1, sep),  # the truth stops too: no excess
+        row(0, 0, sep, 0, 0),  # not stopped
+        row(1, 0, "stopped, awaiting restart (separation 0.500 m, S_p at standstill 0.540 m)", 0, 0),
+        row(1, 0, "human data 0.533 s old (timeout 0.5 s)", 0, 0),
+        row(1, 0, "stopped, awaiting restart (human data 0.6 s old (timeout 0.5 s))", 1, 1),
+        row(1, 0, sep, speed_fed=0, geometry_fed=0),  # the true speed alone removes it: speed first
+        row(1, 0, sep, speed_fed=1, geometry_fed=0),
+        row(1, 0, "contact: 0.000 m <= 0.000 m", 1, 1),
+    ]
+    got = stop_excess(rows)
+    assert tuple(got) == STOP_EXCESS_CAUSES
+    n = len(rows)
+    assert got == {"restart_latch": 2 / n, "fault": 1 / n, "speed": 1 / n, "distance": 1 / n, "both": 1 / n}
+    assert sum(got.values()) == pytest.approx(np.mean([r["stop"] for r in rows]) - 1 / n)  # minus the shared stop
+    assert all(math.isnan(v) for v in stop_excess([]).values())

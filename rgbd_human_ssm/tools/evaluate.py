@@ -658,6 +658,42 @@ def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]],
         }
 
 
+#: the causes :func:`stop_excess` tells apart, in the order they are judged
+STOP_EXCESS_CAUSES = ("restart_latch", "fault", "speed", "distance", "both")
+
+
+def stop_excess(judged: list[dict[str, Any]]) -> dict[str, float]:
+    """The frames at which the monitor is stopped and the truth-fed one is not, by cause, each a fraction of
+    the judged frames (they sum to the stop-fraction difference where the truth-fed monitor never stops alone):
+
+    - ``restart_latch``: held by the restart rule after its cause cleared (``restart_clear_time``);
+    - ``fault``: an input that could not be trusted (stale or missing data, a withheld estimate);
+    - ``speed``: a separation stop that the same estimate with the true human speed does not make;
+    - ``distance``: one that the true distance (Z_d = 0) with the estimated speed does not make;
+    - ``both``: one that neither half alone removes.
+
+    ``judged``: timeline rows with the truth columns (``stop``, ``truth_fed_stop``, ``reason``, and the
+    attribution monitors' ``true_speed_fed_stop`` and ``true_geometry_fed_stop``)."""
+    counts = dict.fromkeys(STOP_EXCESS_CAUSES, 0)
+    for row in judged:
+        if not row["stop"] or row["truth_fed_stop"]:
+            continue
+        why = str(row.get("reason", ""))
+        if why.startswith("stopped, awaiting restart"):
+            cause = "restart_latch"
+        elif not why.startswith(("separation", "contact")):
+            cause = "fault"
+        elif not row["true_speed_fed_stop"]:
+            cause = "speed"
+        elif not row["true_geometry_fed_stop"]:
+            cause = "distance"
+        else:
+            cause = "both"
+        counts[cause] += 1
+    n = len(judged)
+    return {k: (v / n if n else math.nan) for k, v in counts.items()}
+
+
 def _timeline_row(ev: Any, kind: str, t_s: float, state: dict[str, Any], human_ns: int | None) -> dict[str, Any]:
     """One :data:`TIMELINE_COLUMNS` row of an evaluation (truth columns filled by the caller)."""
     out, terms = ev.out, ev.out.terms
@@ -827,6 +863,7 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
         ("stop_fraction_true_geometry", "true_geometry_fed_stop"),
     ):
         out[key] = float(np.mean([row[col] for row in judged])) if judged else math.nan
+    out["stop_excess"] = stop_excess(judged)
     finite = td[np.isfinite(td)]
     out["min_true_distance_m"] = float(finite.min()) if finite.size else math.inf
     return out

@@ -114,6 +114,8 @@ def format_run_summary(m: dict[str, Any]) -> str:
             f"true geometry (Z_d = 0) {100 * s['stop_fraction_truth_fed']:.0f} %; with the true human speed "
             f"alone {100 * s['stop_fraction_true_speed']:.0f} %, the true distance alone "
             f"{100 * s['stop_fraction_true_geometry']:.0f} %",
+            "stops the truth-fed monitor does not make, % of the time: "
+            + ", ".join(f"{k.replace('_', ' ')} {100 * v:.0f}" for k, v in s.get("stop_excess", {}).items()),
             f"min-distance error: median |e| {s['distance_error_median_abs_m'] * 100:.1f} cm, p95 "
             f"{s['distance_error_p95_abs_m'] * 100:.1f} cm, bias {s['distance_error_bias_m'] * 100:+.1f} cm "
             f"(overestimated in {100 * s['distance_overestimated_fraction']:.0f} % of {s['distance_error_frames']})",
