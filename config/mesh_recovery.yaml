@@ -29,6 +29,12 @@ mesh_recovery:
     # on the static background or the robot (the network saw a person in the robot or the empty cell), is
     # nobody; with fewer, or one foreground cell, it stands (needs the depth scene; 0: never). Range [0, 33].
     refute_min_keypoints: 6
+    # The body's girth (Anny's build and muscle) follows the measured torso surface over frames, starting from
+    # the configured body with each new track (needs the depth scene). Off: seen head on, a heavy person's mesh
+    # overestimate p95 fell from 7.5 to 6.3 cm and an average person's body stayed; walking past, it changed
+    # body back and forth (the fit matches the front surface at the keypoints, so the front sees about a third
+    # of a girth difference).
+    shape_estimation: false
     # background.npz of the empty cell (`rgbd-ssm background EMPTY_CELL_BAG`, beside its calibration.yaml); ""
     # = none: the robot still explains its own pixels, but scene/unknown_points (a second person, an object, a
     # missed detection) is not published.

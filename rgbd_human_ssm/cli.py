@@ -161,7 +161,10 @@ def _synth(args: argparse.Namespace) -> int:
         cfg = demo_config()
     else:
         try:
-            pheno = Phenotype(height_m=args.person_height, build=args.build, gender=args.gender, age_years=args.age)
+            pheno = Phenotype(
+                height_m=args.person_height, build=args.build, gender=args.gender, age_years=args.age,
+                muscle=args.muscle,
+            )  # fmt: skip
         except ValueError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
@@ -456,6 +459,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--build", type=float, default=0.45, help="0 slim .. 1 heavy")
     p.add_argument("--gender", type=float, default=0.0, help="0 male .. 1 female")
     p.add_argument("--age", type=float, default=30.0, help="years (18-90)")
+    p.add_argument("--muscle", type=float, default=0.5, help="0 .. 1 (with --build 1, 0 is a heavy, soft body)")
     p.add_argument("--camera-height", type=float, default=None, help="m (default: the scenario's camera)")
     p.add_argument("--tilt", type=float, default=20.0, help="deg down, with --camera-height")
     p.add_argument("--camera-distance", type=float, default=3.2, help="m from the robot, with --camera-height")

@@ -44,6 +44,7 @@ from .depth_scene import PERSON, DepthScene, SceneSegmentation
 from .kalman import ConstantVelocityKalman
 from .keypoint_depth import sample_keypoint_depth
 from .pose_network import BLAZEPOSE_LANDMARKS, PoseDetection, PoseNetwork
+from .shape_estimation import GirthConfig, GirthEstimator
 
 __all__ = ["HumanEstimate", "MeshRecovery", "MeshRecoveryConfig"]
 
@@ -127,6 +128,10 @@ class MeshRecoveryConfig:
     # empty cell; without this it could not be placed, and the withheld mesh stopped the robot: 19 % of the empty
     # cell's time); a track in progress is never refuted, and unknown foreground stays unknown occupancy; 0: never
     refute_min_keypoints: int = 6
+    # the body's girth estimated over frames from the measured surface at the torso (core/shape_estimation.py;
+    # needs the depth scene): the phenotype's build and muscle then follow the person; else they stay as set
+    shape_estimation: bool = False
+    girth: GirthConfig = field(default_factory=GirthConfig)
     # m, an alignment whose inlier RMS exceeds this is not trusted (from above, the reach scenario's median RMS
     # is 0.107 m, so 0.12 rejects 42 % of its frames, which then coast; 0.2: see velocity_trust_std)
     max_fit_residual: float = 0.12
@@ -206,6 +211,14 @@ class MeshRecovery:
         # person dropped after max_gap is still unaccounted for)
         self._last_inside = False
         self._seg: SceneSegmentation | None = None  # the current frame's, while it is processed
+        # the body's shape: the configured phenotype, or with shape_estimation the girth the measured surface
+        # asks for (core/shape_estimation.py; a new track starts from the configured one)
+        self.phenotype = self.cfg.phenotype
+        self.girth = (
+            GirthEstimator(self.body, self.cfg.phenotype, self.cfg.girth)
+            if self.cfg.shape_estimation and self.body is not None
+            else None
+        )
 
     # -------------------------------------------------------------------------------------- helpers
     def _orientation(self, lm: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -293,7 +306,7 @@ class MeshRecovery:
         """Model keypoint-to-keypoint lengths of the limb segments (m, at scale 1), from the reference pose."""
         if not hasattr(self, "_lengths"):
             assert self.body is not None
-            ref = self.body.forward(self.body.aim_pose({}, self.cfg.phenotype), self.cfg.phenotype)["keypoints"]
+            ref = self.body.forward(self.body.aim_pose({}, self.phenotype), self.phenotype)["keypoints"]
             idx = {n: i for i, n in enumerate(COCO_KEYPOINTS)}
             self._lengths = {(a, b): float(np.linalg.norm(ref[idx[b]] - ref[idx[a]])) for _, _, a, b in SEGMENTS}
         return self._lengths
@@ -341,11 +354,11 @@ class MeshRecovery:
         for k, (bone, end, _, _) in enumerate(SEGMENTS):
             d_cam = _unit(pose_vec[3 + 3 * k : 6 + 3 * k])
             targets[bone] = (end, (R.T @ d_cam).tolist())
-        P = self.body.aim_pose(targets, self.cfg.phenotype)
+        P = self.body.aim_pose(targets, self.phenotype)
         import torch
 
         P[0, 0, :3, :3] = torch.as_tensor(R, dtype=P.dtype)
-        return self.body.forward(P, self.cfg.phenotype)
+        return self.body.forward(P, self.phenotype)
 
     def _snap_hands(
         self,
@@ -560,8 +573,27 @@ class MeshRecovery:
                 est.support = self.scene.surface_support(self._seg, est.vertices, self.cfg.support_tolerance)
             est.timings_ms["scene"] = t_scene + (time.perf_counter() - t1) * 1e3
             est.timings_ms["total"] += est.timings_ms["scene"]
+        self._estimate_girth(est)
         est.withheld = self._unaccounted(est)
         return est
+
+    def _set_phenotype(self, ph: Phenotype) -> None:
+        if ph != self.phenotype:
+            self.phenotype = ph
+            self.__dict__.pop("_lengths", None)  # the segment lengths are the body's
+
+    def _estimate_girth(self, est: HumanEstimate) -> None:
+        """One observation of the body's girth from this frame's measured person points (a tracked frame with
+        the depth scene), and the change of body it asks for, which the next frame uses."""
+        if self.girth is None or est.status != "tracked" or est.vertices is None or est.scene is None:
+            return
+        t = time.perf_counter()
+        self.girth.observe(est.vertices, est.scene.person_points, est.scene.person_rays)
+        ph = self.girth.update(float(self.kf_shape.position[0]))
+        if ph is not None:
+            self._set_phenotype(ph)
+        est.timings_ms["girth"] = (time.perf_counter() - t) * 1e3
+        est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + est.timings_ms["girth"]
 
     def _refuted(self, det: PoseDetection | None) -> bool:
         """A new detection the frame's depth refutes (``refute_min_keypoints``; needs the depth scene)."""
@@ -801,4 +833,7 @@ class MeshRecovery:
     def reset(self) -> None:
         for kf in (self.kf_pos, self.kf_pose, self.kf_shape):
             kf.reset()
+        if self.girth is not None:
+            self.girth.reset()
+            self._set_phenotype(self.cfg.phenotype)
         self._last_ns = None

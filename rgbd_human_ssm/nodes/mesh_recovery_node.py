@@ -162,6 +162,13 @@ PARAMS = (
         "Limbs refined against the measured surface (core/depth_fit.py; off: MPJPE and feet better, but one "
         "raw-scale unsafe evaluation on the reach from above, and ~20 ms a frame).",
     ),
+    ParamSpec(
+        "shape_estimation",
+        False,
+        "The body's girth (build, muscle) follows the measured torso surface over frames (core/shape_estimation.py; "
+        "off: for a heavy person seen head on the mesh's overestimate p95 fell from 7.5 to 6.3 cm, but walking past "
+        "it changed body back and forth).",
+    ),
     ParamSpec("marker_rate", 5.0, "Highest rate of human/markers, Hz (0: never).", minimum=0.0, maximum=100.0),
     ParamSpec("diagnostics_period", 1.0, "Period of /diagnostics, s.", minimum=0.01, maximum=60.0),
 )
@@ -188,6 +195,7 @@ class MeshRecoveryNode(Node):
             max_gap=p["max_gap"],
             velocity_trust_std=p["velocity_trust_std"],
             refute_min_keypoints=p["refute_min_keypoints"],
+            shape_estimation=p["shape_estimation"],
             snap_hands=p["snap_hands"],
             depth_fit=p["depth_fit"],
         )
@@ -478,6 +486,9 @@ class MeshRecoveryNode(Node):
             "withheld_frames": str(self.withheld),
             "withheld_reason": self.withheld_reason,
             "refuted_detections": str(self.refuted),  # detections the depth refuted (refute_min_keypoints)
+            # the body's phenotype in use (with shape_estimation it follows the person's girth)
+            "body_build": f"{self.recovery.phenotype.build:.2f}" if self.recovery is not None else "",
+            "body_muscle": f"{self.recovery.phenotype.muscle:.2f}" if self.recovery is not None else "",
             # colour frames never taken: replaced in the keep-last-1 queue while the node was busy (or lost)
             **self.color_gaps.diagnostics("frames", self.count_publishers(self.sub_color.topic_name)),
         } | {f"dropped_{k}": str(v) for k, v in sorted(self.drops.items())}
