@@ -144,6 +144,23 @@ def _vertex_reach(X, Y, Z, E0, E1, ve_ptr, ve_idx):  # pragma: no cover - compil
 
 
 @njit(cache=True, nogil=True)
+def _vertex_pads(fm, pad_f, vf_ptr, vf_idx, counted, pad_v):  # pragma: no cover - compiled
+    """Per vertex: whether a counted triangle (``fm``) is around it, and the largest padding of those (0 if
+    none); vertex -> face CSR ``vf_ptr`` / ``vf_idx``."""
+    for v in range(len(counted)):
+        best = 0.0
+        found = False
+        for j in range(vf_ptr[v], vf_ptr[v + 1]):
+            f = vf_idx[j]
+            if fm[f]:
+                found = True
+                if pad_f[f] > best:
+                    best = pad_f[f]
+        counted[v] = found
+        pad_v[v] = best
+
+
+@njit(cache=True, nogil=True)
 def closest_point_on_triangle(p, a, b, c):  # pragma: no cover - compiled
     """The point of triangle (a, b, c) closest to p (all (3,) float64), by Voronoi regions (Ericson,
     Real-Time Collision Detection, 5.1.5)."""
@@ -465,6 +482,7 @@ def compile_kernels() -> None:
     z = np.zeros(1)
     e = np.zeros(1, np.int64)
     _vertex_reach(z, z, z, e, e, np.zeros(2, np.int64), e)
+    _vertex_pads(np.ones(1, np.bool_), z, np.array([0, 1], np.int64), e, np.empty(1, np.bool_), np.empty(1))
     closest_point_on_triangle(np.zeros(3), np.zeros(3), np.eye(3)[0], np.eye(3)[1])
     _primitive_distances(
         z, z, z, np.eye(3)[None], np.zeros((1, 3)), np.zeros(1, np.int64), np.zeros((1, 3)), z, z, np.zeros((1, 1))
@@ -666,27 +684,24 @@ class RobotGeometry:
         topo = self._topology(F, len(V))
         indptr, vf_faces = topo.vf_ptr, topo.vf_idx
         vmask = None  # the vertices of the counted triangles
+        fm = np.ones(len(F), bool)
         if face_mask is not None:
             fm = np.asarray(face_mask, dtype=bool)
             if fm.shape != (len(F),):
                 raise ValueError(f"face_mask must be ({len(F)},), got {fm.shape}")
             if not fm.any():
                 raise ValueError("face_mask leaves no triangle")
-            if not fm.all():
-                vmask = np.zeros(len(V), bool)
-                vmask[F[fm].ravel()] = True
-        # a vertex's padding: the largest of its triangles' (so vertex bounds hold for every triangle around it)
+        # a vertex's padding: the largest of its counted triangles' (so vertex bounds hold for every triangle
+        # around it, and stay attained by one of them); one compiled pass gives it and the mask's vertices
         pad_v = None
-        if pad_f is not None:
-            last = getattr(self, "_pad_v_of", None)
-            pf = pad_f if vmask is None else np.where(fm, pad_f, 0.0)  # (masked: only counted triangles')
-            if last is not None and last[0] is topo and len(last[1]) == len(pf) and np.array_equal(last[1], pf):
-                pad_v = last[2]  # the same paddings as last time
-            else:  # so that the vertex bound stays attained by one of its (counted) triangles
-                pad_v = np.zeros(len(V))
-                used = indptr[1:] > indptr[:-1]
-                pad_v[used] = np.maximum.reduceat(pf[vf_faces], indptr[:-1][used])
-                self._pad_v_of = (topo, pf.copy(), pad_v)
+        if pad_f is not None or not fm.all():
+            pad_v = np.empty(len(V))
+            counted = np.empty(len(V), bool)
+            _vertex_pads(fm, np.zeros(len(F)) if pad_f is None else pad_f, indptr, vf_faces, counted, pad_v)
+            if not fm.all():
+                vmask = counted
+            if pad_f is None:
+                pad_v = None
         # the longest edge: every point of a triangle lies within it of each of the triangle's vertices
         # 1. broad phase: every vertex against every shape (compiled), and each vertex's reach, its longest
         # edge. Every point p of a triangle with corner c has d(p) >= d(c) - reach(c) (a triangle's farthest

@@ -123,10 +123,12 @@ class SeparationEvaluator:
                 shift = vel * age  # the mesh predicted to the robot state's time
             part_face_pad = None  # (F,) the body parts' paddings per triangle (m)
             if parts is not None and self.part_pad.any():
-                key = (id(parts), id(faces), parts.shape, faces.shape)
-                if getattr(self, "_pad_key", None) != key:  # parts and faces stay fixed for a body model
+                # parts and faces stay fixed for a body model; the arrays themselves are kept, so that their
+                # identities cannot pass to new arrays while cached
+                last = getattr(self, "_pad_of", None)
+                if last is None or last[0] is not parts or last[1] is not faces:
                     self._face_pad = self.part_pad[parts][faces].max(axis=1)
-                    self._pad_key = key
+                    self._pad_of = (parts, faces)
                 part_face_pad = self._face_pad
             rkey = ("mesh", st_mesh, id(V), id(faces), id(support), id(parts))
             shift_v = np.zeros(3) if shift is None else shift
@@ -289,14 +291,13 @@ class SeparationEvaluator:
         """The triangles that count (None: all; those seen through at all three corners do not, unless all
         are) and those measured at all three corners, for this mesh (kept while the mesh is: the monitor
         evaluates one mesh at every robot state)."""
-        key = (stamp_ns, id(support), id(faces))
-        if getattr(self, "_support_key", None) != key:
+        last = getattr(self, "_support_of", None)  # (stamp, support, faces, result): the arrays kept, as above
+        if last is None or last[0] != stamp_ns or last[1] is not support or last[2] is not faces:
             sf = support[faces]
             free = (sf == SUPPORT_FREE).all(axis=1)
             mask = None if free.all() or not free.any() else ~free
-            self._support_faces_of = (mask, (sf == SUPPORT_SEEN).all(axis=1))
-            self._support_key = key
-        return self._support_faces_of
+            last = self._support_of = (stamp_ns, support, faces, (mask, (sf == SUPPORT_SEEN).all(axis=1)))
+        return last[3]
 
     def _remember_mesh(self, stamp_ns: int, V: NDArray[np.float64]) -> None:
         """Keep the meshes of the last ``PART_VELOCITY_WINDOW`` s, one per stamp (as published)."""
