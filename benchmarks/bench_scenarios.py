@@ -46,6 +46,7 @@ KEYS = (
     "frames_stop_due_but_moving",
     "stop_fraction_frames",
     "stop_fraction_truth_fed",
+    "stop_fraction_truth_fed_causal",
     "stop_fraction_true_speed",
     "stop_fraction_true_geometry",
     "stop_excess",

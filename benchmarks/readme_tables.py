@@ -48,10 +48,11 @@ def scenarios_table(doc: dict[str, Any]) -> str:
         by.setdefault(run["scenario"], []).append(run)
     lines = [
         "| scenario | seeds | unsafe: published / raw / between frames | mesh only: unsafe published | longest "
-        "time to stop | stopped: all layers / mesh only / truth-fed | closest point visible: median, overestimate "
-        "p95 (cm) | hidden: median, overestimate p95 (cm) | measured points where the closest point is visible: "
-        "median, overestimate p95 (cm) | stopped with the true speed / with the true distance | stops the "
-        "truth-fed monitor does not make: restart latch / fault / speed / distance / both (points) |",
+        "time to stop | stopped: all layers / mesh only / truth-fed / truth-fed with the past speed | closest "
+        "point visible: median, overestimate p95 (cm) | hidden: median, overestimate p95 (cm) | measured points "
+        "where the closest point is visible: median, overestimate p95 (cm) | stopped with the true speed / with "
+        "the true distance | stops the truth-fed monitor does not make: restart latch / fault / speed / distance "
+        "/ both (points) |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, runs in by.items():
@@ -81,7 +82,8 @@ def scenarios_table(doc: dict[str, Any]) -> str:
             f"{'–' if math.isnan(tts) else f'{tts:.2f} s'} | "
             f"{_pct(_mean([x['stop_fraction_frames'] for x in a]))} / "
             f"{_pct(_mean([x.get('stop_fraction_frames') for x in m]))} / "
-            f"{_pct(_mean([x['stop_fraction_truth_fed'] for x in a]))} | "
+            f"{_pct(_mean([x['stop_fraction_truth_fed'] for x in a]))} / "
+            f"{_pct(_mean([x.get('stop_fraction_truth_fed_causal') for x in a]))} | "
             f"{err(vis)} | {err(hid)} | {err(pts)} | "
             f"{_pct(_mean([x.get('stop_fraction_true_speed') for x in a]))} / "
             f"{_pct(_mean([x.get('stop_fraction_true_geometry') for x in a]))} | {excess(a)} |"

@@ -236,3 +236,23 @@ def test_the_excess_stops_are_told_apart_by_cause():
     assert got == {"restart_latch": 2 / n, "fault": 1 / n, "speed": 1 / n, "distance": 1 / n, "both": 1 / n}
     assert sum(got.values()) == pytest.approx(np.mean([r["stop"] for r in rows]) - 1 / n)  # minus the shared stop
     assert all(math.isnan(v) for v in stop_excess([]).values())
+
+
+def test_the_true_speed_of_the_coming_and_of_the_past_travel():
+    """``_true_speed_toward``: the approach of the true closest body point over the next T_r + T_s (what S_h
+    stands for), or over the past window (what a causal monitor could measure); a hand that swings toward the
+    robot and turns back approaches in the past and retreats in the future."""
+    from rgbd_human_ssm.core.ssm import ISO13855_WALKING_SPEED
+    from rgbd_human_ssm.tools.evaluate import _true_speed_toward
+
+    dt = 1 / 15
+    judged = []
+    for i in range(30):  # the pelvis at x = 1 m - 1 m/s t up to frame 15, then back at 1 m/s (robot at 0)
+        x = 1.0 - dt * (i if i <= 15 else 30 - i)
+        sep = {"point_human": f"{x} 0 1", "point_robot": "0 0 1"}
+        judged.append((int(i * dt * 1e9), {"separation": sep, "pelvis": np.array([x, 0.0, 1.0])}, i, 0.0))
+    assert _true_speed_toward(judged, 5, 0.4) == pytest.approx(1.0)
+    assert _true_speed_toward(judged, 5, 0.3, past=True) == pytest.approx(1.0)
+    assert _true_speed_toward(judged, 16, 0.4) == pytest.approx(-1.0)  # turned back: it retreats
+    assert _true_speed_toward(judged, 16, 0.3, past=True) == pytest.approx(0.5)  # 3 frames in, 1 out of 4
+    assert _true_speed_toward(judged, 0, 0.3, past=True) == ISO13855_WALKING_SPEED  # no past yet

@@ -66,7 +66,7 @@ from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose
 from ..core.robot_model import load_robot_model
 from ..core.robot_twin import RobotTwin
-from ..core.separation import SeparationEvaluator
+from ..core.separation import PART_VELOCITY_WINDOW, SeparationEvaluator
 from ..core.ssm import ISO13855_WALKING_SPEED, SSMMonitor, SSMParams, human_speed, protective_separation, safe_scale
 from .bag_frames import TOPICS, decode_part
 from .bag_io import BagError, BagMessage, BagSkip, bag_info, read_bag, read_calibration
@@ -125,6 +125,7 @@ TIMELINE_COLUMNS: dict[str, str] = {
     "true_entity": "the truth's closest entity (person0, person1, object0, ...), when the bag names it",
     "true_v_h_mps": "the true human speed toward the robot used for true_safe_scale, m/s",
     "truth_fed_stop": "1 when the same state machine fed the true geometry (Z_d = 0) stops, at frames",
+    "truth_fed_causal_stop": "1 when it is fed the true distance and the true speed of the past 0.3 s, not the next",
     "true_speed_fed_stop": "1 when it is fed the estimated separation (distance, Z_d) with the true human speed",
     "true_geometry_fed_stop": "1 when it is fed the true distance (Z_d = 0) with the estimated human speed",
     "true_visible": "1 when the true closest point is what the camera measured at its pixel (not hidden)",
@@ -541,13 +542,18 @@ def run_bag(
     return res
 
 
-def _true_speed_toward(judged: list[tuple[int, dict[str, Any], int, float]], i: int, horizon_s: float) -> float:
+def _true_speed_toward(
+    judged: list[tuple[int, dict[str, Any], int, float]], i: int, horizon_s: float, past: bool = False
+) -> float:
     """The true human speed toward the robot at judged frame ``i`` (m/s, before the floor): the approach of
     the true keypoint nearest the true closest point (the pelvis when the bag has no keypoints) along the true
     closest-point direction, averaged over the next ``horizon_s`` (T_r + T_s: the travel S_h stands for; up to
     the last frame near the end, the previous frame at the last), of the closest entity: the first person, the
     second (``/ground_truth/person1/keypoints``), or for a carried object its carrier's walking speed
-    (``speed_toward``). The unknown speed (1.6 m/s) when the speed cannot be formed."""
+    (``speed_toward``). The unknown speed (1.6 m/s) when the speed cannot be formed.
+
+    ``past``: over the last ``horizon_s`` instead (up to frame ``i``; the unknown speed at the first frame):
+    what a causal monitor, which sees no future, would measure from the true geometry."""
     st, gt, _, _ = judged[i]
     sepd = gt.get("separation", {})
     entity = sepd.get("entity", "") or "person0"
@@ -564,10 +570,16 @@ def _true_speed_toward(judged: list[tuple[int, dict[str, Any], int, float]], i: 
     ph = np.array([float(v) for v in sepd["point_human"].split()])
     n = ph - np.array([float(v) for v in sepd["point_robot"].split()])
     norm = float(np.linalg.norm(n))
-    j = i
-    while j + 1 < len(judged) and (judged[j + 1][0] - st) * 1e-9 <= horizon_s + 1e-6:
-        j += 1
-    a_i, b_i = (i, j) if j > i else (i - 1, i)
+    if past:
+        j = i
+        while j - 1 >= 0 and (st - judged[j - 1][0]) * 1e-9 <= horizon_s + 1e-6:
+            j -= 1
+        a_i, b_i = (j, i) if j < i else (-1, i)
+    else:
+        j = i
+        while j + 1 < len(judged) and (judged[j + 1][0] - st) * 1e-9 <= horizon_s + 1e-6:
+            j += 1
+        a_i, b_i = (i, j) if j > i else (i - 1, i)
     if norm < 1e-9 or a_i < 0:
         return ISO13855_WALKING_SPEED
     dt = (judged[b_i][0] - judged[a_i][0]) * 1e-9
@@ -605,6 +617,9 @@ def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]],
     """The truth columns of the frame evaluations (see the module docstring), the true S_p per frame, and the
     truth-fed monitor (the same state machine with Z_d = 0), stepped at the frames in order."""
     truth_mon = SSMMonitor(replace(p, Z_d=0.0))
+    # the same, with the true speed of the past PART_VELOCITY_WINDOW rather than the coming T_r + T_s: what the
+    # monitor's own causal speed rule would make of the true geometry (it cannot see a swing turn back)
+    causal_mon = SSMMonitor(replace(p, Z_d=0.0))
     # where the stops come from: the same state machine fed the estimated separation (distance, margin, age)
     # with the true human speed, and the true distance (Z_d = 0) with the estimated human speed
     speed_mon, geom_mon = SSMMonitor(p), SSMMonitor(replace(p, Z_d=0.0))
@@ -626,6 +641,10 @@ def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]],
         nobody = math.isinf(true_d)
         tm = truth_mon.step(
             st * 1e-9, distance=None if nobody else true_d, v_h_toward=vh_true, v_r_toward=v_r, no_person=nobody
+        )
+        vh_past = human_speed(_true_speed_toward(judged, i, PART_VELOCITY_WINDOW, past=True), p)
+        cm = causal_mon.step(
+            st * 1e-9, distance=None if nobody else true_d, v_h_toward=vh_past, v_r_toward=v_r, no_person=nobody
         )
         v_est = row.get("v_h_mps")
         if isinstance(v_est, float) and math.isfinite(v_est) and isinstance(row.get("est_distance_m"), float):
@@ -654,6 +673,7 @@ def _judge(res: RunResult, judged: list[tuple[int, dict[str, Any], int, float]],
             "true_entity": sepd.get("entity", ""),
             "true_v_h_mps": vh_true,
             "truth_fed_stop": int(tm.protective_stop),
+            "truth_fed_causal_stop": int(cm.protective_stop),
             "true_visible": gt.get("_visible", ""),
         }
 
@@ -857,6 +877,9 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
     out["stop_fraction"] = float(np.mean(np.asarray(r.eval_stop))) if r.eval_stop else math.nan
     out["stop_fraction_frames"] = float(np.mean([row["stop"] for row in judged])) if judged else math.nan
     out["stop_fraction_truth_fed"] = float(np.mean([row["truth_fed_stop"] for row in judged])) if judged else math.nan
+    out["stop_fraction_truth_fed_causal"] = (
+        float(np.mean([row["truth_fed_causal_stop"] for row in judged])) if judged else math.nan
+    )
     # attribution: the estimate with the true speed, the true geometry with the estimated speed
     for key, col in (
         ("stop_fraction_true_speed", "true_speed_fed_stop"),

@@ -111,7 +111,9 @@ def format_run_summary(m: dict[str, Any]) -> str:
             f"stop zone: {s['crossings']} entries, longest time to stop {s['time_to_stop_max_s']:.3f} s, "
             f"{s['frames_stop_due_but_moving']} frames moving while a stop was due",
             f"productivity: stopped {100 * s['stop_fraction_frames']:.0f} % of the time; the same monitor fed the "
-            f"true geometry (Z_d = 0) {100 * s['stop_fraction_truth_fed']:.0f} %; with the true human speed "
+            f"true geometry (Z_d = 0) {100 * s['stop_fraction_truth_fed']:.0f} % (with the true speed of the past "
+            f"0.3 s, as a causal monitor measures it: {100 * s.get('stop_fraction_truth_fed_causal', math.nan):.0f} %)"
+            f"; with the true human speed "
             f"alone {100 * s['stop_fraction_true_speed']:.0f} %, the true distance alone "
             f"{100 * s['stop_fraction_true_geometry']:.0f} %",
             "stops the truth-fed monitor does not make, % of the time: "
