@@ -26,7 +26,8 @@ def test_the_readme_tables_are_the_rendered_results():
 def test_the_scenario_table_counts_every_seed():
     run = {
         "unsafe_evaluations": 1, "unsafe_raw_evaluations": 2, "unsafe_between_frames": 0, "time_to_stop_max_s": 0.1,
-        "stop_fraction_frames": 0.5, "stop_fraction_truth_fed": 0.25,
+        "stop_fraction_frames": 0.5, "stop_fraction_truth_fed": 0.25, "stop_fraction_truth_fed_causal": 0.3,
+        "stop_excess": {"restart_latch": 0.1, "fault": 0.0, "speed": 0.05, "distance": 0.05, "both": 0.05},
         "closest_point_visible": {"median_abs_m": 0.02, "overestimate_p95_m": 0.03},
         "closest_point_occluded": {"median_abs_m": 0.05, "overestimate_p95_m": 0.1},
     }  # fmt: skip
@@ -40,4 +41,5 @@ def test_the_scenario_table_counts_every_seed():
     }  # fmt: skip
     table = _module().scenarios_table(doc)
     row = next(line for line in table.splitlines() if line.startswith("| reach"))
-    assert "| 0, 1 | 2 / 4 / 0 | – | inf s | 50 % / 40 % / 25 % | 2.0, 3.0 | 5.0, 10.0 |" in row
+    assert "| 0, 1 | 2 / 4 / 0 | – | inf s | 50 % / 40 % / 25 % / 30 % | 2.0, 3.0 | 5.0, 10.0 |" in row
+    assert row.endswith("| 10 / 0 / 5 / 5 / 5 |")
