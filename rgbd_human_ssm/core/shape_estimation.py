@@ -8,9 +8,10 @@ phenotype is up to ~7 cm too thin on each side of the waist (Anny: waist depth 0
 m at build 1 / muscle 0), and that side, often the one facing the robot, is where the mesh alone measures.
 
 :class:`GirthEstimator` compares the person's measured foreground points with the fitted mesh on the torso:
-each point's signed offset from its nearest torso vertex along that vertex's normal (positive: the measured
-surface lies outside the mesh), on vertices that face the camera (the silhouette's flying pixels and grazing
-rays left out). The median over a frame's points is one observation. Once ``min_frames`` observations have
+each point whose nearest vertex of the whole body is a torso vertex (a point nearest an arm is the arm's), its
+signed offset from that vertex along the vertex's normal (positive: the measured surface lies outside the
+mesh), on vertices that face the camera (the silhouette's flying pixels and grazing rays left out). The
+median over a frame's points is one observation. Once ``min_frames`` observations have
 accumulated, their median is compared with what each candidate body of :data:`GIRTH_FAMILY` would change at
 the torso (the median offset of its rest-pose torso vertices from the current body's along the current
 body's normals, scaled by s'); the candidate that explains the residual best becomes the body, when it moves
@@ -51,7 +52,7 @@ class GirthConfig:
     min_points: int = 15  # torso points a frame needs to count as an observation
     facing: float = 0.5  # least cosine between a vertex normal and the direction to the camera
     min_change: float = 0.01  # m at the torso (median): smaller changes of body are not made
-    every: int = 2  # observe every this many calls (the cost: a KD-tree over the torso and a query)
+    every: int = 2  # observe every this many calls (the cost: a KD-tree over the body, a query, 9 ms)
     window: int = 60  # the latest observations kept
 
 
@@ -135,11 +136,10 @@ class GirthEstimator:
         ok[ok] = self._is_torso[k[ok]]
         if ok.sum() < c.min_points:
             return None
-        VT = vertices
-        nT = vertex_normals(vertices, self._torso_faces)
         k, P, R = k[ok], points[ok], rays[ok]
-        facing = -np.einsum("ij,ij->i", nT[k], R) >= c.facing
-        off = np.einsum("ij,ij->i", P - VT[k], nT[k])
+        n = vertex_normals(vertices, self._torso_faces)[k]  # (the torso's own triangles: its vertices' normals)
+        facing = -np.einsum("ij,ij->i", n, R) >= c.facing
+        off = np.einsum("ij,ij->i", P - vertices[k], n)
         use = facing & (np.abs(off) <= c.max_offset)
         if use.sum() < c.min_points:
             return None
