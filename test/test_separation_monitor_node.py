@@ -264,8 +264,9 @@ def test_the_mesh_support_field_is_read(graph):
 
 def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
     """A camera frame's mesh and measured layers are separate topics, arriving in no fixed order: a status
-    names a frame (``human_stamp_ns``) only once its mesh and its layers were all used, and a layer that
-    arrives after its mesh is acted on at once (not at the next robot state or tick)."""
+    names a frame (``human_stamp_ns``) only once its mesh and its layers were all used; a layer that arrives
+    after its mesh is acted on at once (not at the next robot state or tick), one that arrives before it is
+    held for it (each evaluation uses one frame's mesh and layers), and used without it after LAYER_HOLD_S."""
     mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
     pub_unknown = peer.create_publisher(PointCloud2, "scene/unknown_points", ROBOT_STATE_QOS)
     V, F = _robot_and_faces(mon, ex, pubs, 1.5)
@@ -297,3 +298,22 @@ def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
     # the same layer again (a duplicate): nothing new to act on
     mon._on_points(unknown(0.3, t2), "unknown_points")
     assert mon.evaluations == k + 1
+    # frame 3's layer before its mesh: held (the previous frame's layers meanwhile), used with that mesh
+    t3, t4 = t2 + 66_000_000, t2 + 132_000_000
+    mon._on_points(unknown(1.2, t3), "unknown_points")
+    assert mon.evaluations == k + 1 and "unknown_points" in mon.pending and mon.points["unknown_points"][0] == t2
+    mon.evaluate()
+    assert mon.points["unknown_points"][0] == t2  # not yet: held for its mesh
+    mon._on_mesh(point_cloud(np.zeros((0, 3)), Header(stamp=ns_to_stamp(t3), frame_id="world")))
+    assert not mon.pending and mon.points["unknown_points"][0] == t3
+    assert spin_until(ex, lambda: last("human_stamp_ns") == str(t3))
+    # frame 4's layer and no mesh (withheld): used once held for LAYER_HOLD_S (its arrival set back here)
+    from rgbd_human_ssm.nodes.separation_monitor_node import LAYER_HOLD_S
+
+    mon._on_points(unknown(1.1, t4), "unknown_points")
+    data, rx = mon.pending["unknown_points"]
+    mon.evaluate()
+    assert mon.points["unknown_points"][0] == t3
+    mon.pending["unknown_points"] = (data, rx - LAYER_HOLD_S)
+    mon.evaluate()
+    assert not mon.pending and mon.points["unknown_points"][0] == t4

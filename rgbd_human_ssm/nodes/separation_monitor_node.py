@@ -182,6 +182,9 @@ PARAMS = (
 
 #: Largest human mesh accepted, vertices (Anny: 13,718; SMPL: 6,890): bounds what a bad human/faces can cost.
 MAX_MESH_VERTICES = 1_000_000
+#: s a measured layer newer than the mesh waits for its frame's mesh (which follows within milliseconds), and
+#: is used without it after this (a withheld mesh; the human data goes stale after human_timeout then anyway)
+LAYER_HOLD_S = 0.15
 
 
 class SeparationMonitorNode(Node):
@@ -228,6 +231,9 @@ class SeparationMonitorNode(Node):
         self.velocity: tuple[int, np.ndarray] | None = None
         # the measured layers: name -> (stamp ns, points (N, 3), unit rays (N, 3)), world
         self.points: dict[str, tuple[int, np.ndarray, np.ndarray]] = {}
+        # layers newer than the mesh, with their arrival (monotonic s): taken with their frame's mesh, or after
+        # LAYER_HOLD_S without it (a withheld mesh: the layers are then all that was measured)
+        self.pending: dict[str, tuple[tuple[int, np.ndarray, np.ndarray], float]] = {}
         # input freshness by stamps and by arrival (monotonic), the rule shared with rgbd-ssm evaluate
         self.fresh = InputFreshness(FreshnessLimits(p["robot_timeout"], p["human_timeout"], p["camera_expected"]))
         self.input_faults: dict[str, str] = {}  # input kind -> why its last message was dropped
@@ -342,6 +348,7 @@ class SeparationMonitorNode(Node):
             self.mesh = (st, np.zeros((0, 3)), None)
             self.support = None
             self.fresh.human(st, time.monotonic())
+            self._take_pending(lambda stamp, _: stamp <= st, st)
             self.evaluate()
             return
         V = cols[:, :3]
@@ -364,7 +371,20 @@ class SeparationMonitorNode(Node):
         self.mesh = (st, V, parts)
         self.support = support.astype(np.int8) if support is not None else None
         self.fresh.human(st, time.monotonic())
+        self._take_pending(lambda stamp, _: stamp <= st, st)
         self.evaluate()  # a new person estimate is acted on at once, not at the next robot state or tick
+
+    def _take_pending(self, due: Any, mesh_ns: int | None = None) -> None:
+        """Move the held layers for which ``due(stamp ns, arrival s)`` holds into use; with ``mesh_ns`` (a
+        mesh arrived) drop those more than 1 s ahead of it (another clock: a bag loop started over)."""
+        for layer, (data, rx) in list(self.pending.items()):
+            if due(data[0], rx):
+                del self.pending[layer]
+                last = self.points.get(layer)
+                if last is None or data[0] > last[0]:
+                    self.points[layer] = data
+            elif mesh_ns is not None and data[0] > mesh_ns + 1_000_000_000:
+                del self.pending[layer]
 
     def _on_points(self, msg: PointCloud2, layer: str) -> None:
         """A measured layer (x, y, z and the viewing direction vx, vy, vz): kept with its stamp; it ages with
@@ -380,11 +400,17 @@ class SeparationMonitorNode(Node):
         self.input_faults.pop(layer, None)
         st = stamp_to_ns(msg.header.stamp)
         last = self.points.get(layer)
-        self.points[layer] = (st, cols[:, :3], cols[:, 3:])
+        data = (st, cols[:, :3], cols[:, 3:])
+        if self.mesh is not None and st > self.mesh[0]:
+            # the camera frame's mesh is still to come (mesh_recovery publishes the layers first, and the topics
+            # arrive in no fixed order): held until it does, so that each evaluation uses one frame's mesh and
+            # layers (the person's points move with their own frame's velocity); the previous frame's layers
+            # meanwhile, which age as between any two frames
+            self.pending[layer] = (data, time.monotonic())
+            return
+        self.points[layer] = data
         if last is None or st > last[0]:
-            # acted on at once: the camera frame's layers and its mesh are separate topics, and they arrive in
-            # no fixed order (an evaluation on the mesh alone used the previous frame's layers)
-            self.evaluate()
+            self.evaluate()  # it completes its frame: acted on at once
 
     def _on_faces(self, msg: Mesh) -> None:
         F = np.array([t.vertex_indices for t in msg.triangles], dtype=np.int64).reshape(-1, 3)
@@ -436,6 +462,8 @@ class SeparationMonitorNode(Node):
         t0 = time.perf_counter()
         now = time.monotonic()
         self._last_eval = now
+        if self.pending:  # layers whose mesh did not come (withheld): used after the hold
+            self._take_pending(lambda _, rx: now - rx >= LAYER_HOLD_S)
         ev = None
         try:
             fault = self._fault(now)
