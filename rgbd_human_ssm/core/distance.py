@@ -683,25 +683,20 @@ class RobotGeometry:
             pad_f = None
         topo = self._topology(F, len(V))
         indptr, vf_faces = topo.vf_ptr, topo.vf_idx
-        vmask = None  # the vertices of the counted triangles
-        fm = np.ones(len(F), bool)
-        if face_mask is not None:
-            fm = np.asarray(face_mask, dtype=bool)
-            if fm.shape != (len(F),):
-                raise ValueError(f"face_mask must be ({len(F)},), got {fm.shape}")
-            if not fm.any():
-                raise ValueError("face_mask leaves no triangle")
+        fm = np.ones(len(F), bool) if face_mask is None else np.asarray(face_mask, dtype=bool)
+        if fm.shape != (len(F),):
+            raise ValueError(f"face_mask must be ({len(F)},), got {fm.shape}")
+        if not fm.any():
+            raise ValueError("face_mask leaves no triangle")
+        masked = face_mask is not None and not fm.all()
         # a vertex's padding: the largest of its counted triangles' (so vertex bounds hold for every triangle
         # around it, and stay attained by one of them); one compiled pass gives it and the mask's vertices
-        pad_v = None
-        if pad_f is not None or not fm.all():
-            pad_v = np.empty(len(V))
-            counted = np.empty(len(V), bool)
-            _vertex_pads(fm, np.zeros(len(F)) if pad_f is None else pad_f, indptr, vf_faces, counted, pad_v)
-            if not fm.all():
-                vmask = counted
-            if pad_f is None:
-                pad_v = None
+        vmask = pad_v = None  # the vertices of the counted triangles (None: all), their paddings (None: 0)
+        if pad_f is not None or masked:
+            pads, counted = np.empty(len(V)), np.empty(len(V), bool)
+            _vertex_pads(fm, np.zeros(len(F)) if pad_f is None else pad_f, indptr, vf_faces, counted, pads)
+            vmask = counted if masked else None
+            pad_v = pads if pad_f is not None else None
         # the longest edge: every point of a triangle lies within it of each of the triangle's vertices
         # 1. broad phase: every vertex against every shape (compiled), and each vertex's reach, its longest
         # edge. Every point p of a triangle with corner c has d(p) >= d(c) - reach(c) (a triangle's farthest

@@ -348,7 +348,7 @@ class SeparationMonitorNode(Node):
             self.mesh = (st, np.zeros((0, 3)), None)
             self.support = None
             self.fresh.human(st, time.monotonic())
-            self._take_pending(lambda stamp, _: stamp <= st, st)
+            self._take_pending(mesh_ns=st)
             self.evaluate()
             return
         V = cols[:, :3]
@@ -371,14 +371,15 @@ class SeparationMonitorNode(Node):
         self.mesh = (st, V, parts)
         self.support = support.astype(np.int8) if support is not None else None
         self.fresh.human(st, time.monotonic())
-        self._take_pending(lambda stamp, _: stamp <= st, st)
+        self._take_pending(mesh_ns=st)
         self.evaluate()  # a new person estimate is acted on at once, not at the next robot state or tick
 
-    def _take_pending(self, due: Any, mesh_ns: int | None = None) -> None:
-        """Move the held layers for which ``due(stamp ns, arrival s)`` holds into use; with ``mesh_ns`` (a
-        mesh arrived) drop those more than 1 s ahead of it (another clock: a bag loop started over)."""
+    def _take_pending(self, mesh_ns: int | None = None, now: float | None = None) -> None:
+        """Move held layers into use: with ``mesh_ns`` (a mesh of that stamp arrived) those of its frame or
+        older, dropping those more than 1 s ahead of it (another clock: a bag loop started over); with ``now``
+        (monotonic s) those held for LAYER_HOLD_S."""
         for layer, (data, rx) in list(self.pending.items()):
-            if due(data[0], rx):
+            if (mesh_ns is not None and data[0] <= mesh_ns) or (now is not None and now - rx >= LAYER_HOLD_S):
                 del self.pending[layer]
                 last = self.points.get(layer)
                 if last is None or data[0] > last[0]:
@@ -463,7 +464,7 @@ class SeparationMonitorNode(Node):
         now = time.monotonic()
         self._last_eval = now
         if self.pending:  # layers whose mesh did not come (withheld): used after the hold
-            self._take_pending(lambda _, rx: now - rx >= LAYER_HOLD_S)
+            self._take_pending(now=now)
         ev = None
         try:
             fault = self._fault(now)

@@ -570,15 +570,12 @@ def _true_speed_toward(
     ph = np.array([float(v) for v in sepd["point_human"].split()])
     n = ph - np.array([float(v) for v in sepd["point_robot"].split()])
     norm = float(np.linalg.norm(n))
+    step, j = (-1 if past else 1), i
+    while 0 <= j + step < len(judged) and abs(judged[j + step][0] - st) * 1e-9 <= horizon_s + 1e-6:
+        j += step
     if past:
-        j = i
-        while j - 1 >= 0 and (st - judged[j - 1][0]) * 1e-9 <= horizon_s + 1e-6:
-            j -= 1
         a_i, b_i = (j, i) if j < i else (-1, i)
     else:
-        j = i
-        while j + 1 < len(judged) and (judged[j + 1][0] - st) * 1e-9 <= horizon_s + 1e-6:
-            j += 1
         a_i, b_i = (i, j) if j > i else (i - 1, i)
     if norm < 1e-9 or a_i < 0:
         return ISO13855_WALKING_SPEED
@@ -876,12 +873,11 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
         }
     out["stop_fraction"] = float(np.mean(np.asarray(r.eval_stop))) if r.eval_stop else math.nan
     out["stop_fraction_frames"] = float(np.mean([row["stop"] for row in judged])) if judged else math.nan
-    out["stop_fraction_truth_fed"] = float(np.mean([row["truth_fed_stop"] for row in judged])) if judged else math.nan
-    out["stop_fraction_truth_fed_causal"] = (
-        float(np.mean([row["truth_fed_causal_stop"] for row in judged])) if judged else math.nan
-    )
-    # attribution: the estimate with the true speed, the true geometry with the estimated speed
+    # the truth-fed monitor (the coming and the past true speed), and the attribution: the estimate with the
+    # true speed, the true geometry with the estimated speed
     for key, col in (
+        ("stop_fraction_truth_fed", "truth_fed_stop"),
+        ("stop_fraction_truth_fed_causal", "truth_fed_causal_stop"),
         ("stop_fraction_true_speed", "true_speed_fed_stop"),
         ("stop_fraction_true_geometry", "true_geometry_fed_stop"),
     ):
