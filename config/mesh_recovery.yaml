@@ -26,8 +26,9 @@ mesh_recovery:
     # frames at 15 FPS; its velocity follows a step to 63 % in 0.20 s, 90 % in 0.27 s. Range [0.01, 5.0].
     velocity_trust_std: 0.3
     # A new detection (no track yet) whose visible keypoints have at least this many cells with depth, all
-    # on the static background or the robot (the network saw a person in the robot or the empty cell), is
-    # nobody; with fewer, or one foreground cell, it stands (needs the depth scene; 0: never). Range [0, 33].
+    # on the static background or the robot (the network saw a person in the robot or the empty cell), and
+    # fewer foreground cells around them (a person hidden behind the robot shows some), is nobody; with fewer,
+    # or one foreground keypoint cell, it stands (needs the depth scene; 0: never). Range [0, 33].
     refute_min_keypoints: 6
     # The body's girth (Anny's build and muscle) follows the measured torso surface over frames, starting from
     # the configured body with each new track (needs the depth scene). Off: seen head on, a heavy person's mesh

@@ -54,7 +54,8 @@ separation_monitor:
     # Largest age of the robot state, s. Range [0.005, 10.0].
     robot_timeout: 0.1
     # A measured person point farther than this from the fitted mesh is not the mesh's (a reaching hand the fit
-    # missed): it moves at the unknown speed v_h_unknown, not with the mesh's velocity, m. Range [0.0, 2.0].
+    # missed): it moves at its layer's own measured approach (v_h_unknown before there is one), not with the
+    # mesh's velocity, m. Range [0.0, 2.0].
     points_explained: 0.25
     # Between new human data, a layer's last exact distance is reused, lowered by a bound on how far the robot
     # and the predicted person can have moved since (|t - t0| + ||R - R0|| r per shape), while that bound is at

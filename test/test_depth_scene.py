@@ -305,8 +305,10 @@ def test_occluder_between_camera_and_robot_and_keypoints(room_background):
 
 def test_a_detection_is_refuted_only_by_the_empty_cell_and_the_robot(room_background):
     """``SceneSegmentation.refutes``: keypoints whose measured cells are all the learned background or the
-    rendered robot (at least ``min_measured`` of them) refute a detected person; one cell on the person (a real
-    body in front of them), too few measured cells, or cells without depth (no evidence) do not."""
+    rendered robot (at least ``min_measured`` of them), with no foreground around them, refute a detected
+    person; one cell on the person (a real body in front of them), too few measured cells, cells without depth
+    (no evidence), or the person's foreground inside the keypoints' widened box (a body behind the robot, its
+    keypoints on the robot that hides them) do not."""
     objects = [*ROOM, *robot_objects(), PERSON_BOX]
     exact, who = render_scene(objects)
     i_person = len(objects) - 1
@@ -323,19 +325,28 @@ def test_a_detection_is_refuted_only_by_the_empty_cell_and_the_robot(room_backgr
         k = rng.choice(np.flatnonzero(cells.ravel()), n, replace=False)
         return np.stack([u.ravel()[k], v.ravel()[k]], axis=1)
 
+    cols = np.broadcast_to(np.arange(lab.shape[1]), lab.shape)
+    person_cols = np.flatnonzero((truth == i_person).any(axis=0))
+    # left of the person by more than the widened box of any pick there can reach
+    away = cols <= (person_cols.min() - 4) * 4 // 5
     on_robot = np.isin(truth, [len(ROOM), len(ROOM) + 1]) & (lab == ROBOT)
     on_wall = (truth == 1) & (lab == BACKGROUND)
     on_person = (truth == i_person) & (lab == PERSON)
     unmeasured = at_grid(hole) & ~np.isfinite(seg.depth)
-    assert min(on_robot.sum(), on_wall.sum(), on_person.sum(), unmeasured.sum()) > 20
-    robot_and_wall = np.concatenate([pick(on_robot, 4), pick(on_wall, 3)])
+    assert min(on_robot.sum(), (on_wall & away).sum(), on_person.sum(), unmeasured.sum()) > 20
+    robot_and_wall = np.concatenate([pick(on_robot, 4), pick(on_wall & away, 3)])
     assert seg.refutes(robot_and_wall, 6) and seg.refutes(pick(on_robot, 8), 6)
     assert not seg.refutes(np.concatenate([robot_and_wall, pick(on_person, 1)]), 6)  # one cell of a body
     assert not seg.refutes(pick(on_person, 12), 6)
-    assert not seg.refutes(pick(on_wall, 5), 6)  # too few measured
-    assert not seg.refutes(np.concatenate([pick(on_wall, 5), pick(unmeasured, 9)]), 6)  # no depth: no evidence
-    assert seg.refutes(np.concatenate([pick(on_wall, 6), pick(unmeasured, 9), [[-50.0, 10.0]]]), 6)
+    assert not seg.refutes(pick(on_wall & away, 5), 6)  # too few measured
+    assert not seg.refutes(np.concatenate([pick(on_wall & away, 5), pick(unmeasured, 9)]), 6)  # no evidence
+    assert seg.refutes(np.concatenate([pick(on_wall & away, 6), pick(unmeasured, 9), [[-50.0, 10.0]]]), 6)
     assert not seg.refutes(robot_and_wall, 0)  # 0: never
+    # keypoints on the robot and the wall up to just short of the person: the widened box takes in the person's
+    # foreground (more than min_measured cells of it), so the robot may be hiding a body
+    near = on_wall & (cols < person_cols.min()) & (cols >= person_cols.min() - 6)
+    beside = np.concatenate([pick(on_robot, 6), pick(near, 1)])
+    assert not seg.refutes(beside, 6)
 
 
 def test_mesh_recovery_takes_a_refuted_new_detection_as_nobody(room_background):

@@ -791,15 +791,25 @@ class SceneSegmentation:
 
     def refutes(self, uv: NDArray[np.float64], min_measured: int) -> bool:
         """Whether the depth refutes a detected person whose visible keypoints are at full-resolution pixels
-        ``uv`` (K, 2): at least ``min_measured`` of their cells measured, and every measured one the static
+        ``uv`` (K, 2): at least ``min_measured`` of their cells measured, every measured one the static
         background or the robot (BACKGROUND, ROBOT: the camera saw the empty cell or the twin where the network
-        puts a body; a real person there would be foreground in front of them). A cell without depth, noise or
-        outside the image is no evidence either way; one foreground cell (PERSON, UNKNOWN, OCCLUDER) keeps it."""
+        puts a body; a real person there would be foreground in front of them), and fewer than
+        ``min_measured`` foreground cells (PERSON, UNKNOWN, OCCLUDER) in the keypoints' box, widened by a
+        quarter of its size each way (a person behind the robot, keypoints on the robot that hides them, still
+        shows foreground around it: their head, legs or an arm). A cell without depth, noise or outside the
+        image is no evidence either way; one foreground keypoint cell keeps the detection."""
         flat, inside = self.grid.cells(uv)
         lab = self.labels.ravel()[flat[inside]]
         measured = np.isin(lab, (BACKGROUND, ROBOT, PERSON, UNKNOWN, OCCLUDER))
         seen_through = np.isin(lab, (BACKGROUND, ROBOT))
-        return bool(min_measured > 0 and measured.sum() >= min_measured and seen_through.sum() == measured.sum())
+        if not (min_measured > 0 and measured.sum() >= min_measured and seen_through.sum() == measured.sum()):
+            return False
+        cells = np.stack(np.unravel_index(flat[inside], self.labels.shape), axis=1)  # (k, 2) row, column
+        lo, hi = cells.min(axis=0), cells.max(axis=0)
+        pad = (hi - lo) // 4 + 1
+        lo, hi = np.maximum(lo - pad, 0), np.minimum(hi + pad + 1, self.labels.shape)
+        box = self.labels[lo[0] : hi[0], lo[1] : hi[1]]
+        return int(np.isin(box, (PERSON, UNKNOWN, OCCLUDER)).sum()) < min_measured
 
     def keypoint_on_robot(self, uv: NDArray[np.float64]) -> NDArray[np.bool_]:
         """(K,) bool for full-resolution pixels ``uv`` (K, 2) (u, v): true where the cell is ROBOT, or where

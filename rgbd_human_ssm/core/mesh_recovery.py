@@ -124,9 +124,11 @@ class MeshRecoveryConfig:
     # measured this far beyond (its whole 3x3 cell neighbourhood) is seen through (``HumanEstimate.support``)
     support_tolerance: float = 0.03
     # a new detection (no track yet) whose visible fit keypoints have at least this many measured cells, all on
-    # the static background or the robot, is refuted: nobody (the pose network saw a person in the robot or the
-    # empty cell; without this it could not be placed, and the withheld mesh stopped the robot: 19 % of the empty
-    # cell's time); a track in progress is never refuted, and unknown foreground stays unknown occupancy; 0: never
+    # the static background or the robot, with fewer foreground cells around them, is refuted: nobody (the pose
+    # network saw a person in the robot or the empty cell; without this it could not be placed, and the withheld
+    # mesh stopped the robot: 19 % of the empty cell's time; without the foreground condition a person behind
+    # the robot was refuted in 21 frames of a walk past, and lost: 13 % of its time stopped); a track in progress
+    # is never refuted, and unknown foreground stays unknown occupancy; 0: never
     refute_min_keypoints: int = 6
     # the body's girth estimated over frames from the measured surface at the torso (core/shape_estimation.py;
     # needs the depth scene): the phenotype's build and muscle then follow the person; else they stay as set
@@ -135,6 +137,11 @@ class MeshRecoveryConfig:
     # m, an alignment whose inlier RMS exceeds this is not trusted (from above, the reach scenario's median RMS
     # is 0.107 m, so 0.12 rejects 42 % of its frames, which then coast; 0.2: see velocity_trust_std)
     max_fit_residual: float = 0.12
+    # m: a fit above max_fit_residual but at most this still places the person, with its position noise scaled
+    # by (RMS / max_fit_residual)^2 and the scale left to the filter (0: such a frame coasts, its velocity's
+    # standard deviation grows, and one or two coasted frames put the track at the unknown speed; at 0.3 the
+    # reach from above stopped 70 % of the time instead of 81 %, with 0 unsafe evaluations in 14 bags)
+    soft_fit_residual: float = 0.3
     q_position: float = 0.5  # m²/s³
     r_position: float = 0.03**2
     q_pose: float = 30.0  # rad²/s³ (orientation) and 1/s³ (limb unit vectors)
@@ -771,14 +778,16 @@ class MeshRecovery:
                     timings["total"] = (time.perf_counter() - t0) * 1e3
                     return est
             return self._coast(stamp_ns, timings, "predicted", model)
-        if a.rms > c.max_fit_residual:  # the model and the depth disagree: do not trust this frame's fit
+        soft = c.max_fit_residual < a.rms <= c.soft_fit_residual and self.kf_shape.initialized
+        if a.rms > c.max_fit_residual and not soft:  # the model and the depth disagree: do not trust this fit
             timings["align"] = (time.perf_counter() - t3) * 1e3
             return self._coast(stamp_ns, timings, "predicted", model)
-        self.kf_shape.update([a.scale])
+        if not soft:
+            self.kf_shape.update([a.scale])
         s = float(self.kf_shape.position[0])
         # translation measured with the filtered scale: t = mean(x - s m) over the inliers
         t_meas = np.mean(meas[a.inliers] - s * m_kp[a.inliers], axis=0)
-        self.kf_pos.update(t_meas)
+        self.kf_pos.update(t_meas, r_scale=(a.rms / c.max_fit_residual) ** 2 if soft else None)
         timings["align"] = (time.perf_counter() - t3) * 1e3
         for step in ("fit", "snap") if c.depth_fit and not c.depth_fit_after_snap else ("snap", "fit"):
             if step == "snap" and (c.snap_hands or c.snap_feet):

@@ -338,7 +338,9 @@ class SeparationEvaluator:
         margin (``z_d`` plus ``v_h age`` when no velocity predicts it) is kept in ``self._zd``. The human
         speed is the person's velocity toward the robot, or the closest body part's (``v_part``, from the
         last two meshes: a swinging hand moves faster than the body) when that is larger, or the measured
-        layer's own approach (``v_measured``, m/s) when that is larger still."""
+        layer's own approach (``v_measured``, m/s) when that is larger still. Without a velocity (no trusted
+        track, or a measured point the mesh does not explain) the person's points move at their measured
+        approach alone, unknown occupancy at no less than the unknown speed; with neither, the unknown speed."""
         p = self.monitor.p
         n = res.point_human - res.point_robot
         norm = float(np.linalg.norm(n))
@@ -347,7 +349,12 @@ class SeparationEvaluator:
         if v_part is not None and norm > 1e-9:
             v_h = max(p.v_h_unknown if v_h is None else v_h, float(-(v_part @ n)))
         if v_measured is not None:  # the measured surface's own approach (points layers)
-            v_h = max(p.v_h_unknown if v_h is None else v_h, v_measured)
+            if v_h is not None:
+                v_h = max(v_h, v_measured)
+            elif layer == "person_points":  # the person's own surface, its speed measured: no mesh needed
+                v_h = v_measured
+            else:  # unknown occupancy: at least the unknown speed, as commercial 3D SSM systems treat it
+                v_h = max(p.v_h_unknown, v_measured)
         v_used = human_speed(v_h, p)
         if vel is None:
             z_d += v_used * age  # not predicted: the person may have come this much closer since the frame

@@ -69,7 +69,8 @@ class SSMParams:
     Z_d_unknown: float = 0.05  # of the unknown-occupancy points, m
     body_thickness: float = 0.1  # m occupied behind a measured point along its ray (a limb; the mesh adds the torso)
     # m: a measured person point farther than this from the fitted mesh is not the mesh's (a reaching hand the fit
-    # missed): it moves at the unknown speed, not with the mesh's velocity and body parts
+    # missed): it moves at the layer's own measured approach (the unknown speed before there is one), not with
+    # the mesh's velocity and body parts
     points_explained: float = 0.25
     Z_r: float = 0.02  # robot position uncertainty
     a_h: float = 2.0  # the person's largest acceleration, for the uncertainty of a predicted mesh

@@ -147,7 +147,8 @@ PARAMS = (
         "refute_min_keypoints",
         6,
         "A new detection whose visible keypoints have at least this many measured cells, all on the static "
-        "background or the robot, is nobody (needs the depth scene; 0: never).",
+        "background or the robot, and fewer foreground cells around them, is nobody (needs the depth scene; "
+        "0: never).",
         minimum=0,
         maximum=33,
     ),

@@ -141,7 +141,8 @@ PARAMS = (
     ParamSpec(
         "points_explained",
         0.25,
-        "A measured person point (human/points) farther than this from the mesh moves at the unknown speed, m.",
+        "A measured person point (human/points) farther than this from the mesh moves at its layer's measured "
+        "approach (the unknown speed before there is one), m.",
         minimum=0.0,
         maximum=2.0,
     ),
