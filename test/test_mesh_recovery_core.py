@@ -307,6 +307,40 @@ def test_a_new_track_has_no_velocity_until_it_is_trusted():
     assert mr._output(99, model, "predicted", {}).velocity is None
 
 
+def test_a_loose_fit_still_places_the_person_and_keeps_the_velocity_measured():
+    """``position_noise_scale``: a fit within max_fit_residual counts in full, one up to soft_fit_residual with
+    its position noise scaled by (RMS / max_fit_residual)^2 (once the scale is known), a worse one coasts.
+    Walking at 0.8 m/s with every other frame loose: the velocity stays published (within velocity_trust_std)
+    and near 0.8 m/s, where coasting those frames withholds it (the monitor's unknown speed)."""
+    from rgbd_human_ssm.core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
+
+    cfg = MeshRecoveryConfig(mode="skeleton", max_fit_residual=0.12, soft_fit_residual=0.3)
+    mr = MeshRecovery(CAM, np.eye(4), network=None, body=None, config=cfg)
+    assert mr.position_noise_scale(0.2) is None  # no scale yet: a loose first fit does not start a track
+    mr.kf_shape.update([1.0])
+    assert mr.position_noise_scale(0.05) == 1.0 and mr.position_noise_scale(0.12) == 1.0
+    assert mr.position_noise_scale(0.24) == pytest.approx(4.0) and mr.position_noise_scale(0.31) is None
+    model = {"vertices": np.zeros((4, 3)), "keypoints": np.zeros((23, 3)), "joints": np.zeros((2, 3))}
+    rng = np.random.default_rng(3)
+    out = {}
+    for soft in (True, False):
+        mr.reset()
+        mr.kf_shape.update([1.0])
+        published = []
+        for k in range(30):
+            mr.kf_pos.predict(1 / 15)
+            rms = 0.24 if k % 2 else 0.08
+            r = mr.position_noise_scale(rms) if soft else (1.0 if rms <= cfg.max_fit_residual else None)
+            if r is not None:
+                noise = rng.normal(0.0, 0.03 * math.sqrt(r), 3)
+                mr.kf_pos.update(np.array([0.8 * k / 15, 0.0, 3.0]) + noise, r_scale=r)
+            published.append(mr._output(k, model, "tracked", {}).velocity)
+        out[soft] = published[10:]
+    assert all(v is not None for v in out[True])
+    assert np.median([v[0] for v in out[True]]) == pytest.approx(0.8, abs=0.15)
+    assert sum(v is None for v in out[False]) >= 5  # each coasted frame takes the velocity past the trust
+
+
 def test_depth_fit_turns_a_forearm_to_its_measured_depth():
     """The depth fit (MeshRecovery._depth_fit): the measured surface is the same body with its right forearm
     turned 35 degrees toward the camera (an independent render: the true mesh's vertices splatted into a

@@ -171,7 +171,8 @@ def test_a_reused_distance_is_never_above_the_exact_one():
 
 def test_a_measured_point_the_mesh_does_not_explain_moves_at_the_unknown_speed(ev):
     """The person's points take the mesh's velocity only near the mesh: a closest point farther than
-    ``points_explained`` from it (a hand the fit missed) is judged at the unknown speed, with its age."""
+    ``points_explained`` from it (a hand the fit missed) is judged at the unknown speed while the layer has
+    no earlier cloud to measure its own approach from."""
     p = ev.monitor.p
     V, F = _mesh_at(1.5)  # the fitted body 1.3 m from the sphere's surface
     robot = (10 * S, np.eye(4)[None])
@@ -185,6 +186,25 @@ def test_a_measured_point_the_mesh_does_not_explain_moves_at_the_unknown_speed(e
         10.0, robot, None, (10 * S, V, None), F, vel, points={"person_points": (10 * S, far_from_mesh, rays)}
     )
     assert e.layer == "person_points" and e.out.terms.v_h == pytest.approx(p.v_h_unknown)
+
+
+def test_a_measured_point_the_mesh_does_not_explain_moves_at_its_measured_approach(ev):
+    """Once the points layer has clouds of the last 0.3 s, a person's point the mesh does not explain (a hand
+    the fit missed, or no trusted velocity) moves at the layer's measured approach (here 0.45 m/s), not the
+    unknown speed; unknown occupancy on the same clouds keeps at least the unknown speed."""
+    p = ev.monitor.p
+    V, F = _mesh_at(1.5)
+    rays = np.array([[-1.0, 0.0, 0.0]])
+    for layer, want in (("person_points", 0.45), ("unknown_points", p.v_h_unknown)):
+        ev._clouds.clear()
+        for i in range(6):  # 15 FPS, 0.03 m closer each frame, 0.8 m from the mesh
+            st = 10 * S + i * (S // 15)
+            pts = np.array([[0.7 - 0.03 * i, 0.0, 0.0]])
+            e = ev.evaluate(
+                st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, np.zeros(3)),
+                points={layer: (st, pts, rays)},
+            )  # fmt: skip
+        assert e.layer == layer and e.out.terms.v_h == pytest.approx(want, abs=1e-3)
 
 
 def test_the_measured_surface_approach_sets_the_speed_when_faster(ev):

@@ -778,16 +778,16 @@ class MeshRecovery:
                     timings["total"] = (time.perf_counter() - t0) * 1e3
                     return est
             return self._coast(stamp_ns, timings, "predicted", model)
-        soft = c.max_fit_residual < a.rms <= c.soft_fit_residual and self.kf_shape.initialized
-        if a.rms > c.max_fit_residual and not soft:  # the model and the depth disagree: do not trust this fit
+        r_pos = self.position_noise_scale(a.rms)
+        if r_pos is None:  # the model and the depth disagree: do not trust this fit
             timings["align"] = (time.perf_counter() - t3) * 1e3
             return self._coast(stamp_ns, timings, "predicted", model)
-        if not soft:
+        if r_pos == 1.0:  # a close fit measures the scale too; a loose one leaves it to the filter
             self.kf_shape.update([a.scale])
         s = float(self.kf_shape.position[0])
         # translation measured with the filtered scale: t = mean(x - s m) over the inliers
         t_meas = np.mean(meas[a.inliers] - s * m_kp[a.inliers], axis=0)
-        self.kf_pos.update(t_meas, r_scale=(a.rms / c.max_fit_residual) ** 2 if soft else None)
+        self.kf_pos.update(t_meas, r_scale=r_pos)
         timings["align"] = (time.perf_counter() - t3) * 1e3
         for step in ("fit", "snap") if c.depth_fit and not c.depth_fit_after_snap else ("snap", "fit"):
             if step == "snap" and (c.snap_hands or c.snap_feet):
@@ -811,6 +811,18 @@ class MeshRecovery:
         est.fit_residual = a.rms
         timings["total"] = (time.perf_counter() - t0) * 1e3
         return est
+
+    def position_noise_scale(self, rms: float) -> float | None:
+        """How much a fit of inlier RMS ``rms`` (m) is trusted to place the person: 1 (the position noise
+        ``r_position`` as it is) up to ``max_fit_residual``; ``(rms / max_fit_residual)^2`` up to
+        ``soft_fit_residual`` once the scale is established (a loose fit still measures where the body is, so
+        the track's velocity stays measured); None above (the frame coasts)."""
+        c = self.cfg
+        if rms <= c.max_fit_residual:
+            return 1.0
+        if rms <= c.soft_fit_residual and self.kf_shape.initialized:
+            return (rms / c.max_fit_residual) ** 2
+        return None
 
     def _coast(
         self, stamp_ns: int, timings: dict[str, float], why: str, model: dict[str, NDArray[np.float64]] | None = None
