@@ -172,6 +172,7 @@ class SeparationEvaluator:
             shift_p = v * age if v is not None else np.zeros(3)
             rkey = (name, st_pts, id(P), id(rays))
             hit = self._reusable(rkey, T, shift_p)
+            unshifted = None  # this cloud's exact distance to the robot as it stands, when computed here
             if hit is not None:
                 res, measured = hit
             else:
@@ -179,7 +180,9 @@ class SeparationEvaluator:
                 res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
                 measured = P[r.point_index]  # the measured point whose hidden segment was closest (frame time)
                 self._store(rkey, T, shift_p, res, measured, (P, rays))
-            v_meas = self._approach(name, st_pts, P, rays, T)
+                if not shift_p.any():
+                    unshifted = r.distance
+            v_meas = self._approach(name, st_pts, P, rays, T, unshifted)
             z_d = p.Z_d_points if name == "person_points" else p.Z_d_unknown
             part = "unknown" if name == "unknown_points" else "measured"
             v_part = None
@@ -215,13 +218,20 @@ class SeparationEvaluator:
         return k, float(d2[k])
 
     def _approach(
-        self, name: str, stamp_ns: int, P: NDArray[np.float64], rays: NDArray[np.float64], T: NDArray[np.float64]
+        self,
+        name: str,
+        stamp_ns: int,
+        P: NDArray[np.float64],
+        rays: NDArray[np.float64],
+        T: NDArray[np.float64],
+        d_now: float | None = None,
     ) -> float | None:
         """The measured layer's own approach speed toward the robot (m/s, positive = closer), from its clouds
         of the last ``PART_VELOCITY_WINDOW`` s: the oldest kept cloud's distance to the robot as it stood then,
         minus this cloud's distance to that same robot pose, over the time between them (the robot's own
         motion left out; measured, whatever the fitted mesh says). None without an older
-        cloud in the window. Computed once per cloud (two more distances), kept for its evaluations."""
+        cloud in the window. Computed once per cloud (two more distances, one when ``d_now``, the cloud's exact
+        distance at ``T``, is given), kept for its evaluations."""
         hist = self._clouds.setdefault(name, [])
         if hist and hist[-1][0] == stamp_ns and hist[-1][1] is P:
             return hist[-1][5]
@@ -230,13 +240,14 @@ class SeparationEvaluator:
             hist.clear()  # a clock reset
         while hist and (stamp_ns - hist[0][0]) * 1e-9 > PART_VELOCITY_WINDOW:
             hist.pop(0)
-        d_own = self.geometry.points_distance(P, T, self.shape_pad, rays, p.body_thickness).distance
+        if d_now is None:
+            d_now = self.geometry.points_distance(P, T, self.shape_pad, rays, p.body_thickness).distance
         v = None
         if hist:
             st0, _, _, T0, d0, _ = hist[0]
             d1 = self.geometry.points_distance(P, T0, self.shape_pad, rays, p.body_thickness).distance
             v = (d0 - d1) / ((stamp_ns - st0) * 1e-9)
-        hist.append((stamp_ns, P, rays, T.copy(), d_own, v))
+        hist.append((stamp_ns, P, rays, T.copy(), d_now, v))
         return v
 
     def _reusable(
