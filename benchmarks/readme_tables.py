@@ -99,16 +99,76 @@ def scenarios_table(doc: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-TABLES = {"scenarios": scenarios_table, "scenarios_tuned": scenarios_table}
+def _provenance(prov: dict[str, Any]) -> str:
+    return (
+        f"{prov['date_utc'][:10]} at commit `{prov['commit'][:10]}`"
+        f"{' (uncommitted changes)' if prov['dirty'] else ''} on {prov['cpus']} CPUs ({prov['platform']})"
+    )
+
+
+def graph_table(doc: dict[str, Any]) -> str:
+    """issue 13's targets beside the figures of ``bench_graph.py`` (one column per joint-state rate)."""
+    sys.path.insert(0, str(HERE))
+    from bench_graph import format_table
+
+    res = doc["results"]
+    return (
+        format_table(res)
+        + f"\n\nMeasured {_provenance(doc['provenance'])}: {res['resolution']} at {res['fps']:g} FPS, "
+        f"{res['seconds']:g} s of load per rate, the player and the recorder on the same cores "
+        "(`python benchmarks/bench_graph.py`)."
+    )
+
+
+def soak_table(docs: dict[str, dict[str, Any]]) -> str:
+    """The 10-minute soaks (``soak.py --results soak_R``): latency per window and memory over time."""
+    lines = [
+        "| joint states | minutes | camera → `/ssm/status` median: first / last window (all windows) | "
+        "joint state → `/ssm/status` median: first / last window | meshes a second | the four nodes' CPU | "
+        "RSS slope after the first window, MB/min: camera_ingest / robot_twin / mesh_recovery / "
+        "separation_monitor | exit codes |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    provs = []
+    for name, doc in docs.items():
+        r, m = doc["results"], doc["results"]["metrics"]
+        cw = m["latency_camera_to_ssm_ms"]["windows"]
+        jw = (m.get("latency_joint_state_to_ssm_ms") or {}).get("windows", [])
+        slopes = " / ".join(
+            f"{(m['rss'].get(n) or {}).get('slope_mb_per_min', math.nan):.2f}"
+            for n in ("camera_ingest", "robot_twin", "mesh_recovery", "separation_monitor")
+        )
+        cam_all = ", ".join(f"{w['median']:.0f}" for w in cw)
+        jss = f"{jw[0]['median']:.1f} / {jw[-1]['median']:.1f} ms" if jw else "–"
+        codes = " ".join(str(c) for c in m["node_exit_codes"].values())
+        lines.append(
+            f"| {r['joint_rate_hz']:g} Hz | {r['minutes']:g} | "
+            f"{cw[0]['median']:.0f} / {cw[-1]['median']:.0f} ms ({cam_all}) | {jss} | "
+            f"{m['rates_hz']['mesh_recovery out']:.1f} | {m.get('nodes_cpu_percent', math.nan):.0f} % | {slopes} | "
+            f"{codes} |"
+        )
+        provs.append(f"{name}: {_provenance(doc['provenance'])}")
+    lines.append("")
+    lines.append("Measured " + "; ".join(provs) + ".")
+    return "\n".join(lines)
+
+
+#: table name -> (results files, renderer); a table renders when its first file exists
+TABLES: dict[str, tuple[tuple[str, ...], Any]] = {
+    "scenarios": (("scenarios",), lambda d: scenarios_table(d["scenarios"])),
+    "scenarios_tuned": (("scenarios_tuned",), lambda d: scenarios_table(d["scenarios_tuned"])),
+    "graph": (("graph",), lambda d: graph_table(d["graph"])),
+    "soak": (("soak_500", "soak_1000"), soak_table),
+}
 
 
 def render(readme: str) -> str:
-    for name, fn in TABLES.items():
-        path = HERE / "results" / f"{name}.json"
+    for name, (files, fn) in TABLES.items():
+        paths = {f: HERE / "results" / f"{f}.json" for f in files}
         pat = re.compile(rf"(<!-- table:{name} -->\n)(.*?)(<!-- /table:{name} -->)", re.S)
-        if not path.is_file() or not pat.search(readme):
+        if not paths[files[0]].is_file() or not pat.search(readme):
             continue
-        table = fn(json.loads(path.read_text()))
+        table = fn({f: json.loads(p.read_text()) for f, p in paths.items() if p.is_file()})
         readme = pat.sub(lambda m, t=table: m.group(1) + t + "\n" + m.group(3), readme)
     return readme
 
@@ -121,7 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     new = render(text)
     if args.check:
         missing = [
-            n for n in TABLES if f"<!-- table:{n} -->" in text and not (HERE / "results" / f"{n}.json").is_file()
+            n
+            for n, (files, _) in TABLES.items()
+            if f"<!-- table:{n} -->" in text and not (HERE / "results" / f"{files[0]}.json").is_file()
         ]
         if missing:
             print(f"README tables without a results file: {', '.join(missing)} (benchmarks/results/NAME.json)")

@@ -59,6 +59,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import flame  # (benchmarks/: the script's folder, on sys.path)
 import numpy as np
 
 from rgbd_human_ssm.tools.demo import RECORDED
@@ -74,6 +75,8 @@ PLAYED = (
     "/joint_states",
 )
 COLOR, JOINTS = "/camera/color/image_raw", "/joint_states"
+#: the graph's node processes (the CPU target is for these four together)
+GRAPH_NODES = ("camera_ingest", "robot_twin", "mesh_recovery", "separation_monitor")
 #: history depth of the player's reliable publishers: 0 = the bag's QoS (keep last 10), as ros2 bag play does.
 #: Measured with it: a 213 ms stall of the player (then a burst of 213 joint states) lost none.
 PLAYER_DEPTH = 0
@@ -153,6 +156,8 @@ class Probe:
         self.joint_rx = array("q")  # the player's joint states as received here (is this harness keeping up?)
         self.status_rx = array("q")
         self.status_human = (array("q"), array("q"))  # the first status naming each camera stamp
+        self.status_robot = (array("q"), array("q"))  # the first status naming each robot (joint-state) stamp
+        self._last_rs = ""
         self.ingest = (array("q"), array("q"))  # camera_ingest's output (camera_info) stamp, receive
         self.mesh = (array("q"), array("q"))
         self.states: Counter[str] = Counter()
@@ -177,6 +182,11 @@ class Probe:
             msg = deserialize_message(data, DiagnosticArray)
             v = {kv.key: kv.value for kv in msg.status[0].values}
             hs, state = v.get("human_stamp_ns", ""), v.get("state", "")
+            rs = v.get("robot_stamp_ns", "")
+            if rs and rs != self._last_rs:
+                self._last_rs = rs
+                self.status_robot[0].append(int(rs))
+                self.status_robot[1].append(now)
             if hs and hs != self._last_hs:
                 self._last_hs = hs
                 self.status_human[0].append(int(hs))
@@ -306,8 +316,12 @@ def run_soak(
     recorder_depth: int = RECORDER_DEPTH,
     log: Callable[[str], None] = print,
     ready_timeout: float = 180.0,
+    profile_s: float = 0.0,
 ) -> dict[str, Any]:
-    """Loop ``bag`` through the graph for ``duration_s`` s; return the metrics (see the module docstring)."""
+    """Loop ``bag`` through the graph for ``duration_s`` s; return the metrics (see the module docstring).
+
+    ``profile_s`` > 0: py-spy samples every node process for that long, starting after the first window (or
+    at a third of a shorter run); the flame summaries go into ``metrics["profile"]`` (see ``flame.py``)."""
     from rgbd_human_ssm.tools.bag_io import BagError, bag_info, read_calibration
     from rgbd_human_ssm.tools.graph_env import isolated_ros_env
     from rgbd_human_ssm.tools.graph_run import PLAYER_REMAP, Graph, bag_graph
@@ -370,6 +384,7 @@ def run_soak(
     codes: dict[str, int] = {}
     dead_early: dict[str, int] = {}
     t_ready = t_load0 = t_load1 = math.nan
+    spies: dict[str, subprocess.Popen[bytes]] = {}
     try:
         log(f"starting the graph (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, localhost only)")
         t_start = time.monotonic()
@@ -403,7 +418,13 @@ def run_soak(
         sampler.add("player", player.pid)
         deadline = time.monotonic() + duration_s + 120.0
         next_note = time.monotonic() + 60.0
+        t_profile = time.monotonic() + min(window_s, duration_s / 3) + 1.0 if profile_s > 0 else math.inf
         while player.poll() is None:
+            if time.monotonic() >= t_profile:
+                t_profile = math.inf
+                log(f"  profiling every node with py-spy for {profile_s:.0f} s")
+                for name, proc in graph.procs.items():
+                    spies[name] = flame.start(proc.pid, workdir / "profile" / f"{name}.txt", profile_s)
             if graph.dead():
                 log(f"a node died: {graph.dead()}; stopping the player")
                 player.send_signal(signal.SIGINT)
@@ -460,6 +481,19 @@ def run_soak(
     metrics["node_clock_jump_lines"] = dict(clock_jumps)
     metrics["record_images"] = record_images
     metrics["bag"] = str(bag)
+    if profile_s > 0:
+        metrics["profile"] = {}
+        for name, spy in spies.items():
+            try:
+                _, err = spy.communicate(timeout=profile_s + 60)
+            except subprocess.TimeoutExpired:
+                spy.kill()
+                _, err = spy.communicate()
+            path = workdir / "profile" / f"{name}.txt"
+            if path.is_file():
+                metrics["profile"][name] = flame.summarize(path) | {"seconds": profile_s}
+            else:
+                metrics["profile"][name] = {"error": err.decode(errors="replace").strip()[-300:] or "no output"}
     return metrics
 
 
@@ -565,7 +599,8 @@ def _gaps(rx_ns: np.ndarray, t0: float, t1: float, harness_rx_ns: np.ndarray) ->
     t = rx_ns * 1e-9
     t = t[(t >= t0) & (t <= t1)]
     if len(t) < 2:
-        return {"max_s": math.nan, "p999_s": math.nan, "over_100ms": 0, "over_100ms_harness_stalled": 0, "n": len(t)}
+        return {"max_s": math.nan, "p999_s": math.nan, "over_100ms": 0, "over_100ms_harness_stalled": 0,
+                "max_while_harness_received_s": math.nan, "n": len(t)}  # fmt: skip
     d = np.diff(t)
     h = np.sort(harness_rx_ns * 1e-9)
     stalled = 0
@@ -610,16 +645,18 @@ def _metrics(
         ("pose_st", probe.pose[0]), ("pose_rx", probe.pose[1]), ("hs", probe.status_human[0]),
         ("hs_rx", probe.status_human[1]), ("ing_st", probe.ingest[0]), ("ing_rx", probe.ingest[1]),
         ("mesh_st", probe.mesh[0]), ("mesh_rx", probe.mesh[1]), ("status_rx", probe.status_rx),
-        ("joint_rx", probe.joint_rx))}  # fmt: skip
+        ("joint_rx", probe.joint_rx), ("rs", probe.status_robot[0]), ("rs_rx", probe.status_robot[1]))}  # fmt: skip
     cs, cp = times.get("color_stamp", np.zeros(0, np.int64)), times.get("color_pub", np.zeros(0, np.int64))
     js, jp = times.get("joint_stamp", np.zeros(0, np.int64)), times.get("joint_pub", np.zeros(0, np.int64))
     cam_t, cam_lat = _match(cs, cp, arr["hs"], arr["hs_rx"])
     js_t, js_lat = _match(js, jp, arr["pose_st"], arr["pose_rx"])
+    jss_t, jss_lat = _match(js, jp, arr["rs"], arr["rs_rx"])  # (the robot states the monitor evaluated)
     ing_t, ing_lat = _match(cs, cp, arr["ing_st"], arr["ing_rx"])
     mesh_t, mesh_lat = _match(arr["ing_st"], arr["ing_rx"], arr["mesh_st"], arr["mesh_rx"])
     ssm_t, ssm_lat = _match(arr["mesh_st"], arr["mesh_rx"], arr["hs"], arr["hs_rx"])
     cam_w = _windows(cam_t, cam_lat, t0, window)
     js_w = _windows(js_t, js_lat, t0, window)
+    jss_w = _windows(jss_t, jss_lat, t0, window)
     published = play.get("published", {})
     diag = probe.diag
 
@@ -681,10 +718,14 @@ def _metrics(
         "joint_state_publish_interval_ms": _pct(np.diff(jp) * 1e-6)
         | ({"max": float(np.diff(jp).max() * 1e-6)} if len(jp) > 1 else {}),
         "rss": {name: _rss(s, t0, t1, window) for name, s in sampler.samples.items()},
+        "nodes_cpu_percent": float(
+            sum(_rss(s, t0, t1, window).get("cpu_percent", 0.0) for n, s in sampler.samples.items() if n in GRAPH_NODES)
+        ),
         "machine": _machine(sampler, t0, t1, window),
         "window_s": window,
         "latency_camera_to_ssm_ms": {"all": _pct(cam_lat), "windows": cam_w},
         "latency_joint_state_to_poses_ms": {"all": _pct(js_lat), "windows": js_w},
+        "latency_joint_state_to_ssm_ms": {"all": _pct(jss_lat), "windows": jss_w},
         "stage_latency_ms": {
             "camera_ingest": _pct(ing_lat),
             "mesh_recovery": _pct(mesh_lat),
@@ -744,6 +785,8 @@ def format_summary(m: dict[str, Any]) -> str:
                 f"{r['slope_mb_per_min']:>9.2f}{r.get('max_growth_second_half_mb', math.nan):>12.1f}"
                 f"{r['cpu_percent']:>8.0f}"
             )
+    nodes_cpu = sum(r["cpu_percent"] for name, r in m["rss"].items() if r and name in GRAPH_NODES)
+    lines.append(f"{'the four nodes':<22}{'':>63}{nodes_cpu:>8.0f}")
     lines.append(
         "  (MB; warm = after the first window; MB/min = least-squares slope after it; max 2nd-1st = the largest"
         " RSS of the second half minus that of the first, after warm: a leak keeps it growing with the run's"
@@ -752,7 +795,8 @@ def format_summary(m: dict[str, Any]) -> str:
     lines.append("")
     w = m["window_s"]
     for key, label in (("latency_camera_to_ssm_ms", "camera -> /ssm/status"),
-                       ("latency_joint_state_to_poses_ms", "joint_states -> poses")):  # fmt: skip
+                       ("latency_joint_state_to_poses_ms", "joint_states -> poses"),
+                       ("latency_joint_state_to_ssm_ms", "joint_states -> /ssm")):  # fmt: skip
         d = m[key]
         a = d["all"]
         lines.append(f"{label:<24} all: {a['median']:.1f} / {a['p95']:.1f} / {a['p99']:.1f} ms (n {a['n']})")
@@ -855,8 +899,14 @@ def main() -> int:
         default=PLAYER_DEPTH,
         help="history depth of the player's reliable publishers (0: the bag's QoS, keep last 10)",
     )
+    ap.add_argument(
+        "--profile", type=float, default=0.0, help="py-spy samples every node for this long, s (flame summaries)"
+    )
     ap.add_argument("--workdir", default="", help="keep the bag, the recording and the player's times here")
     ap.add_argument("--out", default="", help="write the metrics as JSON")
+    ap.add_argument(
+        "--results", default="", help="also write them to benchmarks/results/<NAME>.json with machine, date, commit"
+    )
     ap.add_argument("--player-child", default="", help=argparse.SUPPRESS)
     ap.add_argument("--child-result", default="", help=argparse.SUPPRESS)
     ap.add_argument("--child-wait", default="{}", help=argparse.SUPPRESS)
@@ -894,13 +944,23 @@ def main() -> int:
             player_depth=args.player_depth,
             recorder_depth=args.recorder_depth,
             log=lambda s: print(s, flush=True),
+            profile_s=args.profile,
         )
         m["disk_free_before_gb"] = free / 2**30
         print(format_summary(m))
+        if m.get("profile"):
+            print(f"flame summaries (py-spy, {args.profile:g} s per node; stacks in {workdir / 'profile'}):")
+            print(flame.format_summary(m["profile"]))
         if args.out:
             Path(args.out).parent.mkdir(parents=True, exist_ok=True)
             Path(args.out).write_text(json.dumps(m, indent=2, default=str) + "\n")
             print(f"metrics: {args.out}")
+        if args.results:
+            from results import write_results
+
+            run = {"minutes": args.minutes, "fps": args.fps, "joint_rate_hz": args.joint_rate,
+                   "resolution": args.resolution, "metrics": json.loads(json.dumps(m, default=str))}  # fmt: skip
+            print(f"results: {write_results(args.results, run)}")
         failed = bool(m["nodes_died_during_run"]) or any(c != 0 for c in m["node_exit_codes"].values())
         return 1 if failed else 0
     finally:

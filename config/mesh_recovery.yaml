@@ -56,6 +56,11 @@ mesh_recovery:
     # MPJPE (walk past 6.6 -> 6.1 cm median) and the feet (9.8 -> 7.1 cm), but gave one raw-scale unsafe
     # evaluation on the reach from above (0 without) and costs about 20 ms a frame.
     depth_fit: false
+    # The network of the next frame runs on its own thread while this one is fitted (mediapipe releases the
+    # GIL). Off here: on this 2-core machine, shared with the other nodes, it raised the meshes a second by a
+    # tenth (10.3 -> 11.4) but the latency camera -> /ssm/status by half (156 -> 228 ms median), the two
+    # stages slowing each other; turn it on where mesh_recovery has two cores of its own.
+    pipeline: false
     # Highest rate of human/markers, Hz (0 = never; only while subscribed).
     marker_rate: 5.0
     # Period of /diagnostics, s.

@@ -34,5 +34,9 @@ robot_twin:
     # Joint-state messages already queued when one is handled are merged into the same kinematics pass
     # (the newest stamp is published), at most this many; 0 poses every message on its own.
     max_coalesce: 100
+    # Highest rate of /robot/collision_poses, Hz: a joint state within 0.9/max_rate of the last pose is merged
+    # into the next one (sent within 1.5 periods); a 1 kHz controller then costs 100 poses a second here and
+    # downstream, not 1,000. 0: a pose for every accepted message. Range [0.0, 10000.0].
+    max_rate: 100.0
     # Period of /diagnostics, s.
     diagnostics_period: 1.0

@@ -2,8 +2,14 @@
 # Every term of S_p = S_h + S_r + S_s + C + Z_d + Z_r is documented in the README (units and sources).
 separation_monitor:
   ros__parameters:
-    # Evaluation and publishing rate (also on every robot state), Hz. Range [10.0, 2000.0].
+    # Least evaluation and publishing rate, Hz: a timer evaluates whenever nothing else did within a period.
+    # Range [10.0, 2000.0].
     rate: 100.0
+    # Highest evaluation rate on robot states, Hz: the rate rgbd-ssm evaluate's safety figures are measured at
+    # (the generated scenarios' joint states are 100 Hz). A robot state within 0.9/max_rate of the last
+    # evaluation is evaluated with the next one or by the timer (within 1.5/max_rate); new human data (a mesh,
+    # a measured layer) is evaluated at once. 0: every robot state. At least rate. Range [0.0, 10000.0].
+    max_rate: 100.0
     # Robot reaction time (perception + controller), s. Range [0.0, 5.0].
     T_r: 0.1
     # Robot stopping time from full speed (datasheet), s. Range [0.0, 10.0].

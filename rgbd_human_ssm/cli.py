@@ -308,7 +308,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 #: The separation monitor's node parameters that ``--set monitor.<name>=v`` gives ``evaluate``.
-MONITOR_SETTINGS = ("human_timeout", "robot_timeout", "distance_reuse_tolerance")
+MONITOR_SETTINGS = ("human_timeout", "robot_timeout", "distance_reuse_tolerance", "max_rate")
 
 
 def _apply_settings(cfg, settings: list[str]):  # type: ignore[no-untyped-def]

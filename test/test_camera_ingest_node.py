@@ -249,3 +249,55 @@ def test_topics_with_unregistered_depth_are_registered(rclpy_context):
 def test_bad_parameters_refused(rclpy_context, params, message):
     with pytest.raises(ParameterError, match=message):
         CameraIngestNode(context=rclpy_context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+
+
+def test_a_driver_that_publishes_the_contract_is_passed_through_unchanged(rclpy_context):
+    """rgb8 colour and registered 16UC1 depth go out as they came (bytes identical, this node's frame_id),
+    without re-encoding; the checks still apply: a depth outside depth_min/max takes the general path (the
+    pixel cleared), a blind sensor and a frozen one are dropped."""
+    p = Peer(rclpy_context, source="topics", repeated_frame_limit=1)
+    drv, pubs = _inputs(rclpy_context)
+    p.ex.add_node(drv)
+    try:
+        assert spin_until(p.ex, lambda: pubs["color"].get_subscription_count() > 0, 5.0)
+        t = p.node.get_clock().now().nanoseconds
+        pubs["info"].publish(camera_info_msg(CAM, Header(stamp=ns_to_stamp(t))))
+        assert spin_until(p.ex, lambda: p.node.color_info is not None, 3.0)
+
+        def pair(st: int, level: int, mm: np.ndarray) -> tuple[Image, Image]:
+            hdr = Header(stamp=ns_to_stamp(st), frame_id="driver_frame")
+            c = color_msg(np.full((H, W, 3), level, np.uint8), hdr, "rgb8")
+            d = Image(header=hdr, height=H, width=W, encoding="16UC1", is_bigendian=0, step=2 * W)
+            d.data = mm.astype("<u2").tobytes()
+            return c, d
+
+        mm = np.full((H, W), 2000, np.uint16)
+        mm[3, 4] = 0  # no depth there: still the contract
+        c, d = pair(t, 50, mm)
+        _send(p, pubs, t, color=c, depth=d)
+        assert spin_until(p.ex, lambda: len(p.depth) >= 1 and len(p.color) >= 1, 3.0), p.node.drops
+        assert p.node.passed_through == 1
+        assert p.color[-1].header.frame_id == p.depth[-1].header.frame_id == "camera_color_optical_frame"
+        assert bytes(p.color[-1].data) == bytes(c.data) and bytes(p.depth[-1].data) == bytes(d.data)
+        assert stamp_to_ns(p.depth[-1].header.stamp) == t
+        # 5 cm is below depth_min (0.1 m): the general path clears it, the rest is the same
+        near = mm.copy()
+        near[5, 6] = 50
+        c, d = pair(t + 10**8, 60, near)
+        _send(p, pubs, t + 10**8, color=c, depth=d)
+        assert spin_until(p.ex, lambda: len(p.depth) >= 2, 3.0), p.node.drops
+        assert p.node.passed_through == 1
+        out = np.frombuffer(bytes(p.depth[-1].data), "<u2").reshape(H, W)
+        assert out[5, 6] == 0 and out[3, 4] == 0 and out[0, 0] == 2000
+        # blind: every pixel 0
+        c, d = pair(t + 2 * 10**8, 70, np.zeros((H, W), np.uint16))
+        _send(p, pubs, t + 2 * 10**8, color=c, depth=d)
+        assert p.node.drops["no_depth"] == 1
+        # frozen: the same pair three times in a row (repeated_frame_limit 1)
+        for k in range(3):
+            c, d = pair(t + (3 + k) * 10**8, 80, mm)
+            _send(p, pubs, t + (3 + k) * 10**8, color=c, depth=d)
+        assert p.node.drops["frozen"] == 1 and p.node.passed_through == 3
+    finally:
+        drv.destroy_node()
+        p.close()

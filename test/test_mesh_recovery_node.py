@@ -55,12 +55,14 @@ def _play_frames(ex, node, pubs, bag, count) -> None:
             spin_until(ex, lambda b=before: count() > b, 5.0)
 
 
-def test_meshes_at_image_stamps_in_world(rclpy_context, bag, body):
+@pytest.mark.parametrize("pipeline", [False, True])
+def test_meshes_at_image_stamps_in_world(rclpy_context, bag, body, pipeline):
+    """Each frame's mesh in world at its image stamp; also with the network on its own thread (pipeline)."""
     calib = read_calibration(bag)
     node = MeshRecoveryNode(
         body=body,
         context=rclpy_context,
-        parameter_overrides=[Parameter("camera_pose_topic", value="")]
+        parameter_overrides=[Parameter("camera_pose_topic", value=""), Parameter("pipeline", value=pipeline)]
         + [
             Parameter("camera_position", value=list(calib.camera_position)),
             Parameter("camera_orientation", value=list(calib.camera_orientation)),

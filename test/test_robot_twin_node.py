@@ -19,6 +19,7 @@ from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
 from rgbd_human_ssm.core.robot_model import load_robot_model
+from rgbd_human_ssm.nodes import robot_twin_node
 from rgbd_human_ssm.nodes.robot_twin_node import RobotTwinNode
 from rgbd_human_ssm.ros.params import ParameterError
 from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS, LATCHED_QOS, MARKERS_QOS, ROBOT_STATE_QOS
@@ -233,16 +234,64 @@ def test_robot_description_string_and_prefix(rclpy_context):
 
 
 def test_joint_states_lost_in_the_queue_are_counted(harness):
-    # 30 messages published while the twin does not spin: its keep-last-10 queue keeps the newest 10
+    # 130 messages published while the twin does not spin: its keep-last queue (JOINT_STATES_DEPTH, 100) keeps
+    # the newest 100 (the publisher's own keep-last-10 history is not what limits it: each is delivered at once)
     harness.send(NAMES, [0.0] * 6, 1)
-    for k in range(30):
-        msg = JointState(name=list(NAMES), position=[0.01 * k] * 6)
+    depth = robot_twin_node.JOINT_STATES_DEPTH
+    for k in range(depth + 30):
+        msg = JointState(name=list(NAMES), position=[0.001 * k] * 6)
         msg.header.stamp.sec = 2 + k
         harness.pub.publish(msg)
-    assert spin_until(harness.ex, lambda: harness.twin.accepted >= 11)
+    time.sleep(0.5)  # bounded: let DDS deliver them all before the twin takes any
+    assert spin_until(harness.ex, lambda: harness.twin.accepted >= depth + 1)
     harness.ex.spin_once(timeout_sec=0.05)
-    assert harness.twin.accepted == 11 and harness.twin.gaps.missed == 20
+    assert harness.twin.accepted == depth + 1 and harness.twin.gaps.missed == 30
     assert spin_until(
-        harness.ex, lambda: any(kv.key == "joint_states_missed" and kv.value == "20" for d in harness.diag
+        harness.ex, lambda: any(kv.key == "joint_states_missed" and kv.value == "30" for d in harness.diag
                                 for kv in d.status[0].values), timeout=5.0,
     )  # fmt: skip
+
+
+def _burst(h: Harness, n: int, sec0: int) -> None:
+    """``n`` joint states stamped 1 ms apart, sent about every millisecond (a 1 kHz controller) while the
+    executor spins in between."""
+    for i in range(n):
+        msg = JointState(name=list(NAMES), position=[0.001 * i] * 6)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec0, i * 1_000_000
+        h.pub.publish(msg)
+        h.ex.spin_once(timeout_sec=0.001)
+
+
+def test_max_rate_merges_a_fast_controller_into_fewer_poses_and_the_newest_goes_out(rclpy_context):
+    """At most max_rate poses a second: a 1 kHz burst gives fewer poses than messages (the states that came
+    while the gate was closed are taken together and merged), every state is accepted (none lost in the
+    queue), and the newest goes out with its stamp and positions."""
+    h = Harness(rclpy_context, max_rate=20.0)  # 45 ms gate: many states per period even on a loaded machine
+    try:
+        t0 = time.monotonic()
+        _burst(h, 60, 1)
+        elapsed = time.monotonic() - t0
+        last = 59 * 1_000_000
+        assert spin_until(h.ex, lambda: h.poses and h.poses[-1].header.stamp.nanosec == last)
+        assert h.twin.accepted == 60 and h.twin.gaps.missed == 0
+        assert h.twin.coalesced + h.twin.held > 0
+        # at most one pose per 0.9 period, over the burst and the wait after it
+        assert len(h.poses) <= (elapsed + 0.2) * 20.0 / 0.9 + 2 < 60
+        assert h.twin.twin.tracker.positions == pytest.approx([0.059] * 6)
+    finally:
+        h.close()
+
+
+def test_max_rate_zero_poses_every_message(rclpy_context):
+    h = Harness(rclpy_context, max_rate=0.0, max_coalesce=0)
+    try:
+        for i in range(30):
+            k = h.twin.accepted
+            msg = JointState(name=list(NAMES), position=[0.001 * i] * 6)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 1, i * 1_000_000
+            h.pub.publish(msg)
+            assert spin_until(h.ex, lambda k=k: h.twin.accepted > k)
+        assert spin_until(h.ex, lambda: len(h.poses) == 30)
+        assert h.twin.held == 0
+    finally:
+        h.close()

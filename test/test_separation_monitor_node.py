@@ -317,3 +317,31 @@ def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
     mon.pending["unknown_points"] = (data, rx - LAYER_HOLD_S)
     mon.evaluate()
     assert not mon.pending and mon.points["unknown_points"][0] == t4
+
+
+@pytest.mark.parametrize("max_rate", [50.0, 0.0])
+def test_robot_states_faster_than_max_rate_are_merged_and_the_newest_is_evaluated(graph, max_rate):
+    """A 1 kHz robot: fewer evaluations than robot states (those within a period are held), and the newest
+    robot state is always evaluated (by the timer, within 1.5 periods), so no robot state is more than that
+    behind; human data is evaluated at once regardless. With max_rate 0 every robot state is evaluated."""
+    mon, peer, ex, got, pubs = graph(camera_expected=False, robot_timeout=5.0, max_rate=max_rate)
+    _robot_and_faces(mon, ex, pubs, 1.5)
+    base = 1_000_000_000
+    pubs["poses"].publish(_robot_poses(base))
+    assert spin_until(ex, lambda: mon.poses is not None and mon.poses[0] == base)
+    k0 = mon.evaluations
+    n = 60
+    for i in range(1, n + 1):
+        pubs["poses"].publish(_robot_poses(base + i * 1_000_000))
+        assert spin_until(ex, lambda i=i: mon.poses[0] == base + i * 1_000_000)
+    newest = str(base + n * 1_000_000)
+    assert spin_until(ex, lambda: got["status"] and _status(got["status"][-1])["robot_stamp_ns"] == newest)
+    if max_rate > 0:
+        assert mon.held_robot_states > 0 and mon.evaluations - k0 < n
+    else:
+        assert mon.held_robot_states == 0 and mon.evaluations - k0 >= n
+    # a new mesh is evaluated at once, whatever the robot rate (it is not held)
+    V, _ = _person(1.5)
+    k = mon.evaluations
+    pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(base + n * 1_000_000), frame_id="world")))
+    assert spin_until(ex, lambda: mon.mesh is not None and mon.evaluations > k)

@@ -15,6 +15,7 @@ in under a second. Nothing is downloaded.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -147,6 +148,20 @@ class AnnyBody:
             raise RuntimeError(f"anny's keypoint order changed: {self.keypoint_names}")
         self.part_of_vertex = self._vertex_parts()
         self._ref_joints: dict[Phenotype, torch.Tensor] = {}
+        # Anny's skinning weights as a sparse (V, bones) matrix: each vertex has at most 9 bones (2.5 on
+        # average), so the blend of the bone transforms is a sparse product, ~4x faster than Anny's dense
+        # einsum over all 104 bones (0.45 against 1.9 ms on this machine, one thread) and the same to float
+        # rounding (test_body_model_skinning)
+        with warnings.catch_warnings():  # ("sparse CSR support is in beta": the product used here is not)
+            warnings.simplefilter("ignore", UserWarning)
+            self._weights_csr = self.model.dense_vertex_bone_weights.to_sparse_csr()
+
+    def skin(self, rest_vertices: torch.Tensor, bone_transforms: torch.Tensor) -> torch.Tensor:
+        """Linear blend skinning: (1, V, 3) rest vertices and (1, 104, 4, 4) bone transforms (Anny's
+        ``get_bone_transforms``) -> (1, V, 3) posed vertices, body frame, m."""
+        n = bone_transforms.shape[1]
+        blend = (self._weights_csr @ bone_transforms[0, :, :3, :].reshape(n, 12)).reshape(-1, 3, 4)
+        return (torch.bmm(blend[..., :3], rest_vertices[0, :, :, None])[..., 0] + blend[..., 3])[None]
 
     # ------------------------------------------------------------------ shape
     @lru_cache(maxsize=64)  # noqa: B019 - one model per process, a handful of phenotypes
@@ -212,9 +227,13 @@ class AnnyBody:
             rest = self._rest
             pose_t = m.parse_delta_transforms_dict(pose)
             bone_transforms, bone_poses = m.get_bone_transforms(pose_t, rest["rest_bone_poses"])
-            vertices = m.get_skinned_vertices(
-                bone_transforms=bone_transforms, rest_vertices=rest["rest_vertices"].expand(pose_t.shape[0], -1, -1)
-            )
+            if pose_t.shape[0] == 1 and isinstance(bone_transforms, torch.Tensor):
+                vertices = self.skin(rest["rest_vertices"][:1], bone_transforms)
+            else:
+                vertices = m.get_skinned_vertices(
+                    bone_transforms=bone_transforms,
+                    rest_vertices=rest["rest_vertices"].expand(pose_t.shape[0], -1, -1),
+                )
             out = {**rest, "vertices": vertices, "bone_poses": bone_poses}
             kp = self.keypoints(out)
         return {

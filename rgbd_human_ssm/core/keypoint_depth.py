@@ -44,7 +44,7 @@ def sample_keypoint_depth(
     """Median depth in a window around each keypoint and the back-projected 3D point (see the module doc)."""
     if window < 1 or window % 2 == 0:
         raise ValueError(f"window must be odd and >= 1, got {window}")
-    d = np.asarray(depth_m, dtype=np.float64)
+    d = np.asarray(depth_m)  # (only the keypoints' windows are read: no whole-image pass)
     H, W = d.shape
     if (W, H) != (camera.width, camera.height):
         raise ValueError(f"depth is {W}x{H} but the camera is {camera.width}x{camera.height}")
@@ -52,9 +52,7 @@ def sample_keypoint_depth(
     K = len(uv)
     r = window // 2
     lo, hi = depth_range
-    usable = np.isfinite(d) & (d >= lo) & (d <= hi)
-    if mask is not None:
-        usable &= np.asarray(mask, dtype=bool)
+    m = np.asarray(mask, dtype=bool) if mask is not None else None
     depth = np.full(K, np.nan)
     spread = np.full(K, np.nan)
     ok_in = np.all(np.isfinite(uv), axis=1)
@@ -65,7 +63,12 @@ def sample_keypoint_depth(
         if u < 0 or v < 0 or u >= W or v >= H:
             continue
         u0, u1, v0, v1 = max(u - r, 0), min(u + r + 1, W), max(v - r, 0), min(v + r + 1, H)
-        vals = d[v0:v1, u0:u1][usable[v0:v1, u0:u1]]
+        win = d[v0:v1, u0:u1].astype(np.float64)
+        with np.errstate(invalid="ignore"):
+            usable = np.isfinite(win) & (win >= lo) & (win <= hi)
+        if m is not None:
+            usable &= m[v0:v1, u0:u1]
+        vals = win[usable]
         if len(vals) >= min_valid:
             med = float(np.median(vals))
             depth[k] = med

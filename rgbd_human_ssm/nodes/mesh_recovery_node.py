@@ -55,7 +55,8 @@ from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError, StampPairer
 from ..core.depth_scene import BackgroundModel, DepthScene, SceneConfig
 from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
-from ..core.pose_network import BlazePose
+from ..core.pipeline import LatestFramePipeline
+from ..core.pose_network import BlazePose, PoseDetection
 from ..core.robot_model import CollisionShape, URDFError, load_robot_model
 from ..core.stamps import stamp_step
 from ..core.transforms import QuaternionError, pose_to_matrix
@@ -75,6 +76,9 @@ from ..ros.sequence import SequenceGaps
 from ..ros.throttle import PerReasonThrottle
 
 NODE_NAME = "mesh_recovery"
+#: a frame on its way through the pipeline: (stamp ns, rgb (H, W, 3) uint8, depth (H, W) float32 m, the
+#: MeshRecovery of its camera)
+_Frame = tuple[int, np.ndarray, np.ndarray, MeshRecovery]
 #: Input stamps further ahead of the node clock are dropped, ns (camera_ingest's default max_future).
 MAX_FUTURE_NS = 1_000_000_000
 #: A pair more than this before the last processed one is a clock reset, not an out-of-order pair, ns.
@@ -170,6 +174,13 @@ PARAMS = (
         "off: for a heavy person seen head on the mesh's overestimate p95 fell from 7.5 to 6.3 cm, but walking past "
         "it changed body back and forth).",
     ),
+    ParamSpec(
+        "pipeline",
+        False,
+        "The network of the next frame runs on its own thread while this frame is fitted (up to twice the "
+        "meshes a second where the node has two cores of its own; on two shared cores it raised the latency by "
+        "half); false: one frame at a time in the executor.",
+    ),
     ParamSpec("marker_rate", 5.0, "Highest rate of human/markers, Hz (0: never).", minimum=0.0, maximum=100.0),
     ParamSpec("diagnostics_period", 1.0, "Period of /diagnostics, s.", minimum=0.01, maximum=60.0),
 )
@@ -224,7 +235,8 @@ class MeshRecoveryNode(Node):
             self.create_subscription(PoseStamped, p["camera_pose_topic"], self._on_camera_pose, LATCHED_QOS)
         # the twin: where the robot is in the image (its pixels are explained, never a person)
         self.shapes: list[CollisionShape] | None = None
-        self.robot_states: deque[tuple[int, np.ndarray]] = deque(maxlen=200)  # (stamp ns, (S, 4, 4))
+        # (stamp ns, the PoseArray): converted only when a frame takes it (one in ~3-10 is used)
+        self.robot_states: deque[tuple[int, PoseArray]] = deque(maxlen=200)
         self.background: BackgroundModel | None = None
         if p["background_path"]:
             try:
@@ -254,7 +266,14 @@ class MeshRecoveryNode(Node):
         self.withheld_reason = ""
         self.refuted = 0  # detections the depth refuted (MeshRecoveryConfig.refute_min_keypoints)
         self._latency_ms: list[float] = []
+        self._stage_ms: deque[tuple[float, float]] = deque(maxlen=300)  # (network, fit and publish) ms
         self._last_marker = 0.0
+        # the network of frame n+1 on one thread while frame n is fitted on another (core/pipeline.py)
+        self.pipeline: LatestFramePipeline[_Frame] | None = (
+            LatestFramePipeline(self._detect, self._fit, self._stage_failed, name="mesh_recovery")
+            if p["pipeline"]
+            else None
+        )
         self.create_timer(p["diagnostics_period"], self._publish_diagnostics)
 
     # ------------------------------------------------------------------ inputs
@@ -283,20 +302,21 @@ class MeshRecoveryNode(Node):
     def _on_robot_poses(self, msg: PoseArray) -> None:
         if self.shapes is None or len(msg.poses) != len(self.shapes):
             return  # before the description, or another robot's: the scene takes no robot state
-        try:
-            T = transforms_from_pose_array(msg)
-        except ValueError:
-            return
-        self.robot_states.append((stamp_to_ns(msg.header.stamp), T))
+        self.robot_states.append((stamp_to_ns(msg.header.stamp), msg))
 
     def _robot_at(self, stamp_ns: int) -> tuple[np.ndarray | None, float]:
         """The robot state nearest the image stamp and the stamp difference (s), or None when none is within
         ``robot_state_tolerance`` (the robot's pixels are then foreground: conservative)."""
-        if not self.robot_states:
-            return None, 0.0
-        st, T = min(self.robot_states, key=lambda x: abs(x[0] - stamp_ns))
-        dt = abs(st - stamp_ns) * 1e-9
-        return (T, dt) if dt <= self.p["robot_state_tolerance"] else (None, 0.0)
+        states = list(self.robot_states)  # (a copy: the executor thread appends while the fit thread reads)
+        for st, msg in sorted(states, key=lambda x: abs(x[0] - stamp_ns)):
+            dt = abs(st - stamp_ns) * 1e-9
+            if dt > self.p["robot_state_tolerance"]:
+                break
+            try:
+                return transforms_from_pose_array(msg), dt
+            except ValueError:  # a malformed pose (the monitor reports it): the next nearest
+                continue
+        return None, 0.0
 
     def _make_scene(self) -> None:
         """The depth scene for the current camera, pose and robot (none without a robot description)."""
@@ -339,9 +359,18 @@ class MeshRecoveryNode(Node):
         self._handle(self.pairer.add_depth(stamp_to_ns(msg.header.stamp), msg))
 
     @property
+    def drop_counts(self) -> Counter[str]:
+        """Frames dropped, by reason; ``superseded`` includes those a newer frame replaced in the pipeline
+        while its stage was busy (newest frame only: nothing queues)."""
+        out = Counter(self.drops)
+        if self.pipeline is not None and sum(self.pipeline.replaced.values()):
+            out["superseded"] += sum(self.pipeline.replaced.values())
+        return out
+
+    @property
     def dropped(self) -> int:
         """Frames dropped, all reasons."""
-        return sum(self.drops.values())
+        return sum(self.drop_counts.values())
 
     def _drop(self, reason: str, detail: str) -> None:
         """Count and log a dropped input: one warning per reason per second (a flood of one fault must not
@@ -402,15 +431,42 @@ class MeshRecoveryNode(Node):
                 "no_depth", f"the {depth.shape[1]}x{depth.shape[0]} depth image has no valid pixel (all 0 or NaN)"
             )
             return
+        self._last_stamp_ns = stamp  # (the order check is against the last pair taken, processed or not)
+        frame = (stamp, rgb, depth, self.recovery)
+        if self.pipeline is not None:
+            self.pipeline.submit(frame)  # the network (and then the fit) on their own threads
+            return
+        try:
+            det = self._detect(frame)
+        except Exception as exc:
+            self._stage_failed(1, frame, exc)
+            return
+        self._fit(frame, det)
+
+    def _detect(self, frame: _Frame) -> tuple[PoseDetection | None, float]:
+        """Stage 1: the pose network on the frame's colour image; (detection, its time in ms)."""
+        t0 = time.perf_counter()
+        det = self.network.detect(frame[1])
+        return det, (time.perf_counter() - t0) * 1e3
+
+    def _stage_failed(self, stage: int, frame: _Frame, exc: BaseException) -> None:
+        """Fail safe: nothing is published for this frame (the monitor sees stale data)."""
+        self._drop("internal_error", f"{'network' if stage == 1 else 'fit'}: {type(exc).__name__}: {exc}")
+        self.get_logger().error("".join(traceback.format_exception(exc)), throttle_duration_sec=5.0)
+
+    def _fit(self, frame: _Frame, detected: tuple[PoseDetection | None, float]) -> None:
+        """Stage 2: depth, fit and filters of the frame with its network result, then its outputs."""
+        stamp, rgb, depth, recovery = frame
+        det, t_net = detected
         t0 = time.perf_counter()
         try:
             poses, dt = self._robot_at(stamp)
-            est = self.recovery.process(rgb, depth, stamp, robot_poses=poses, robot_dt=dt)
+            est = recovery.process(rgb, depth, stamp, detection=det, robot_poses=poses, robot_dt=dt)
         except Exception as exc:  # fail safe: nothing published for this frame (the monitor sees stale data)
-            self._drop("internal_error", f"{type(exc).__name__}: {exc}")
-            self.get_logger().error(traceback.format_exc(), throttle_duration_sec=5.0)
+            self._stage_failed(2, frame, exc)
             return
-        self._last_stamp_ns = stamp
+        est.timings_ms["network"] = t_net
+        est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + t_net
         self.processed += 1
         self.refuted += int(est.refuted)
         self.last = est
@@ -429,8 +485,10 @@ class MeshRecoveryNode(Node):
             if self.body is None:  # skeleton mode: its joints still go out, only the (empty) mesh does not
                 self._publish(est, mesh=False)
             self.get_logger().warning(f"no human/mesh for this frame: {why}", throttle_duration_sec=1.0)
-        self._latency_ms.append((time.perf_counter() - t0) * 1e3)
+        t_fit = (time.perf_counter() - t0) * 1e3
+        self._latency_ms.append(t_net + t_fit)
         self._latency_ms = self._latency_ms[-300:]
+        self._stage_ms.append((t_net, t_fit))
 
     # ------------------------------------------------------------------ outputs
     def _publish(self, est: HumanEstimate, mesh: bool = True) -> None:
@@ -473,6 +531,7 @@ class MeshRecoveryNode(Node):
     def _publish_diagnostics(self) -> None:
         est = self.last
         lat = np.asarray(self._latency_ms)
+        stages = list(self._stage_ms)
         state = est.status if est is not None else "no_frames"
         level = DiagnosticStatus.OK if state in ("tracked", "no_person") else DiagnosticStatus.WARN
         values = {
@@ -483,6 +542,9 @@ class MeshRecoveryNode(Node):
             "fit_residual_m": f"{est.fit_residual:.4f}" if est else "nan",
             "latency_median_ms": f"{np.median(lat):.1f}" if lat.size else "nan",  # none processed yet
             "latency_p95_ms": f"{np.percentile(lat, 95):.1f}" if lat.size else "nan",
+            # the two stages (pipelined: a frame's latency is their sum, the throughput set by the longer)
+            "network_median_ms": f"{np.median([a for a, _ in stages]):.1f}" if stages else "nan",
+            "fit_median_ms": f"{np.median([b for _, b in stages]):.1f}" if stages else "nan",
             "last_error": self.last_error,
             "withheld_frames": str(self.withheld),
             "withheld_reason": self.withheld_reason,
@@ -492,7 +554,7 @@ class MeshRecoveryNode(Node):
             "body_muscle": f"{self.recovery.phenotype.muscle:.2f}" if self.recovery is not None else "",
             # colour frames never taken: replaced in the keep-last-1 queue while the node was busy (or lost)
             **self.color_gaps.diagnostics("frames", self.count_publishers(self.sub_color.topic_name)),
-        } | {f"dropped_{k}": str(v) for k, v in sorted(self.drops.items())}
+        } | {f"dropped_{k}": str(v) for k, v in sorted(self.drop_counts.items())}
         st = DiagnosticStatus(
             level=level,
             name=f"{self.get_name()}: person",
@@ -505,6 +567,8 @@ class MeshRecoveryNode(Node):
         self.pub_diag.publish(msg)
 
     def destroy_node(self) -> None:
+        if self.pipeline is not None:
+            self.pipeline.close()
         self.network.close()
         super().destroy_node()
 

@@ -10,7 +10,10 @@ Publishes:
     ``/robot_description`` (std_msgs/String, latched): the URDF as parsed (xacro expanded, prefix applied).
     ``/robot/collision_poses`` (geometry_msgs/PoseArray, frame ``world_frame``): one pose ``T_world_shape``
         per collision shape, in the order of ``RobotModel.collision_shapes`` (links in URDF order, their
-        ``<collision>`` elements in order), stamped with the joint state's stamp.
+        ``<collision>`` elements in order), stamped with the joint state's stamp; at most ``max_rate`` Hz
+        (a joint state arriving at least a period after the last pose goes out at once; one within the period
+        is merged into the next pose, sent within 1.5 periods of the last), so a 1 kHz controller does not cost 1 kHz of
+        kinematics and messages downstream.
     ``/robot/markers`` (visualization_msgs/MarkerArray): the collision shapes for RViz (ns = link,
         id = shape index), at most ``marker_rate`` Hz and only while someone subscribes.
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): input rate and age, accepted/rejected counts, the
@@ -27,10 +30,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseArray
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header, String
 from visualization_msgs.msg import MarkerArray
@@ -152,6 +159,15 @@ PARAMS = (
         maximum=3600.0,
     ),
     ParamSpec(
+        "max_rate",
+        100.0,
+        "Highest rate of robot/collision_poses, Hz: a joint state that comes within 0.9/max_rate of the last "
+        "published pose is merged and goes out with the next one, within 1.5 periods of the last; "
+        "0: a pose for every accepted message.",
+        minimum=0.0,
+        maximum=10000.0,
+    ),
+    ParamSpec(
         "max_coalesce",
         100,
         "At most this many joint-state messages already waiting are merged into one kinematics pass "
@@ -163,12 +179,32 @@ PARAMS = (
 )
 
 
+#: keep-last depth of the joint-state subscription: 100 ms of a 1 kHz controller, what waits while the gate
+#: (max_rate) is closed, with room for a stall of the node
+JOINT_STATES_DEPTH = 100
+
+
+class RateGate(MutuallyExclusiveCallbackGroup):
+    """A callback group closed until ``open_at`` (time.monotonic() s): rclpy builds its wait set only from
+    entities whose group can execute, so a closed gate's subscription wakes nobody; its messages wait."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.open_at = -math.inf
+
+    def can_execute(self, entity: Any) -> bool:
+        return time.monotonic() >= self.open_at and super().can_execute(entity)
+
+
 class RobotTwinNode(Node):
     """Thin ROS wrapper around :class:`rgbd_human_ssm.core.robot_twin.RobotTwin`."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         p = declare_parameters(self, PARAMS, on_change=self._on_parameters_changed)
+        # one torch thread: the kinematics are tiny tensors (a second thread only waits for a core the other
+        # nodes need; measured 0.37 against 0.42 ms a pose alone)
+        torch.set_num_threads(1)
         try:
             model = load_robot_model(
                 _urdf_file(p["urdf_path"]) if p["urdf_path"] else None,
@@ -187,13 +223,27 @@ class RobotTwinNode(Node):
         self.marker_period_ns = int(1e9 / p["marker_rate"]) if p["marker_rate"] > 0 else -1
         self.joint_state_timeout_ns = int(p["joint_state_timeout"] * 1e9)
         self.max_coalesce: int = p["max_coalesce"]
+        self.min_period_s = 1.0 / p["max_rate"] if p["max_rate"] > 0 else 0.0
+        self._last_pose_s = -math.inf  # time.monotonic() of the last published pose
+        self._held = False  # an accepted joint state not yet in a published pose
 
         self.pub_description = self.create_publisher(String, "robot_description", LATCHED_QOS)
         self.pub_poses = self.create_publisher(PoseArray, "robot/collision_poses", ROBOT_STATE_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "robot/markers", MARKERS_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
         self.gaps = SequenceGaps()  # joint states never taken (see ros/sequence.py)
-        self.sub = self.create_subscription(JointState, "joint_states", self._on_joint_state, JOINT_STATES_QOS)
+        # max_rate: the subscription is left out of the executor's wait set until a pose is due again (a gated
+        # callback group), so a 1 kHz controller does not wake the node 1,000 times a second: the states that
+        # came meanwhile wait in its queue (keep-last JOINT_STATES_DEPTH, 100 ms at 1 kHz) and are all taken
+        # and merged at once when the gate opens (a timer wakes the executor then)
+        self._gate = RateGate()
+        qos = QoSProfile(
+            history=JOINT_STATES_QOS.history, depth=max(JOINT_STATES_QOS.depth, JOINT_STATES_DEPTH),
+            reliability=JOINT_STATES_QOS.reliability, durability=JOINT_STATES_QOS.durability,
+        )  # fmt: skip
+        self.sub = self.create_subscription(
+            JointState, "joint_states", self._on_joint_state, qos, callback_group=self._gate
+        )
         self.pub_description.publish(String(data=model.urdf_xml))
 
         self._markers = shape_markers(model, self.world_frame, tuple(p["marker_color"]))
@@ -208,6 +258,15 @@ class RobotTwinNode(Node):
         self._costs_us: deque[float] = deque(maxlen=1000)
         self._accepted_window: deque[int] = deque(maxlen=5000)
         self.create_timer(p["diagnostics_period"], self._publish_diagnostics)
+        if self.min_period_s > 0:
+            # the held state goes out within one period; a steady clock, so that a paused /clock (sim time)
+            # does not hold the robot's last state back
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(self.min_period_s, self._on_rate_timer, clock=steady)
+            # wakes the executor when the gate opens (armed after each pose, one shot)
+            self._gate_timer = self.create_timer(0.9 * self.min_period_s, self._on_gate_open, clock=steady)
+            self._gate_timer.cancel()
+        self.held = 0  # accepted joint states merged into a later pose by max_rate
         self.get_logger().info(
             f"robot {model.name!r} from {model.source}: {len(model.actuated_joint_names)} actuated joints "
             f"{list(model.actuated_joint_names)}, {len(model.collision_shapes)} collision shapes, "
@@ -281,6 +340,24 @@ class RobotTwinNode(Node):
             return
         self._last_input_ns = now_ns
         self._accepted_window.extend([now_ns] * accepted)
+        if self.min_period_s > 0 and time.monotonic() - self._last_pose_s < 0.9 * self.min_period_s:
+            self._held = True  # within the period: it goes out with the next pose (here or on the timer)
+            self.held += accepted
+            return
+        self._publish_pose(now_ns, t0)
+
+    def _on_gate_open(self) -> None:
+        """The gate is open again: the wait set this wake-up rebuilds holds the subscription (its waiting
+        states are taken next); one shot until the next pose re-arms it."""
+        self._gate_timer.cancel()
+
+    def _on_rate_timer(self) -> None:
+        if self._held and time.monotonic() - self._last_pose_s >= 0.5 * self.min_period_s:
+            self._publish_pose(self.get_clock().now().nanoseconds, time.perf_counter())
+
+    def _publish_pose(self, now_ns: int, t0: float) -> None:
+        """Pose the newest merged state and publish it (and the markers when due)."""
+        self._held = False
         state = self.twin.current()
         if state is None:
             self.get_logger().info(
@@ -292,6 +369,10 @@ class RobotTwinNode(Node):
             pose_array(state.positions, state.quaternions, Header(stamp=stamp, frame_id=self.world_frame))
         )
         self.published += 1
+        self._last_pose_s = time.monotonic()
+        if self.min_period_s > 0:
+            self._gate.open_at = self._last_pose_s + 0.9 * self.min_period_s
+            self._gate_timer.reset()
         if (
             self.marker_period_ns > 0
             and now_ns - self._last_marker_ns >= self.marker_period_ns
@@ -320,6 +401,8 @@ class RobotTwinNode(Node):
             "rejected": str(self.rejected),
             "published": str(self.published),
             "coalesced": str(self.coalesced),
+            # joint-state arrivals that did not publish at once (max_rate): merged into a later pose
+            "rate_limited": str(self.held),
             # joint states the subscription's queue lost before the twin took them (sequence gaps)
             **self.gaps.diagnostics("joint_states", self.count_publishers(self.sub.topic_name)),
             "last_rejection": self.last_rejection,

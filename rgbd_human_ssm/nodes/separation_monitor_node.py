@@ -9,12 +9,15 @@ person; ``support``: what the depth said of each vertex, ``core.depth_scene.SUPP
 ``human/points`` and ``scene/unknown_points`` (PointCloud2 x, y, z, vx, vy, vz: the person's foreground
 points and foreground no person explains, each with its viewing direction; reliable). The monitor takes the
 minimum over the layers (core/separation.py): each has its margin, unknown occupancy the unknown speed.
-Publishes (reliable, depth 10, offering the QoS deadline ``output_deadline``) on every new robot state, and
-from a ``rate`` Hz timer whenever no robot state came within the last period (so never slower than ``rate``):
+Publishes (reliable, depth 10, offering the QoS deadline ``output_deadline``) on every new human data (mesh,
+layers), on a new robot state (at most ``max_rate`` Hz: a robot state within 1/max_rate of the last
+evaluation is held, and evaluated, as the newest robot state, within 1.5 periods of it), and from a ``rate``
+Hz timer whenever nothing was evaluated within the last period (so never slower than ``rate``):
     ``ssm/speed_scale`` (std_msgs/Float64, 0..1), ``ssm/protective_stop`` (std_msgs/Bool),
     ``ssm/min_distance`` (std_msgs/Float64, m; +inf with no person), ``ssm/status``
     (diagnostic_msgs/DiagnosticArray, header stamp = the newest input used; keys in the README),
-    ``ssm/closest_points`` (visualization_msgs/Marker LINE_LIST), ``/diagnostics``.
+    ``ssm/closest_points`` (visualization_msgs/Marker LINE_LIST, only while someone subscribes),
+    ``/diagnostics``.
 Service: ``ssm/restart`` (std_srvs/Trigger), the manual restart.
 
 Between camera frames the last mesh is moved by the person's velocity to the evaluation time and its age
@@ -80,8 +83,15 @@ def _parse_pairs(items: list[str]) -> dict[str, float]:
 
 
 PARAMS = (
+    ParamSpec("rate", 100.0, "Least evaluation and publishing rate (a timer), Hz.", minimum=10.0, maximum=2000.0),
     ParamSpec(
-        "rate", 100.0, "Evaluation and publishing rate (also on every robot state), Hz.", minimum=10.0, maximum=2000.0
+        "max_rate",
+        100.0,
+        "Highest evaluation rate on robot states, Hz (the rate rgbd-ssm evaluate's safety figures are measured "
+        "at): a robot state within 0.9/max_rate of the last evaluation is evaluated with the next one or by the "
+        "timer (within 1.5/max_rate); new human data is evaluated at once; 0: every robot state (at least rate).",
+        minimum=0.0,
+        maximum=10000.0,
     ),
     ParamSpec("T_r", 0.1, "Robot reaction time (perception + controller), s.", minimum=0.0, maximum=5.0),
     ParamSpec("T_s", 0.3, "Robot stopping time from full speed (datasheet), s.", minimum=0.0, maximum=10.0),
@@ -267,14 +277,19 @@ class SeparationMonitorNode(Node):
                 PointCloud2, topic, lambda m, layer=layer: self._on_points(m, layer), ROBOT_STATE_QOS
             )
         self.create_service(Trigger, "ssm/restart", self._on_restart)
-        # the fixed rate: the timer evaluates only when no robot state did in the last period, so the outputs
-        # come at max(robot state rate, rate), never slower than ``rate`` (and twice the work is not done)
+        # the least rate: the timer evaluates only when nothing did in the last period, so the outputs come at
+        # min(max(robot state rate, rate), max_rate) plus the human data's, never slower than ``rate``
         self._period = 1.0 / p["rate"]
+        if 0 < p["max_rate"] < p["rate"]:
+            raise ParameterError(f"max_rate ({p['max_rate']} Hz) must be 0 or at least rate ({p['rate']} Hz)")
+        self._min_period = 1.0 / p["max_rate"] if p["max_rate"] > 0 else 0.0
+        self._robot_held = False  # a robot state not evaluated yet (max_rate)
+        self.held_robot_states = 0
         self._last_eval = -1.0
         # steady-clock timers: with use_sim_time a paused or ended bag stops /clock, and the outputs must go on
         # (a controller that sees none stops the robot; better it sees the stop)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(self._period, self._on_timer, clock=steady)
+        self.create_timer(min(self._period, self._min_period or self._period), self._on_timer, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.last_out = None
 
@@ -333,6 +348,12 @@ class SeparationMonitorNode(Node):
             return  # a duplicate or late message: nothing new
         self.input_faults.pop("poses", None)
         self.prev_poses, self.poses = self.poses, (st, T)
+        if self._min_period and time.monotonic() - self._last_eval < 0.9 * self._min_period:
+            # within the period of the last evaluation: this state (or a newer one) is evaluated next, by a
+            # robot state due or by the timer (the motion since the last one stays in prev_poses' bound)
+            self._robot_held = True
+            self.held_robot_states += 1
+            return
         self.evaluate()
 
     def _on_mesh(self, msg: PointCloud2) -> None:
@@ -456,7 +477,8 @@ class SeparationMonitorNode(Node):
         return self.fresh.fault(now)  # (a mesh without faces is the evaluator's fault to report)
 
     def _on_timer(self) -> None:
-        if time.monotonic() - self._last_eval >= 0.9 * self._period:
+        since = time.monotonic() - self._last_eval
+        if since >= 0.9 * self._period or (self._robot_held and since >= 0.5 * self._min_period):
             self.evaluate()
 
     def evaluate(self) -> None:
@@ -464,6 +486,7 @@ class SeparationMonitorNode(Node):
         t0 = time.perf_counter()
         now = time.monotonic()
         self._last_eval = now
+        self._robot_held = False
         if self.pending:  # layers whose mesh did not come (withheld): used after the hold
             self._take_pending(now=now)
         ev = None
@@ -556,6 +579,8 @@ class SeparationMonitorNode(Node):
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(newest), 1_000_000_000)
         msg.header.frame_id = self.p["world_frame"]
         self.pub_status.publish(msg)
+        if self.pub_line.get_subscription_count() == 0:
+            return  # (a picture for RViz: no work for nobody)
         m = Marker(ns="ssm", id=0, type=Marker.LINE_LIST)
         m.header = msg.header
         if res is not None:
@@ -577,6 +602,8 @@ class SeparationMonitorNode(Node):
             hardware_id="ssm",
             values=[
                 KeyValue(key="evaluations", value=str(self.evaluations)),
+                # robot states evaluated later with a newer one, or by the timer (max_rate)
+                KeyValue(key="held_robot_states", value=str(self.held_robot_states)),
                 KeyValue(key="dropped_inputs", value=str(self.faults)),
                 KeyValue(key="eval_median_ms", value=f"{np.nanmedian(lat):.2f}"),
                 KeyValue(key="eval_p95_ms", value=f"{np.nanpercentile(lat, 95):.2f}"),

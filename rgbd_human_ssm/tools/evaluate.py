@@ -46,10 +46,13 @@ BagError.
 from __future__ import annotations
 
 import math
+import queue
 import sys
+import threading
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -63,7 +66,7 @@ from ..core.depth_scene import BackgroundModel, DepthScene, SceneConfig
 from ..core.freshness import FreshnessLimits, InputFreshness
 from ..core.joint_state import JointStateRejected
 from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
-from ..core.pose_network import BlazePose
+from ..core.pose_network import BlazePose, PoseDetection
 from ..core.robot_model import load_robot_model
 from ..core.robot_twin import RobotTwin
 from ..core.separation import PART_VELOCITY_WINDOW, SeparationEvaluator
@@ -162,12 +165,19 @@ class RunConfig:
     # at most this (core/separation.py); 0: every evaluation exact
     distance_reuse_tolerance: float = 0.05
     scene: SceneConfig = field(default_factory=SceneConfig)
+    # Hz, the separation monitor's (and robot_twin's): robot states are evaluated at most this often (by their
+    # stamps: one at least 0.9/max_rate after the last evaluated one); the others are merged, and the newest
+    # goes into the next evaluation; 0: every joint state. At or above the bag's joint-state rate it changes
+    # nothing (the generated scenarios' 100 Hz).
+    max_rate: float = 100.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.human_timeout) and 0.01 <= self.human_timeout <= 10.0):  # the node's range
             raise ValueError(f"human_timeout must be within [0.01, 10] s, got {self.human_timeout}")
         if not (math.isfinite(self.distance_reuse_tolerance) and 0.0 <= self.distance_reuse_tolerance <= 0.2):
             raise ValueError(f"distance_reuse_tolerance must be within [0, 0.2] m, got {self.distance_reuse_tolerance}")
+        if not (math.isfinite(self.max_rate) and 0.0 <= self.max_rate <= 10000.0):
+            raise ValueError(f"max_rate must be within [0, 10000] Hz, got {self.max_rate}")
         if not (math.isfinite(self.robot_timeout) and 0.005 <= self.robot_timeout <= 10.0):
             raise ValueError(f"robot_timeout must be within [0.005, 10] s, got {self.robot_timeout}")
         unknown = sorted(set(self.layers) - set(LAYERS))
@@ -412,20 +422,62 @@ def run_bag(
         res.timeline.append(_timeline_row(ev, kind, (stamp_ns - t0_ns) * 1e-9, state, fresh.human_stamp_ns))
         return ev
 
+    min_period_ns = int(round(0.9e9 / cfg.max_rate)) if cfg.max_rate > 0 else 0  # (the nodes' 0.9: jitter)
+    robot_eval: dict[str, Any] = {"last_ns": None, "held": None}  # the monitor's max_rate, on the bag's stamps
+    # the joint states merged up front (the tracker sees only joint states, in stamp order either way): per
+    # message the index of its merged positions, or REJECTED / NOT_READY; the kinematics then run batched
+    # (pytorch-kinematics: ~7 us a state in a batch of 1,000 against ~0.4 ms alone), in blocks, when needed
+    REJECTED, NOT_READY, BLOCK = -1, -2, 1024
+    merged_of: list[int] = []
+    merged_q: list[NDArray[np.float64]] = []
+    for st, names, pos in joints:
+        try:
+            twin.merge(names, pos, st)
+        except JointStateRejected:
+            merged_of.append(REJECTED)
+            continue
+        if not twin.tracker.ready:
+            merged_of.append(NOT_READY)
+            continue
+        merged_of.append(len(merged_q))
+        merged_q.append(twin.tracker.positions.copy())
+    fk_blocks: dict[int, NDArray[np.float64]] = {}
+
+    def shape_poses(k: int) -> NDArray[np.float64]:
+        """(S, 4, 4) T_world_shape of merged state ``k``."""
+        b = k // BLOCK
+        if b not in fk_blocks:
+            if len(fk_blocks) >= 2:
+                fk_blocks.pop(min(fk_blocks))
+            q = np.stack(merged_q[b * BLOCK : (b + 1) * BLOCK])
+            fk_blocks[b] = twin.kinematics.shape_transforms(q, twin.T_world_root)
+        return fk_blocks[b][k - b * BLOCK]
+
+    def pose_robot(st: int, k: int) -> None:
+        state["prev"], state["robot"] = state["robot"], (st, shape_poses(k))
+        fresh.robot(st, st * 1e-9)
+        robot_eval["held"] = None
+
     def advance_joints(until_ns: int) -> None:
+        """Take the joint states up to ``until_ns``; pose and evaluate those due by ``max_rate`` (the others
+        are held: the next due state or the frame's evaluation, which poses the newest, takes them, as the
+        live monitor evaluates the newest state it holds)."""
         nonlocal ji
         while ji < len(joints) and joints[ji][0] <= until_ns:
-            st, names, pos = joints[ji]
+            st = joints[ji][0]
+            k = merged_of[ji]
             ji += 1
-            try:
-                ts = twin.update(names, pos, st)
-            except JointStateRejected:
+            if k == REJECTED:
                 res.rejected_joint_states += 1
                 continue
-            if ts is None:
+            if k == NOT_READY:
                 continue
-            state["prev"], state["robot"] = state["robot"], (st, ts.shape_poses)
-            fresh.robot(st, st * 1e-9)
+            last = robot_eval["last_ns"]
+            if min_period_ns and last is not None and st - last < min_period_ns and state["robot"] is not None:
+                robot_eval["held"] = (st, k)
+                continue
+            pose_robot(st, k)
+            robot_eval["last_ns"] = st
             if t0_ns is not None:
                 ev = eval_at(st, "robot")
                 res.eval_t.append((st - t0_ns) * 1e-9)
@@ -435,8 +487,11 @@ def run_bag(
                 res.eval_stop.append(ev.out.protective_stop)
                 res.eval_state.append(ev.out.state)
 
-    try:
-        size = (cam.height, cam.width)
+    size = (cam.height, cam.width)
+
+    def frames_in_bag() -> Iterator[tuple[int, dict[str, Any]]]:
+        """The bag's colour + depth pairs in order (at most ``total``), the bad ones skipped and counted."""
+        n = 0
         for m in read_bag(bag, [COLOR, DEPTH], on_skip=skips.chunk):
             msg = skips.decode(m)
             if msg is None:
@@ -459,70 +514,135 @@ def run_bag(
             del pending[st]
             for old in [s for s in pending if s < st - 1_000_000_000]:
                 del pending[old]  # an unpaired image older than 1 s will not be paired
-            if res.frames >= total:
-                break
-            if t0_ns is None:
-                t0_ns = st
-            advance_joints(st)
-            t = time.perf_counter()
-            det = net.detect(d["rgb"])
-            res.ms_network.append((time.perf_counter() - t) * 1e3)
-            poses = state["robot"][1] if state["robot"] is not None else None
-            dt = max(0.0, (st - state["robot"][0]) * 1e-9) if state["robot"] is not None else 0.0
-            est = mesh_m.process(d["rgb"], d["depth"], st, det, poses, dt)
-            seg = est.scene
-            if seg is not None:  # the measured layers of the frame (the robot explained its own pixels)
-                res.ms_scene.append(est.timings_ms.get("scene", math.nan))
-                layers = {
-                    "person_points": (seg.person_points, seg.person_rays),
-                    "unknown_points": (seg.unknown_points, seg.unknown_rays),
+            if n >= total:
+                return
+            n += 1
+            yield st, d
+
+    def process_frame(st: int, d: dict[str, Any], det: PoseDetection | None, net_ms: float) -> None:
+        """One camera frame through mesh recovery, the monitor and the judging (its network result given)."""
+        nonlocal t0_ns
+        if t0_ns is None:
+            t0_ns = st
+        advance_joints(st)
+        if robot_eval["held"] is not None:
+            pose_robot(*robot_eval["held"])
+        res.ms_network.append(net_ms)
+        poses = state["robot"][1] if state["robot"] is not None else None
+        dt = max(0.0, (st - state["robot"][0]) * 1e-9) if state["robot"] is not None else 0.0
+        est = mesh_m.process(d["rgb"], d["depth"], st, det, poses, dt)
+        seg = est.scene
+        if seg is not None:  # the measured layers of the frame (the robot explained its own pixels)
+            res.ms_scene.append(est.timings_ms.get("scene", math.nan))
+            layers = {
+                "person_points": (seg.person_points, seg.person_rays),
+                "unknown_points": (seg.unknown_points, seg.unknown_rays),
+            }
+            state["points"] = {k: (st, P, R) for k, (P, R) in layers.items() if k in res.layers}
+        sk = skel_m.process(d["rgb"], d["depth"], st, det)
+        res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))
+        res.frames += 1
+        res.detected += int(det is not None)
+        res.refuted += int(est.refuted)
+        if est.withheld:  # no human/mesh goes out: the monitor keeps its last one, which ages
+            res.withheld_frames[est.withheld] += 1
+        else:
+            found = est.vertices is not None
+            state["mesh"] = (st, est.vertices, parts) if found else (st, np.zeros((0, 3)), None)
+            state["vel"] = (st, est.velocity) if found and est.velocity is not None else None
+            state["support"] = est.support if found else None
+            fresh.human(st, st * 1e-9)
+        ev = eval_at(st, "frame") if state["robot"] is not None else None
+        gt = truth.get(st, {})
+        sepd = gt.get("separation", {})
+        true_d = float(sepd["min_distance"]) if "min_distance" in sepd else math.nan
+        v_r = ev.out.terms.v_r if ev is not None and ev.out.terms is not None else 0.0
+        if "point_human" in sepd:  # is the true closest point in the camera's view (not hidden)?
+            gt["_visible"] = _point_visible(sepd["point_human"], d["depth"], cam, calib.T_world_camera)
+        judged.append((st, gt, len(res.timeline) - 1 if ev is not None else -1, v_r))
+        res.frame_t.append((st - t0_ns) * 1e-9)
+        res.frame_status.append(est.status)
+        res.frame_est_distance.append(ev.result.distance if ev is not None and ev.result is not None else math.inf)
+        res.frame_true_distance.append(true_d)
+        res.frame_scale.append(ev.out.speed_scale if ev is not None else 0.0)
+        res.frame_stop.append(ev.out.protective_stop if ev is not None else True)
+        if (res.frames - 1) % view_every == 0 and len(res.views) < n_views and state["robot"] is not None:
+            res.views.append(
+                {
+                    "t": (st - t0_ns) * 1e-9,
+                    "vertices": est.vertices[::7].copy() if est.vertices is not None else None,
+                    "shape_poses": state["robot"][1].copy(),
+                    "line": ((ev.result.point_human, ev.result.point_robot) if ev is not None and ev.result else None),
+                    "distance": res.frame_est_distance[-1],
+                    "true_distance": true_d,
                 }
-                state["points"] = {k: (st, P, R) for k, (P, R) in layers.items() if k in res.layers}
-            sk = skel_m.process(d["rgb"], d["depth"], st, det)
-            res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))
-            res.frames += 1
-            res.detected += int(det is not None)
-            res.refuted += int(est.refuted)
-            if est.withheld:  # no human/mesh goes out: the monitor keeps its last one, which ages
-                res.withheld_frames[est.withheld] += 1
-            else:
-                found = est.vertices is not None
-                state["mesh"] = (st, est.vertices, parts) if found else (st, np.zeros((0, 3)), None)
-                state["vel"] = (st, est.velocity) if found and est.velocity is not None else None
-                state["support"] = est.support if found else None
-                fresh.human(st, st * 1e-9)
-            ev = eval_at(st, "frame") if state["robot"] is not None else None
-            gt = truth.get(st, {})
-            sepd = gt.get("separation", {})
-            true_d = float(sepd["min_distance"]) if "min_distance" in sepd else math.nan
-            v_r = ev.out.terms.v_r if ev is not None and ev.out.terms is not None else 0.0
-            if "point_human" in sepd:  # is the true closest point in the camera's view (not hidden)?
-                gt["_visible"] = _point_visible(sepd["point_human"], d["depth"], cam, calib.T_world_camera)
-            judged.append((st, gt, len(res.timeline) - 1 if ev is not None else -1, v_r))
-            res.frame_t.append((st - t0_ns) * 1e-9)
-            res.frame_status.append(est.status)
-            res.frame_est_distance.append(ev.result.distance if ev is not None and ev.result is not None else math.inf)
-            res.frame_true_distance.append(true_d)
-            res.frame_scale.append(ev.out.speed_scale if ev is not None else 0.0)
-            res.frame_stop.append(ev.out.protective_stop if ev is not None else True)
-            if (res.frames - 1) % view_every == 0 and len(res.views) < n_views and state["robot"] is not None:
-                res.views.append(
-                    {
-                        "t": (st - t0_ns) * 1e-9,
-                        "vertices": est.vertices[::7].copy() if est.vertices is not None else None,
-                        "shape_poses": state["robot"][1].copy(),
-                        "line": (
-                            (ev.result.point_human, ev.result.point_robot) if ev is not None and ev.result else None
-                        ),
-                        "distance": res.frame_est_distance[-1],
-                        "true_distance": true_d,
-                    }
-                )
-            if "keypoints" in gt:  # accuracy against the ground truth, as rgbd-ssm evaluate-mesh
-                record_frame(mev, est, sk, gt, st, calib.T_world_camera, vis, in_view, with_v2v=False)
-            if progress is not None:
-                progress(res.frames, total)
+            )
+        if "keypoints" in gt:  # accuracy against the ground truth, as rgbd-ssm evaluate-mesh
+            record_frame(mev, est, sk, gt, st, calib.T_world_camera, vis, in_view, with_v2v=False)
+        if progress is not None:
+            progress(res.frames, total)
+
+    # a reader thread reads, decompresses and decodes the bag's frames ahead (at most 2 waiting), so that
+    # neither the network's thread nor the fitting waits for the bag (~5 ms a 640x480 pair)
+    ahead: queue.Queue[Any] = queue.Queue(maxsize=2)
+    stop_reading = threading.Event()
+
+    def read_ahead() -> None:
+        item: Any = None
+        try:
+            for item in frames_in_bag():
+                while not stop_reading.is_set():
+                    try:
+                        ahead.put(item, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+                if stop_reading.is_set():
+                    return
+            item = None
+        except BaseException as exc:  # handed to the consumer, which raises it
+            item = exc
+        while not stop_reading.is_set():
+            try:
+                ahead.put(item, timeout=0.1)
+                return
+            except queue.Full:
+                continue
+
+    def read_and_detect() -> tuple[int, dict[str, Any], PoseDetection | None, float] | None:
+        """The next frame and its network result (ms); None at the end. Runs on the network thread."""
+        item = ahead.get()
+        if isinstance(item, BaseException):
+            raise item
+        if item is None:
+            return None
+        t = time.perf_counter()
+        det = net.detect(item[1]["rgb"])
+        return item[0], item[1], det, (time.perf_counter() - t) * 1e3
+
+    # the next frame is read and its network run in a thread while this one is fitted, its depth explained
+    # and the monitor evaluated (mediapipe releases the GIL): both cores; each frame still sees only its own
+    # result, and the network's tracking only its own previous outputs, so the run is the same as one at a
+    # time (the figures are the same as before, row for row)
+    network = ThreadPoolExecutor(1, thread_name_prefix="network")
+    # one torch thread here: the network has the other core, and torch's second thread waiting for it made
+    # one body forward in ten take 25-60 ms instead of 3 (measured)
+    import torch
+
+    torch_threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    reader = threading.Thread(target=read_ahead, name="bag-reader", daemon=True)
+    reader.start()
+    try:
+        fut = network.submit(read_and_detect)
+        while (item := fut.result()) is not None:
+            fut = network.submit(read_and_detect)
+            process_frame(*item)
     finally:
+        stop_reading.set()
+        network.shutdown(wait=True, cancel_futures=True)
+        reader.join(timeout=10.0)
+        torch.set_num_threads(torch_threads)
         net.close()
     skips.summary()
     if res.frames == 0:

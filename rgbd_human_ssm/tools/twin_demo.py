@@ -96,6 +96,10 @@ def run_twin_demo(
         f"urdf_path:={urdf}",
         "-p",
         "marker_rate:=0.0",
+        # a pose per message (the node's default merges to 100 Hz): this demo measures the twin's cost and
+        # latency per joint state at the driven rate
+        "-p",
+        "max_rate:=0.0",
     ]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     rclpy.init()
