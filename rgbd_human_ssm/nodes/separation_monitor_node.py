@@ -284,6 +284,7 @@ class SeparationMonitorNode(Node):
             raise ParameterError(f"max_rate ({p['max_rate']} Hz) must be 0 or at least rate ({p['rate']} Hz)")
         self._min_period = 1.0 / p["max_rate"] if p["max_rate"] > 0 else 0.0
         self._robot_held = False  # a robot state not evaluated yet (max_rate)
+        self._last_robot_eval = -1.0  # time.monotonic() of the last evaluation of a new robot state
         self.held_robot_states = 0
         self._last_eval = -1.0
         # steady-clock timers: with use_sim_time a paused or ended bag stops /clock, and the outputs must go on
@@ -348,12 +349,15 @@ class SeparationMonitorNode(Node):
             return  # a duplicate or late message: nothing new
         self.input_faults.pop("poses", None)
         self.prev_poses, self.poses = self.poses, (st, T)
-        if self._min_period and time.monotonic() - self._last_eval < 0.9 * self._min_period:
-            # within the period of the last evaluation: this state (or a newer one) is evaluated next, by a
-            # robot state due or by the timer (the motion since the last one stays in prev_poses' bound)
+        now = time.monotonic()
+        if self._min_period and now - self._last_robot_eval < 0.9 * self._min_period:
+            # within the period of the last robot-state evaluation (human data's own evaluations do not count:
+            # a mesh evaluated 3 ms ago must not hold the next robot state back): this state (or a newer one)
+            # is evaluated next, by a robot state due or by the timer
             self._robot_held = True
             self.held_robot_states += 1
             return
+        self._last_robot_eval = now
         self.evaluate()
 
     def _on_mesh(self, msg: PointCloud2) -> None:
@@ -477,8 +481,11 @@ class SeparationMonitorNode(Node):
         return self.fresh.fault(now)  # (a mesh without faces is the evaluator's fault to report)
 
     def _on_timer(self) -> None:
-        since = time.monotonic() - self._last_eval
-        if since >= 0.9 * self._period or (self._robot_held and since >= 0.5 * self._min_period):
+        now = time.monotonic()
+        if self._robot_held and now - self._last_robot_eval >= 0.5 * self._min_period:
+            self._last_robot_eval = now
+            self.evaluate()
+        elif now - self._last_eval >= 0.9 * self._period:
             self.evaluate()
 
     def evaluate(self) -> None:
