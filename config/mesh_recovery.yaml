@@ -61,6 +61,10 @@ mesh_recovery:
     # tenth (10.3 -> 11.4) but the latency camera -> /ssm/status by half (156 -> 228 ms median), the two
     # stages slowing each other; turn it on where mesh_recovery has two cores of its own.
     pipeline: false
+    # Added to the process's nice value at start (Linux; 0 = leave it): where the cores are shared, the robot-state
+    # path (robot_twin -> separation_monitor) gets the CPU before the body fit, which still takes every idle
+    # cycle. Range [0, 19].
+    niceness: 10
     # Highest rate of human/markers, Hz (0 = never; only while subscribed).
     marker_rate: 5.0
     # Period of /diagnostics, s.

@@ -37,6 +37,7 @@ the last one is a clock reset (a bag loop): logged, and tracking starts over.
 
 from __future__ import annotations
 
+import os
 import time
 import traceback
 from collections import Counter, deque
@@ -182,12 +183,24 @@ PARAMS = (
         "half); false: one frame at a time in the executor.",
     ),
     ParamSpec("marker_rate", 5.0, "Highest rate of human/markers, Hz (0: never).", minimum=0.0, maximum=100.0),
+    ParamSpec(
+        "niceness",
+        10,
+        "Added to this process's nice value at start (Linux; 0: leave it): where the cores are shared, the "
+        "robot-state path (robot_twin -> separation_monitor) then gets the CPU before the body fit.",
+        minimum=0,
+        maximum=19,
+    ),
     ParamSpec("diagnostics_period", 1.0, "Period of /diagnostics, s.", minimum=0.01, maximum=60.0),
 )
 
 
 class MeshRecoveryNode(Node):
     """Thin ROS wrapper around :class:`rgbd_human_ssm.core.mesh_recovery.MeshRecovery`."""
+
+    #: the node is its process's only work (its console script): ``niceness`` applies (not to a test process
+    #: or another host that builds the node in-process)
+    own_process = False
 
     def __init__(self, body: AnnyBody | None = None, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
@@ -199,6 +212,11 @@ class MeshRecoveryNode(Node):
         except (QuaternionError, ValueError) as exc:
             raise ParameterError(str(exc)) from exc
         self.p = p
+        if p["niceness"] > 0 and self.own_process and hasattr(os, "nice"):
+            # the heaviest consumer yields to the safety path when the machine is saturated (measured, 500 Hz
+            # joint states, 60 s: joint state -> /ssm/status median 19 -> 11 ms, p99 115 -> 37 ms; camera ->
+            # /ssm/status the same, 149 -> 154 ms; meshes 10.8 -> 8.5 a second); it still takes every idle cycle
+            os.nice(p["niceness"])
         self.cfg = MeshRecoveryConfig(
             mode=p["mode"],
             window=p["depth_window"],
@@ -581,6 +599,7 @@ def _ray_cloud(points: np.ndarray, rays: np.ndarray, header: Header) -> PointClo
 
 def main(args: list[str] | None = None) -> int:
     """Console entry point: ``mesh_recovery --ros-args -p camera_pose_topic:=camera/pose``."""
+    MeshRecoveryNode.own_process = True
     return run_node(MeshRecoveryNode, NODE_NAME, args)
 
 
