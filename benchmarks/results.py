@@ -35,7 +35,8 @@ def provenance() -> dict[str, Any]:
         "memory_gib": round(mem_gib, 1),
         "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "commit": git("rev-parse", "HEAD"),
-        "dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+        # (the results files themselves do not make the code dirty: a run writes one while the next runs)
+        "dirty": bool(git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!benchmarks/results")),
     }
 
 
