@@ -587,27 +587,25 @@ def run_bag(
     ahead: queue.Queue[Any] = queue.Queue(maxsize=2)
     stop_reading = threading.Event()
 
-    def read_ahead() -> None:
-        item: Any = None
-        try:
-            for item in frames_in_bag():
-                while not stop_reading.is_set():
-                    try:
-                        ahead.put(item, timeout=0.1)
-                        break
-                    except queue.Full:
-                        continue
-                if stop_reading.is_set():
-                    return
-            item = None
-        except BaseException as exc:  # handed to the consumer, which raises it
-            item = exc
+    def hand_over(item: Any) -> bool:
+        """Put ``item`` for the network thread, waiting while the queue is full; False once told to stop."""
         while not stop_reading.is_set():
             try:
                 ahead.put(item, timeout=0.1)
-                return
+                return True
             except queue.Full:
                 continue
+        return False
+
+    def read_ahead() -> None:
+        last: Any = None  # None: the end of the bag; an exception: handed to the consumer, which raises it
+        try:
+            for item in frames_in_bag():
+                if not hand_over(item):
+                    return
+        except BaseException as exc:
+            last = exc
+        hand_over(last)
 
     def read_and_detect() -> tuple[int, dict[str, Any], PoseDetection | None, float] | None:
         """The next frame and its network result (ms); None at the end. Runs on the network thread."""
