@@ -62,9 +62,10 @@ mesh_recovery:
     # stages slowing each other; turn it on where mesh_recovery has two cores of its own.
     pipeline: false
     # Added to the process's nice value at start (Linux; 0 = leave it): where the cores are shared, the robot-state
-    # path (robot_twin -> separation_monitor) gets the CPU before the body fit, which still takes every idle
-    # cycle. Range [0, 19].
-    niceness: 10
+    # path (robot_twin -> separation_monitor) gets the CPU before the body fit. 10 measured on this machine (500 Hz
+    # joint states): joint state -> /ssm p99 115 -> 37 ms, meshes 10.8 -> 8.5 a second; but with other busy
+    # processes on the cores the fit starves (a restarted node gave no mesh for 90 s). Range [0, 19].
+    niceness: 0
     # Highest rate of human/markers, Hz (0 = never; only while subscribed).
     marker_rate: 5.0
     # Period of /diagnostics, s.

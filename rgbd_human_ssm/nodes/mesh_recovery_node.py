@@ -185,9 +185,10 @@ PARAMS = (
     ParamSpec("marker_rate", 5.0, "Highest rate of human/markers, Hz (0: never).", minimum=0.0, maximum=100.0),
     ParamSpec(
         "niceness",
-        10,
+        0,
         "Added to this process's nice value at start (Linux; 0: leave it): where the cores are shared, the "
-        "robot-state path (robot_twin -> separation_monitor) then gets the CPU before the body fit.",
+        "robot-state path (robot_twin -> separation_monitor) then gets the CPU before the body fit (10: "
+        "measured below; it starves the fit when other work shares the cores).",
         minimum=0,
         maximum=19,
     ),
@@ -213,9 +214,11 @@ class MeshRecoveryNode(Node):
             raise ParameterError(str(exc)) from exc
         self.p = p
         if p["niceness"] > 0 and self.own_process and hasattr(os, "nice"):
-            # the heaviest consumer yields to the safety path when the machine is saturated (measured, 500 Hz
-            # joint states, 60 s: joint state -> /ssm/status median 19 -> 11 ms, p99 115 -> 37 ms; camera ->
-            # /ssm/status the same, 149 -> 154 ms; meshes 10.8 -> 8.5 a second); it still takes every idle cycle
+            # the heaviest consumer yields to the safety path when the machine is saturated (measured with 10,
+            # 500 Hz joint states, 60 s: joint state -> /ssm/status median 19 -> 11 ms, p99 115 -> 37 ms; camera
+            # -> /ssm/status 149 -> 154 ms; meshes 10.8 -> 8.5 a second). Off by default: with other busy
+            # processes on the cores (the fault tests in CI) the fit starved and a restarted node did not
+            # produce a mesh for 90 s
             os.nice(p["niceness"])
         self.cfg = MeshRecoveryConfig(
             mode=p["mode"],
