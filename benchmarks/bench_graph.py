@@ -81,7 +81,7 @@ def graph_summary(m: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def evaluate_throughput(bag: Path, runs: int, work: Path) -> dict[str, Any]:
+def evaluate_throughput(bag: Path, runs: int) -> dict[str, Any]:
     """``rgbd-ssm evaluate`` on ``bag`` ``runs`` times: frames a second (median, p95 of the slowest runs'
     side: the 5th percentile of the rate), and the network alone on the same frames (its bound)."""
     from rgbd_human_ssm.core.pose_network import BlazePose
@@ -137,7 +137,7 @@ def main() -> int:
         out["rates"][f"{rate:g}"] = graph_summary(m)
     if args.evaluate_runs > 0 and bag is not None:
         print(f"rgbd-ssm evaluate on {bag}, {args.evaluate_runs} runs", flush=True)
-        out["evaluate"] = evaluate_throughput(bag, args.evaluate_runs, work)
+        out["evaluate"] = evaluate_throughput(bag, args.evaluate_runs)
     out["targets"] = TARGETS
     path = write_results(args.name, out, args.out or None)
     print(format_table(out))

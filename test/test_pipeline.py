@@ -94,11 +94,14 @@ def test_stage_one_waits_for_stage_two_to_take_its_result_before_the_next_frame(
     frame (CPU spent on a frame stage 2 would not take); the newest frame goes next once stage 2 takes it."""
     release = threading.Event()
     in_fit = threading.Event()
+    ran_more = threading.Event()  # stage 1 took a third frame
     ran: list[int] = []
     out: list[int] = []
 
     def stage1(f: int) -> int:
         ran.append(f)
+        if len(ran) > 2:
+            ran_more.set()
         return f
 
     def stage2(f: int, r: int) -> None:
@@ -115,7 +118,7 @@ def test_stage_one_waits_for_stage_two_to_take_its_result_before_the_next_frame(
         assert _wait(lambda: ran == [0, 1])  # overlapping stage 2 of frame 0
         for f in (2, 3, 4):
             p.submit(f)
-        time.sleep(0.1)  # bounded: stage 1 must not take 2, 3 or 4 while 1's result waits
+        assert not ran_more.wait(0.1)  # stage 1 must not take 2, 3 or 4 while 1's result waits
         assert ran == [0, 1]
         release.set()
         assert _wait(lambda: out == [0, 1, 4])

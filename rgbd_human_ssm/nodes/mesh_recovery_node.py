@@ -286,7 +286,6 @@ class MeshRecoveryNode(Node):
         self.withheld = 0  # frames with no output: a person the camera cannot account for (see the docstring)
         self.withheld_reason = ""
         self.refuted = 0  # detections the depth refuted (MeshRecoveryConfig.refute_min_keypoints)
-        self._latency_ms: list[float] = []
         self._stage_ms: deque[tuple[float, float]] = deque(maxlen=300)  # (network, fit and publish) ms
         self._last_marker = 0.0
         # the network of frame n+1 on one thread while frame n is fitted on another (core/pipeline.py)
@@ -507,8 +506,6 @@ class MeshRecoveryNode(Node):
                 self._publish(est, mesh=False)
             self.get_logger().warning(f"no human/mesh for this frame: {why}", throttle_duration_sec=1.0)
         t_fit = (time.perf_counter() - t0) * 1e3
-        self._latency_ms.append(t_net + t_fit)
-        self._latency_ms = self._latency_ms[-300:]
         self._stage_ms.append((t_net, t_fit))
 
     # ------------------------------------------------------------------ outputs
@@ -551,8 +548,8 @@ class MeshRecoveryNode(Node):
 
     def _publish_diagnostics(self) -> None:
         est = self.last
-        lat = np.asarray(self._latency_ms)
         stages = list(self._stage_ms)
+        lat = np.asarray([a + b for a, b in stages])  # a frame's latency in the node: the two stages
         state = est.status if est is not None else "no_frames"
         level = DiagnosticStatus.OK if state in ("tracked", "no_person") else DiagnosticStatus.WARN
         values = {
