@@ -6,28 +6,61 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.deps-installed
+CHROMIUM_STAMP := $(VENV)/.chromium-installed
 PIP := $(BIN)/python -m pip --disable-pip-version-check -q
 
 .PHONY: setup demo test lint bench demo-bag clean
 
+WHEELHOUSE := $(VENV)/wheelhouse
+REQUIREMENTS := requirements.txt requirements-nodeps.txt requirements-optional.txt requirements-test.txt \
+  requirements-dev.txt
+# pip warns once per package that one of this machine's file:// extra indexes (pip config) does not hold: noise
+QUIET_PIP_WARNINGS := 2> >(grep -v --line-buffered "is ignored: it is neither a file nor a directory" >&2)
+SETUP_START := $(shell date +%s)
+
 # Re-runs only when the dependency lists change; a machine with a current .venv skips it in milliseconds.
-$(STAMP): requirements.txt requirements-nodeps.txt setup.py package.xml
+# The times are this 2-core machine's, measured in a fresh venv (pip's cache stays empty here), with other work
+# on the cores: about 4.5 minutes in all the first time, 2 of them the body model's cache.
+$(STAMP): $(REQUIREMENTS) setup.py package.xml
+	@echo "[setup 1/9] the virtual environment $(VENV) (~5 s the first time)"
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(PIP) install --upgrade pip
-	$(PIP) install torch==2.13.0
-	$(PIP) install -r requirements.txt
-	$(PIP) install --no-deps -r requirements-nodeps.txt
-	$(PIP) install --no-deps -e .
-	@# the body model builds its cache once per machine (~1 min the first time, then < 1 s)
-	$(BIN)/python -c "from rgbd_human_ssm.core.body_model import AnnyBody; AnnyBody()"
+	@echo "[setup 2/9] upgrading pip (~5 s)"
+	@$(PIP) install --upgrade pip $(QUIET_PIP_WARNINGS)
+	@echo "[setup 3/9] installing torch 2.13.0, CPU (~30 s the first time)"
+	@$(PIP) install torch==2.13.0 $(QUIET_PIP_WARNINGS)
+	@echo "[setup 4/9] fetching the runtime wheels (requirements.txt, mediapipe) into $(WHEELHOUSE) (~20 s, 700 MB)"
+	@rm -rf $(WHEELHOUSE)
+	@$(PIP) wheel -w $(WHEELHOUSE) -r requirements.txt $(QUIET_PIP_WARNINGS)
+	@$(PIP) wheel -w $(WHEELHOUSE) --no-deps -r requirements-nodeps.txt $(QUIET_PIP_WARNINGS)
+	@echo "[setup 5/9] installing the runtime dependencies from it: ROS 2 rclpy, numpy, scipy, Anny, ... (~40 s)"
+	@$(PIP) install --no-index --find-links $(WHEELHOUSE) -r requirements.txt
+	@echo "[setup 6/9] mediapipe 0.10.14 without its declared dependencies, and the optional runtime packages (~5 s)"
+	@$(PIP) install --no-index --find-links $(WHEELHOUSE) --no-deps -r requirements-nodeps.txt
+	@$(PIP) install -r requirements-optional.txt $(QUIET_PIP_WARNINGS)
+	@echo "[setup 7/9] test and development tools: pytest, hypothesis, ruff, colcon, py-spy (~10 s)"
+	@$(PIP) install -r requirements-test.txt -r requirements-dev.txt $(QUIET_PIP_WARNINGS)
+	@echo "[setup 8/9] the package itself, editable (~5 s)"
+	@$(PIP) install --no-deps -e . $(QUIET_PIP_WARNINGS)
+	@echo "[setup 9/9] building the Anny body model's cache (~2 min the first time on a machine; then < 5 s)"
+	@$(BIN)/python -c "from rgbd_human_ssm.core.body_model import AnnyBody; AnnyBody()"
 	@touch $@
+	@echo "[setup] done in $$(( $$(date +%s) - $(SETUP_START) )) s"
 
 setup: $(STAMP)
 
 demo: setup
 	$(BIN)/rgbd-ssm demo
 
-test: setup
+# Debian's Chromium, for the report's browser test (test/test_report.py); as root (CI), or say how
+$(CHROMIUM_STAMP):
+	@if command -v chromium >/dev/null; then :; \
+	elif [ "$$(id -u)" = 0 ]; then \
+	  echo "[setup] installing Debian's chromium for the report's browser test (~1 min the first time)"; \
+	  apt-get install -y -q chromium >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q chromium >/dev/null; }; \
+	else echo "the report's browser test needs Chromium: sudo apt-get install chromium" >&2; exit 1; fi
+	@mkdir -p $(VENV) && touch $@
+
+test: setup $(CHROMIUM_STAMP)
 	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/python -m pytest
 
 lint: setup

@@ -151,7 +151,6 @@ class _SynthScenarios:
 
 
 def _synth(args: argparse.Namespace) -> int:
-    import time
 
     from .core.body_model import Phenotype
     from .tools.bag_io import BagError
@@ -186,13 +185,9 @@ def _synth(args: argparse.Namespace) -> int:
         if args.camera_height is not None:
             pos, tgt = camera_from_height_tilt(args.camera_height, args.tilt, args.camera_distance)
             cfg = SynthConfig(**{**cfg.__dict__, "camera_position": pos, "camera_target": tgt})
-    t0 = time.monotonic()
+    from .tools.progress import ProgressBar
 
-    def progress(done: int, total: int) -> None:
-        if done == total or done % max(1, total // 20) == 0:
-            el = time.monotonic() - t0
-            print(f"  frame {done}/{total}  {el:6.1f} s  (eta {el / done * (total - done):5.1f} s)", flush=True)
-
+    progress = ProgressBar("synth")
     print(
         f"synth {cfg.scenario}: {cfg.duration:g} s at {cfg.fps:g} FPS, {cfg.camera.width}x{cfg.camera.height}, "
         f"seed {cfg.seed} -> {args.output}"
@@ -200,6 +195,7 @@ def _synth(args: argparse.Namespace) -> int:
     try:
         st = generate(cfg, args.output, progress)
     except (ValueError, BagError) as exc:
+        progress.close()
         print(f"error: {exc}", file=sys.stderr)
         return 1
     import numpy as np
@@ -217,10 +213,13 @@ def _detect_check(args: argparse.Namespace) -> int:
 
     from .tools.bag_io import BagError
     from .tools.detection_check import check_bag
+    from .tools.progress import ProgressBar
 
+    progress = ProgressBar("detect-check")
     try:
-        rep = check_bag(args.bag, args.min_visible, args.min_in_view)
+        rep = check_bag(args.bag, args.min_visible, args.min_in_view, progress)
     except BagError as exc:
+        progress.close()
         print(f"error: {exc}", file=sys.stderr)
         return 1
     err = np.asarray(rep.errors_px) if rep.errors_px else np.array([np.nan])
@@ -237,10 +236,13 @@ def _evaluate_mesh(args: argparse.Namespace) -> int:
     from .tools.bag_io import BagError
     from .tools.evaluate_mesh import evaluate_bag
     from .tools.mesh_report import format_summary, write_mesh_report
+    from .tools.progress import ProgressBar
 
+    progress = ProgressBar("evaluate-mesh")
     try:
-        ev = evaluate_bag(args.bag, max_frames=args.max_frames)
+        ev = evaluate_bag(args.bag, max_frames=args.max_frames, progress=progress)
     except BagError as exc:
+        progress.close()
         print(f"error: {exc}", file=sys.stderr)
         return 1
     if ev.frames == 0:
@@ -271,30 +273,28 @@ def _mesh_sweep(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     import json
 
-    from tqdm import tqdm
-
     from .core.robot_model import URDFError
-    from .tools.bag_io import BagError, read_calibration
+    from .tools.bag_io import BagError
     from .tools.evaluate import RunConfig, run_bag
+    from .tools.progress import ProgressBar
     from .tools.ssm_report import format_run_summary, write_report
 
-    bar = tqdm(unit="frame", desc="evaluate", dynamic_ncols=True)
-
-    def progress(done: int, total: int) -> None:
-        bar.total = total
-        bar.update(done - bar.n)
+    progress = ProgressBar("evaluate")
 
     try:
         layers = tuple(x.strip() for x in args.layers.split(",") if x.strip())
-        cfg = RunConfig(max_frames=args.max_frames, urdf=args.urdf, layers=layers, background=args.background)
+        cfg = RunConfig(
+            max_frames=args.max_frames, urdf=args.urdf, layers=layers, background=args.background,
+            calibration=args.calibration, robot_at=args.robot_at, perception_only=args.perception_only,
+            scene_at=tuple(args.scene_at),
+        )  # fmt: skip
         if args.set:
             cfg = _apply_settings(cfg, args.set)
         res = run_bag(args.bag, cfg, progress=progress)
-        bar.close()
-        calib = read_calibration(args.bag)
-        urdf = args.urdf or (calib.robot_urdf if calib else "")
-        metrics = write_report(res, args.out, urdf)
+        progress.close()
+        metrics = write_report(res, args.out, res.urdf)  # (the run's robot: --urdf or the calibration's)
     except (BagError, URDFError, ValueError) as exc:
+        progress.close()
         print(f"error: {exc}", file=sys.stderr)
         return 1
     print(format_run_summary(metrics))
@@ -373,8 +373,17 @@ def _run(args: argparse.Namespace) -> int:
 
     from .tools.bag_io import BagError, read_calibration
     from .tools.graph_env import isolated_ros_env
-    from .tools.graph_run import NODES, Graph, NodeSpec, bag_graph
+    from .tools.graph_run import FOXGLOVE_BRIDGE, NODES, Graph, NodeSpec, bag_graph, foxglove_spec
 
+    if args.foxglove_port is not None and not args.foxglove:
+        print("error: --foxglove-port needs --foxglove", file=sys.stderr)
+        return 2
+    if args.foxglove:
+        from .nodes.foxglove_bridge_node import PIP_INSTALL, foxglove_available
+
+        if not foxglove_available():
+            print(f"error: --foxglove needs the Foxglove SDK: {PIP_INSTALL}", file=sys.stderr)
+            return 1
     if args.domain_id is not None or args.isolated:
         env = isolated_ros_env(args.domain_id)
         print(f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, discovery on localhost only")
@@ -392,11 +401,21 @@ def _run(args: argparse.Namespace) -> int:
     else:
         specs = [NodeSpec(n) for n in NODES]
     specs = [s for s in specs if s.name not in args.without]
+    if args.foxglove:  # a viewer beside the nodes: its exit is reported, the four nodes go on without it
+        specs.append(foxglove_spec(args.foxglove_port))
+        url = f"ws://localhost:{args.foxglove_port}" if args.foxglove_port else "the URL foxglove_bridge logs"
+        print(f"Foxglove: connect the app to {url} (layout: config/foxglove_layout.json)")
     graph = Graph(specs, args.config_dir or None, args.use_sim_time)
     graph.start()
     t0 = time.monotonic()
+    bridge_reported = False
     try:
-        while not graph.dead() and (args.duration is None or time.monotonic() - t0 < args.duration):
+        while not (set(graph.dead()) - {FOXGLOVE_BRIDGE}) and (
+            args.duration is None or time.monotonic() - t0 < args.duration
+        ):
+            if not bridge_reported and FOXGLOVE_BRIDGE in graph.dead():
+                bridge_reported = True
+                print(f"{FOXGLOVE_BRIDGE} exited ({graph.dead()[FOXGLOVE_BRIDGE]}): no live view; the nodes go on")
             time.sleep(0.2)
     except KeyboardInterrupt:
         pass
@@ -502,6 +521,36 @@ def build_parser() -> argparse.ArgumentParser:
         "background; left out without one); default: all, as the live graph",
     )
     p.add_argument("--background", default="", help="background.npz of the empty cell (default: beside the bag)")
+    p.add_argument(
+        "--calibration",
+        default="",
+        metavar="FILE",
+        help="camera and robot poses from FILE (calibration.yaml's schema, or a folder with one) instead of "
+        "BAG/calibration.yaml; the bag folder is only read",
+    )
+    p.add_argument(
+        "--scene-at",
+        type=float,
+        action="append",
+        default=[],
+        metavar="T",
+        help="also show the frame at T s (from the first camera frame) in the report's 3D view and write it as "
+        "a .glb scene (repeatable)",
+    )
+    camera_only = p.add_mutually_exclusive_group()
+    camera_only.add_argument(
+        "--robot-at",
+        default="",
+        metavar="JOINTS",
+        help="a bag without /joint_states: the robot stands still at JOINTS for the whole bag: name=value,... "
+        "for every joint, the values in the URDF's joint order (rad or m; --robot-at=-1.57,... when the first "
+        "is negative), zeros, or mid (the middle of the limits)",
+    )
+    camera_only.add_argument(
+        "--perception-only",
+        action="store_true",
+        help="no robot: mesh recovery and the accuracy figures, no SSM evaluated (e.g. a camera-only bag)",
+    )
     p.set_defaults(func=_evaluate)
     p = sub.add_parser("compare", help="two evaluation runs side by side (report folders or metrics.json)")
     p.add_argument("a")
@@ -524,6 +573,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=None, help="stop after this many s (default: Ctrl-C)")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (implies --isolated)")
     p.add_argument("--isolated", action="store_true", help="localhost discovery in a random domain")
+    p.add_argument(
+        "--foxglove", action="store_true", help="also serve the scene to the Foxglove app (pip install foxglove-sdk)"
+    )
+    p.add_argument("--foxglove-port", type=int, default=None, help="its WebSocket port (default 8765)")
     p.set_defaults(func=_run)
     p = sub.add_parser("info", help="describe a bag")
     p.add_argument("bag")
@@ -534,7 +587,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--decimation", type=int, default=4, help="analysis grid step, px (the monitor's must match)")
     p.add_argument("-o", "--output", default=None, help="file to write (default: BAG/background.npz)")
     p.set_defaults(func=_background)
+    p = sub.add_parser("scene", help="the 3D scene of a recorded run at a time, as .glb (any glTF viewer)")
+    p.add_argument("bag", help="a recorded run: rgbd-ssm demo's <out>/outputs, or a bag of the graph's outputs")
+    p.add_argument("--at", type=float, required=True, help="s from the first /human/mesh (the nearest mesh)")
+    p.add_argument("-o", "--output", default="scene.glb", help="file to write (default: scene.glb)")
+    p.set_defaults(func=_scene)
     return parser
+
+
+def _scene(args: argparse.Namespace) -> int:
+    from .core.robot_model import URDFError
+    from .tools.bag_io import BagError
+    from .tools.scene_export import scene_from_outputs, scene_glb
+
+    try:
+        scene, t = scene_from_outputs(args.bag, args.at)
+        Path(args.output).write_bytes(scene_glb(scene))
+    except (BagError, URDFError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    line = "no closest-point line" if scene.line is None else "with the closest-point line"
+    who = "nobody in view" if scene.human_vertices is None else f"{len(scene.human_vertices)} mesh vertices"
+    print(f"{args.output}: the scene at t = {t:.3f} s ({who}, {len(scene.robot)} robot shapes, {line})")
+    return 0
 
 
 def _background(args: argparse.Namespace) -> int:

@@ -18,7 +18,7 @@ from conftest import REPO
 def test_colcon_build_installs_ament_layout(tmp_path):
     colcon = Path(sys.executable).parent / "colcon"
     if not colcon.is_file():
-        pytest.fail("colcon is not installed (colcon-common-extensions is in requirements.txt)")
+        pytest.fail("colcon is not installed (colcon-common-extensions is in requirements-test.txt)")
     src = tmp_path / "ws" / "src" / "rgbd_human_ssm"
     ignore = shutil.ignore_patterns(".venv", ".git", "build", "install", "log", "out", "__pycache__", "*.egg-info")
     shutil.copytree(REPO, src, ignore=ignore)

@@ -40,8 +40,18 @@ def test_demo_on_a_short_bag(reach_bag, tmp_path):
     assert m["safety"]["unsafe_evaluations"] == 0
     assert live["latency_camera_to_ssm_ms"]["n"] >= 30
     report = tmp_path / "out" / "report"
-    assert "Live graph over DDS" in (report / "index.html").read_text()
+    text = (report / "index.html").read_text()
+    assert "Live graph over DDS" in text and "id='verdict'" in text and "right: the live graph" in text
+    assert (report / "timeline.png").stat().st_size > 0  # offline and live side by side
     assert json.loads((report / "metrics.json").read_text())["live"]["meshes_out"] == live["meshes_out"]
+    # the drop note adds up: every dropped frame has a place
+    assert live["dropped_frames"] == live["camera_frames_in"] - live["meshes_out"]
+    # any frame of the recorded run as a glTF scene
+    glb = tmp_path / "scene.glb"
+    assert main(["scene", str(tmp_path / "out" / "outputs"), "--at", "2.0", "-o", str(glb)]) == 0
+    import trimesh
+
+    assert {"human", "robot"} <= set(trimesh.load(glb).geometry)
 
 
 def test_run_fails_when_a_node_dies(reach_bag, capsys):

@@ -65,12 +65,12 @@ def test_cli_report_and_compare(reach_bag, tmp_path, capsys):
         "index.html",
         "metrics.json",
         "timeline.csv",
-        "distance.png",
-        "speed_scale.png",
+        "timeline.png",
         "views.png",
         "pelvis_trajectory.png",
     ):
         assert (tmp_path / "a" / f).stat().st_size > 0, f
+    assert list((tmp_path / "a").glob("scene_*.glb"))
     m = json.loads((tmp_path / "a" / "metrics.json").read_text())
     assert m["frames"] == 12 and "safety" in m and "accuracy" in m
     import csv
@@ -256,3 +256,177 @@ def test_the_true_speed_of_the_coming_and_of_the_past_travel():
     assert _true_speed_toward(judged, 16, 0.4) == pytest.approx(-1.0)  # turned back: it retreats
     assert _true_speed_toward(judged, 16, 0.3, past=True) == pytest.approx(0.5)  # 3 frames in, 1 out of 4
     assert _true_speed_toward(judged, 0, 0.3, past=True) == ISO13855_WALKING_SPEED  # no past yet
+
+
+# ------------------------------------------------------------------ camera-only and read-only bags (issue 14)
+
+#: The UR5e's usual home configuration (rad), in the URDF's joint order.
+UR5E_HOME = {
+    "shoulder_pan_joint": 0.0,
+    "shoulder_lift_joint": -1.5708,
+    "elbow_joint": 1.5708,
+    "wrist_1_joint": -1.5708,
+    "wrist_2_joint": -1.5708,
+    "wrist_3_joint": 0.0,
+}
+
+
+@pytest.fixture(scope="module")
+def camera_only(tmp_path_factory, body):
+    """A camera-only recording and a calibration kept outside it: ``(bag, calibration file)``.
+
+    A person walks up to the table and reaches over it (3 s, 10 FPS, 424x240) with no robot in view (the
+    generator's robot stands 3 m below the floor, hidden by it), copied without ``/joint_states``; the bag
+    folder has no calibration.yaml. The calibration (``cell.yaml``, elsewhere) has the camera's pose and
+    puts the UR5e on the table at the origin, where the robot_fixed runs stand it."""
+    from rgbd_human_ssm.tools.bag_io import copy_bag, read_calibration, write_calibration
+
+    root = tmp_path_factory.mktemp("camera_only")
+    made = root / "made"
+    cfg = SynthConfig(
+        scenario="reach", duration=3.0, fps=10, camera=D455_424x240, seed=3, motion=legacy_motion("reach"),
+        robot_base=(0.0, 0.0, -3.0),
+    )  # fmt: skip
+    generate(cfg, made, body=body)
+    bag = root / "bag"
+    counts = copy_bag(made, bag, exclude=["/joint_states"])
+    assert "/joint_states" not in counts and counts["/camera/color/image_raw"] == 30
+    (root / "calib").mkdir()
+    calib = read_calibration(made)
+    cal = write_calibration(root / "calib", replace(calib, robot_base_position=(0.0, 0.0, 0.75)))
+    return bag, cal.rename(root / "calib" / "cell.yaml")
+
+
+def _snapshot(*folders):
+    """Every entry of the folders (and the folders themselves): path -> (mtime ns, size, mode)."""
+    out = {}
+    for folder in folders:
+        for p in [folder, *sorted(folder.rglob("*"))]:
+            st = p.stat()
+            out[str(p)] = (st.st_mtime_ns, st.st_size, st.st_mode)
+    return out
+
+
+def _error_lines(err: str) -> list[str]:
+    return [ln for ln in err.splitlines() if ln.startswith("error:")]
+
+
+def test_a_camera_only_bag_is_refused_naming_both_options(camera_only, tmp_path, capsys):
+    bag, cal = camera_only
+    # no calibration.yaml in the bag and no --calibration: one line naming the option
+    assert main(["evaluate", str(bag), "-o", str(tmp_path / "a")]) == 1
+    err = capsys.readouterr().err
+    assert len(_error_lines(err)) == 1 and "--calibration" in err and "Traceback" not in err, err
+    # a calibration but no /joint_states and neither option: one line naming both
+    assert main(["evaluate", str(bag), "--calibration", str(cal), "-o", str(tmp_path / "b")]) == 1
+    err = capsys.readouterr().err
+    (line,) = _error_lines(err)
+    assert "no messages on /joint_states" in line and "--robot-at" in line and "--perception-only" in line, err
+    assert "Traceback" not in err and not (tmp_path / "b").exists()
+    # a calibration file that is not there
+    assert main(["evaluate", str(bag), "--calibration", str(tmp_path / "nope.yaml"), "--perception-only"]) == 1
+    assert "nope.yaml: no such calibration file" in _error_lines(capsys.readouterr().err)[0]
+
+
+def test_perception_only_on_a_read_only_bag(camera_only, tmp_path, capsys):
+    """Mesh recovery and the accuracy figures, no SSM, said so; the bag folder and the calibration file's
+    folder are only read (made read-only; tests run as root, where the mode does not stop a write, so their
+    listings, sizes and mtimes are compared)."""
+    import os
+    import stat
+
+    bag, cal = camera_only
+    folders = (bag, cal.parent)
+    modes = {}
+    for folder in folders:
+        for p in [folder, *folder.rglob("*")]:
+            modes[p] = p.stat().st_mode
+            os.chmod(p, stat.S_IMODE(modes[p]) & ~0o222)
+    try:
+        before = _snapshot(*folders)
+        out = tmp_path / "report"
+        args = ["evaluate", str(bag), "--calibration", str(cal), "--perception-only", "-o", str(out)]
+        assert main([*args, "--max-frames", "12"]) == 0
+        after = _snapshot(*folders)
+    finally:
+        for p, mode in modes.items():
+            os.chmod(p, stat.S_IMODE(mode))
+    assert after == before
+    cap = capsys.readouterr()
+    assert cap.out.splitlines()[0] == "perception only: no robot, no SSM evaluated", cap.out
+    assert "accuracy (cm): mesh MPJPE" in cap.out and "states:" not in cap.out
+    assert "/ground_truth/separation" in cap.err  # the truth about the generator's robot is not used
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["mode"] == "perception_only" and m["mode_note"] == "perception only: no robot, no SSM evaluated"
+    assert m["frames"] == 12 and m["evaluations"] == 0 and m["safety"] == {} and m["robot_fixed_at"] == {}
+    assert m["calibration"] == str(cal) and m["accuracy"]["mesh"]["all"]["mpjpe_median"] < 0.15, m["accuracy"]
+
+
+def test_a_fixed_robot_is_evaluated_at_every_frame_and_never_stale(camera_only, body):
+    """``--robot-at``: the robot stands still for the whole bag, its state stamped with every frame, so no
+    evaluation sees a stale robot state and its speed is 0; the person reaching over the table comes close."""
+    from rgbd_human_ssm.tools.evaluate import RunResult
+
+    bag, cal = camera_only
+    at = ",".join(f"{k}={v}" for k, v in UR5E_HOME.items())
+    r = run_bag(bag, RunConfig(calibration=str(cal), robot_at=at), body=body, report=lambda s: None)
+    assert isinstance(r, RunResult) and r.mode == "robot_fixed" and r.frames == 30
+    assert r.robot_fixed_at == pytest.approx(UR5E_HOME) and "stands still" in r.mode_note
+    assert r.urdf.endswith("ur5e.urdf") and r.calibration == str(cal)
+    assert len(r.eval_t) == 30 and len(r.frame_est_distance) == 30  # one robot state per frame, with it
+    frames = [row for row in r.timeline if row["kind"] == "frame"]
+    assert len(frames) == 30 and len(r.timeline) == 60
+    for row in r.timeline:
+        assert "robot state" not in row["reason"], row  # never stale (nor missing)
+        assert row["robot_stamp_ns"] != ""
+        if "v_r_mps" in row:
+            assert abs(row["v_r_mps"]) < 1e-9  # a standing robot
+    # every frame's evaluation uses the robot state stamped with that frame
+    assert all(row["robot_stamp_ns"] == row["human_stamp_ns"] for row in frames if row["human_stamp_ns"] != "")
+    ed = np.asarray(r.frame_est_distance)
+    assert np.isfinite(ed).sum() >= 25 and ed[np.isfinite(ed)].min() < 0.4 and ed[np.isfinite(ed)].max() > 1.0
+    assert r.eval_stop[-1]  # within reach of the standing robot: stopped
+    assert r.mesh_eval is not None and safety_metrics(r) == {}  # accuracy, but no true separation to judge by
+
+
+def test_robot_at_parses_names_values_and_keywords():
+    from rgbd_human_ssm.core.robot_model import load_robot_model
+    from rgbd_human_ssm.tools.evaluate import parse_robot_at
+
+    from conftest import URDF_DIR
+
+    model = load_robot_model(str(URDF_DIR / "ur5e.urdf"))
+    home = np.array(list(UR5E_HOME.values()))
+    named = ", ".join(f"{k}={v}" for k, v in reversed(UR5E_HOME.items()))  # any order
+    assert parse_robot_at(named, model) == pytest.approx(home)
+    assert parse_robot_at("0 -1.5708 1.5708 -1.5708 -1.5708 0", model) == pytest.approx(home)
+    assert parse_robot_at("0,-1.5708,1.5708,-1.5708,-1.5708,0", model) == pytest.approx(home)
+    assert parse_robot_at("zeros", model) == pytest.approx(np.zeros(6))
+    lo, hi = model.limits()
+    assert parse_robot_at("mid", model) == pytest.approx((lo + hi) / 2)
+    # within the twin's tolerance outside a limit: clamped; beyond it: refused
+    assert parse_robot_at("0,0,3.15,0,0,0", model)[2] == pytest.approx(math.pi)
+    for spec, why in (
+        ("0,0,0", "3 values for 6 joints"),
+        ("home", "not a number"),
+        ("shoulder_pan_joint=0", "missing shoulder_lift_joint"),
+        (named + ",elbow=1", "unknown elbow"),
+        (named + ",elbow_joint=1", "repeated elbow_joint"),
+        ("shoulder_pan_joint=0,1,2,3,4,5", "mixed"),
+        ("0,0,4,0,0,0", "outside the joint limits: elbow_joint 4"),
+        ("0,0,nan,0,0,0", "not finite"),
+        ("", "empty"),
+    ):
+        with pytest.raises(ValueError, match="--robot-at") as info:
+            parse_robot_at(spec, model)
+        assert why in str(info.value), (spec, str(info.value))
+        assert "zeros, or mid" in str(info.value) or "limits" in why
+
+
+def test_robot_at_refuses_a_bag_with_joint_states(reach_bag, tmp_path, capsys):
+    assert main(["evaluate", str(reach_bag), "--robot-at", "zeros", "-o", str(tmp_path / "x")]) == 1
+    (line,) = _error_lines(capsys.readouterr().err)
+    assert "/joint_states messages: --robot-at is for a bag without a robot" in line, line
+    with pytest.raises(SystemExit):  # a fixed robot or none: not both
+        main(["evaluate", str(reach_bag), "--robot-at", "zeros", "--perception-only"])
+    assert "not allowed with argument" in capsys.readouterr().err

@@ -4,13 +4,17 @@
 
 from __future__ import annotations
 
+import ast
 import configparser
 import re
-from importlib.metadata import entry_points
+import sys
+from importlib.metadata import entry_points, packages_distributions
 
 import pytest
 import yaml
 from lxml import etree
+from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
 
 from rgbd_human_ssm.nodes import camera_ingest_node, mesh_recovery_node, robot_twin_node, separation_monitor_node
 
@@ -44,12 +48,128 @@ def test_package_xml_format3_with_dependencies():
     ):
         assert dep in exec_deps, dep
     assert {e.text for e in root.findall("test_depend")} >= {"python3-pytest"}
+    assert "rviz2" in exec_deps  # launch/ssm.launch.py rviz:=true
+
+
+#: The python3-* rosdep keys package.xml may use: each checked against rosdistro's rosdep/python.yaml (a key
+#: that is not there makes `rosdep install` fail). A new one is checked there first, then added here.
+ROSDEP_PYTHON_KEYS = {
+    "python3-numpy",
+    "python3-scipy",
+    "python3-lxml",
+    "python3-yaml",
+    "python3-trimesh-pip",
+    "python3-yourdfpy-pip",
+    "python3-torch",
+    "python3-numba",
+    "python3-rosbags-pip",
+    "python3-opencv",
+    "python3-matplotlib",
+    "python3-tqdm",
+    "python3-psutil",
+    "python3-pytest",
+    "python3-hypothesis",
+    "python3-pytest-timeout",
+    "python3-ruff-pip",
+}
+
+
+def test_package_xml_python_keys_exist_in_rosdep():
+    root = etree.parse(str(REPO / "package.xml")).getroot()
+    keys = [e.text for tag in ("depend", "exec_depend", "build_depend", "test_depend") for e in root.findall(tag)]
+    python_keys = {k for k in keys if k.startswith("python")}
+    assert python_keys <= ROSDEP_PYTHON_KEYS, (
+        f"not checked against rosdep/python.yaml: {python_keys - ROSDEP_PYTHON_KEYS}"
+    )
+    # the keys that never existed (`rosdep install` stopped on them)
+    assert not {"python3-pytorch-kinematics-pip", "python3-fcl-pip", "ruff"} & set(keys)
+
+
+def _setup_py_literal(name: str):
+    """A literal assigned at the top of setup.py (INSTALL_REQUIRES, EXTRAS_REQUIRE), without running it."""
+    for node in ast.parse((REPO / "setup.py").read_text()).body:
+        if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == name for t in node.targets):
+            return ast.literal_eval(node.value)
+    raise AssertionError(f"setup.py assigns no {name}")
+
+
+def _pins(path) -> dict[str, Requirement]:
+    reqs = {}
+    for line in (REPO / path).read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line and not line.startswith("-"):
+            req = Requirement(line)
+            reqs[canonicalize_name(req.name)] = req
+    return reqs
+
+
+def test_install_requires_ranges_hold_the_pinned_releases():
+    """setup.py's ranges admit the exact releases requirements*.txt pin (what `make setup` and CI install)."""
+    runtime, optional = _pins("requirements.txt"), _pins("requirements-optional.txt")
+    groups = [(r, runtime) for r in _setup_py_literal("INSTALL_REQUIRES")]
+    groups += [(r, optional) for extra in _setup_py_literal("EXTRAS_REQUIRE").values() for r in extra]
+    for spec, pins in groups:
+        req = Requirement(spec)
+        name = canonicalize_name(req.name)
+        assert name in pins, f"{req.name} is in setup.py but not pinned in its requirements file"
+        pinned = pins[name]
+        assert pinned.extras == req.extras, spec
+        (version,) = [s.version for s in pinned.specifier if s.operator == "=="]
+        assert req.specifier.contains(version, prereleases=True), f"{spec} excludes the pinned {version}"
+    assert "mediapipe" in _pins("requirements-nodeps.txt")
+    assert not any(Requirement(r).name == "mediapipe" for r in _setup_py_literal("INSTALL_REQUIRES"))
+    # each requirements file pins (==) every line, and no package is in two of them
+    seen: dict[str, str] = {}
+    for path in sorted(REPO.glob("requirements*.txt")):
+        for name, req in _pins(path.name).items():
+            assert [s.operator for s in req.specifier] == ["=="], f"{path.name}: {req} is not pinned"
+            assert name not in seen, f"{req.name} is in {seen.get(name)} and {path.name}"
+            seen[name] = path.name
+
+
+#: Third-party modules the package imports that setup.py does not declare, and why.
+UNDECLARED_IMPORTS = {
+    "mediapipe": "pip install --no-deps mediapipe==0.10.14 (requirements-nodeps.txt: its declared dependencies)",
+    "pyrealsense2": "camera_ingest source:=realsense only, with the device's SDK",
+    "compression": "the standard library's compression.zstd from Python 3.14 (backports.zstd before)",
+}
+
+
+def test_every_third_party_import_is_a_declared_dependency():
+    """Each module the package imports (at the top or inside a function) comes from the standard library, ROS
+    (package.xml, checked above), install_requires or an extra, or is one of UNDECLARED_IMPORTS."""
+    declared = {
+        canonicalize_name(Requirement(r).name)
+        for r in [*_setup_py_literal("INSTALL_REQUIRES"), *sum(_setup_py_literal("EXTRAS_REQUIRE").values(), [])]
+    }
+    ros = re.compile(r"(\w+_(msgs|srvs|interfaces)|rclpy|ament_index_python|launch(_ros)?)$")
+    dists = packages_distributions()
+    missing = {}
+    for path in sorted((REPO / "rgbd_human_ssm").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names = [node.module]
+            else:
+                continue
+            for top in {n.split(".")[0] for n in names}:
+                if top in sys.stdlib_module_names or top == "rgbd_human_ssm" or ros.match(top):
+                    continue
+                if top in UNDECLARED_IMPORTS:
+                    continue
+                if not {canonicalize_name(d) for d in dists.get(top, [top])} & declared:
+                    missing.setdefault(top, path.relative_to(REPO).as_posix())
+    assert not missing, (
+        f"imported but not in setup.py's install_requires or extras_require: {missing} "
+        "(pin it in requirements.txt or requirements-optional.txt too)"
+    )
 
 
 def test_every_ros_import_is_an_exec_depend():
     exec_deps = {e.text for e in etree.parse(str(REPO / "package.xml")).getroot().findall("exec_depend")}
     pattern = re.compile(
-        r"^(?:from|import) (\w+_msgs|rclpy|ament_index_python|builtin_interfaces|rcl_interfaces)", re.M
+        r"^(?:from|import) (\w+_msgs|\w+_srvs|rclpy|ament_index_python|builtin_interfaces|rcl_interfaces)", re.M
     )
     used = set()
     for path in (REPO / "rgbd_human_ssm").rglob("*.py"):

@@ -8,7 +8,7 @@ faces -Y into one that faces +x. A body placed in the world is ``p_world = R_yaw
 t``, with the feet on z = 0.
 
 Everything runs on the CPU with ``skinning_method="lbs"`` (pure torch; no Warp compile). The first
-``Anny()`` on a machine builds a cache (~50 s, ``$ANNY_CACHE_DIR`` or ``~/.cache/anny``); later ones load
+``Anny()`` on a machine builds a cache (~2 min on 2 cores, ``$ANNY_CACHE_DIR`` or ``~/.cache/anny``); later ones load
 in under a second. Nothing is downloaded.
 """
 

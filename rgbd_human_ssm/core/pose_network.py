@@ -10,6 +10,13 @@ would be downloaded, which this package never does).
 
 from __future__ import annotations
 
+import contextlib
+import os
+import re
+import sys
+import tempfile
+import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -83,8 +90,52 @@ class PoseNetwork(Protocol):
     def close(self) -> None: ...
 
 
+#: what mediapipe's native code prints when its models load, every time, to the process's stderr (fd 2): the
+#: TFLite XNNPACK delegate (it runs on the CPU, as intended), absl's note that logging is not initialised, and
+#: the feedback-tensor notice of single-signature models. None is a fault; everything else is passed through.
+NATIVE_NOISE = (
+    re.compile(r"^INFO: Created TensorFlow Lite XNNPACK delegate for CPU\.$"),
+    re.compile(r"^WARNING: All log messages before absl::InitializeLog\(\) is called are written to STDERR$"),
+    re.compile(r"^W0000 .*inference_feedback_manager\.cc:\d+\] Feedback manager requires a model with a single"),
+)
+
+
+@contextlib.contextmanager
+def native_stderr_filtered(noise: tuple[re.Pattern[str], ...] = NATIVE_NOISE) -> Iterator[list[str]]:
+    """Capture the process's file descriptor 2 (native libraries write there, beneath Python's
+    ``sys.stderr``) while the block runs; afterwards write back every line that no pattern of ``noise``
+    matches, so that nothing but the known start-up notices is lost. Yields the list the dropped lines are
+    appended to. Output of other threads during the block is delayed, not lost."""
+    dropped: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield dropped
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            keep = []
+            for line in tmp.read().decode(errors="replace").splitlines(keepends=True):
+                (dropped if any(p.search(line.rstrip("\n")) for p in noise) else keep).append(line)
+            if keep:
+                sys.stderr.write("".join(keep))
+                sys.stderr.flush()
+
+
+class NetworkUnavailable(RuntimeError):
+    """The pose network's library is not installed (the message names the command that installs it)."""
+
+
 class BlazePose:
-    """BlazePose GHUM full (mediapipe 0.10.14 ``solutions.pose``), tracking across frames by default."""
+    """BlazePose GHUM full (mediapipe 0.10.14 ``solutions.pose``), tracking across frames by default.
+
+    The native notices of its models loading (:data:`NATIVE_NOISE`) are filtered out, and protobuf's
+    deprecation warning of mediapipe's ``SymbolDatabase.GetPrototype`` call is ignored: both are printed on
+    every start and mean nothing for the user."""
 
     def __init__(
         self,
@@ -95,17 +146,28 @@ class BlazePose:
     ) -> None:
         try:
             from mediapipe.python.solutions import pose as mp_pose
-        except ImportError as exc:  # pragma: no cover - mediapipe is a pinned dependency
-            raise RuntimeError("BlazePose needs mediapipe==0.10.14 (see requirements-nodeps.txt)") from exc
-        self._pose = mp_pose.Pose(
-            static_image_mode=not tracking,
-            model_complexity=1,
-            smooth_landmarks=tracking,
-            enable_segmentation=segmentation,
-            smooth_segmentation=tracking,
-            min_detection_confidence=min_detection_confidence,
-            min_tracking_confidence=min_tracking_confidence,
+        except ImportError as exc:  # pip install . does not bring it: its declared dependencies are not wanted
+            raise NetworkUnavailable(
+                "the pose network needs mediapipe 0.10.14 without its declared dependencies: "
+                "pip install --no-deps mediapipe==0.10.14"
+            ) from exc
+        warnings.filterwarnings(
+            "ignore", message=r"SymbolDatabase\.GetPrototype\(\) is deprecated", category=UserWarning
         )
+        # the models load on mediapipe's own threads right after the graph starts, and their native notices
+        # follow within ~0.1 s; one inference on a black frame waits for them inside the filter (no pose is
+        # found in it, so the tracking starts from nothing, as without it)
+        with native_stderr_filtered():
+            self._pose = mp_pose.Pose(
+                static_image_mode=not tracking,
+                model_complexity=1,
+                smooth_landmarks=tracking,
+                enable_segmentation=segmentation,
+                smooth_segmentation=tracking,
+                min_detection_confidence=min_detection_confidence,
+                min_tracking_confidence=min_tracking_confidence,
+            )
+            self._pose.process(np.zeros((256, 256, 3), np.uint8))
 
     def detect(self, rgb: NDArray[np.uint8]) -> PoseDetection | None:
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:

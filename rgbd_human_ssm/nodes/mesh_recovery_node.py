@@ -57,7 +57,7 @@ from ..core.camera import CameraIntrinsics, ImageError, StampPairer
 from ..core.depth_scene import BackgroundModel, DepthScene, SceneConfig
 from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
 from ..core.pipeline import LatestFramePipeline
-from ..core.pose_network import BlazePose, PoseDetection
+from ..core.pose_network import BlazePose, NetworkUnavailable, PoseDetection
 from ..core.robot_model import CollisionShape, URDFError, load_robot_model
 from ..core.stamps import stamp_step
 from ..core.transforms import QuaternionError, pose_to_matrix
@@ -233,7 +233,10 @@ class MeshRecoveryNode(Node):
             depth_fit=p["depth_fit"],
         )
         self.body = body if body is not None or p["mode"] == "skeleton" else AnnyBody(threads=1)
-        self.network = BlazePose(tracking=True)
+        try:
+            self.network = BlazePose(tracking=True)
+        except NetworkUnavailable as exc:  # one line and exit 1, as a bad parameter
+            raise ParameterError(str(exc)) from exc
         self.recovery: MeshRecovery | None = None
         self.camera: CameraIntrinsics | None = None
         self.pairer: StampPairer[Image] = StampPairer(int(p["pairing_tolerance"] * 1e9), max_buffer=5)

@@ -10,10 +10,20 @@ import sys
 from collections.abc import Callable
 
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from .params import ParameterError
+
+
+def parameter_type_error(exc: Exception) -> str:
+    """One line for rclpy's refusal of a parameter override of the wrong type (``T_r:=fast``, or ``T_r:=1``
+    where a double is declared: ROS reads ``1`` as an integer)."""
+    text = str(exc).split(": ")[0] if "expecting type" in str(exc) else str(exc)
+    if "of type 'INTEGER', expecting type 'DOUBLE'" in text:
+        text += " (write a double with a decimal point, e.g. 1.0)"
+    return text
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
@@ -31,6 +41,9 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
         rclpy.spin(node)
     except ParameterError as exc:
         print(f"[{name}] error: {exc}", file=sys.stderr)
+        return 1
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:  # rclpy's own, at declare
+        print(f"[{name}] error: {parameter_type_error(exc)}", file=sys.stderr)
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -49,7 +49,9 @@ __all__ = [
     "qos_from_profile",
     "qos_to_profile",
     "read_bag",
+    "copy_bag",
     "read_calibration",
+    "read_calibration_file",
     "write_calibration",
 ]
 
@@ -423,6 +425,33 @@ def read_bag(
         raise BagError(f"{path}: no message could be read ({len(skips)} part(s) skipped; first: {skips[0]})")
 
 
+def copy_bag(
+    src: str | Path,
+    dst: str | Path,
+    exclude: Iterable[str] = (),
+    storage: str = "mcap",
+    compress: bool = True,
+) -> dict[str, int]:
+    """Copy the bag ``src`` into the new bag directory ``dst`` without the topics ``exclude`` (e.g. a camera-only
+    copy of a recording: ``exclude=["/joint_states"]``). Messages keep their bag times (ns) and their bytes;
+    topics keep their types and offered QoS. Only the bag itself is copied (not ``calibration.yaml`` or a
+    ``background.npz`` beside it); ``src`` is only read. Returns the messages written per topic.
+
+    Raises:
+        BagError: ``src`` cannot be read, or ``dst`` exists.
+    """
+    info = bag_info(src)
+    drop = set(exclude)
+    with BagWriter(dst, storage, compress=compress) as w:
+        for topic, msgtype in info.topics.items():
+            if topic not in drop:
+                profile = info.qos.get(topic)
+                w.add_topic(topic, msgtype, qos_from_profile(profile) if profile is not None else None)
+        for m in read_bag(src, [t for t in info.topics if t not in drop]):
+            w.write(m.topic, m.t_ns, m.data)
+        return dict(w.counts)
+
+
 # ------------------------------------------------------------------------------------ calibration
 
 
@@ -539,6 +568,21 @@ def read_calibration(bag_dir: str | Path) -> Calibration | None:
     path = Path(bag_dir) / "calibration.yaml"
     if not path.is_file():
         return None
+    return read_calibration_file(path)
+
+
+def read_calibration_file(path: str | Path) -> Calibration:
+    """A calibration file of the ``calibration.yaml`` schema anywhere (the module docstring), or a folder's
+    ``calibration.yaml`` when ``path`` is a folder (a bag's, for instance). Only reads.
+
+    Raises:
+        BagError: no such file, unreadable or invalid YAML, or a bad key (named).
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / "calibration.yaml"
+    if not path.is_file():
+        raise BagError(f"{path}: no such calibration file")
     try:
         data = yaml.safe_load(path.read_text())
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:

@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from collections.abc import Callable
@@ -45,6 +44,9 @@ RECORDED = (
     "/robot/collision_poses",
     "/camera/color/image_raw",
     "/diagnostics",
+    # latched: with them the recorded outputs hold whole scenes (``rgbd-ssm scene``)
+    "/human/faces",
+    "/robot_description",
 )
 
 
@@ -143,6 +145,7 @@ def run_live(
         cpu_pct["player + recorder"] = 100 * (own1 - own0) / (wall1 - wall0)
         time.sleep(1.5)  # the last frame through the graph
     finally:
+        log("stopping the graph")
         dead_early = graph.dead()
         codes = graph.stop()
         spinner.stop()
@@ -196,17 +199,70 @@ def run_live(
 
 
 def _frame_accounting(outputs: Path) -> dict[str, str]:
-    """What became of the camera frames in mesh_recovery, from its last recorded ``/diagnostics``: taken,
-    missed (replaced in its keep-last-1 queue while it was busy), processed, withheld and dropped by reason."""
+    """What became of the camera frames, from the last recorded ``/diagnostics`` of camera_ingest (its
+    ``dropped_<reason>`` counts, as ``ingest_dropped_<reason>``) and of mesh_recovery: taken, missed
+    (replaced in its keep-last-1 queue while it was busy), processed, withheld and dropped by reason."""
     from .bag_io import read_bag
 
-    last: dict[str, str] = {}
+    last: dict[str, dict[str, str]] = {"camera_ingest": {}, "mesh_recovery": {}}
     for m in read_bag(outputs, ["/diagnostics"]):
         for st in m.decode().status:
-            if st.name.startswith("mesh_recovery"):
-                last = {kv.key: kv.value for kv in st.values}
+            for node in last:
+                if st.name.startswith(node):
+                    last[node] = {kv.key: kv.value for kv in st.values}
+    mr, ci = last["mesh_recovery"], last["camera_ingest"]
     keys = ("frames_taken", "frames_missed", "processed", "withheld_frames")
-    return {k: last[k] for k in keys if k in last} | {k: v for k, v in last.items() if k.startswith("dropped_")}
+    out = {k: mr[k] for k in keys if k in mr} | {k: v for k, v in mr.items() if k.startswith("dropped_")}
+    return out | {f"ingest_{k}": v for k, v in ci.items() if k.startswith("dropped_")}
+
+
+def live_series(outputs: Path, bag: Path, truth: Any | None = None) -> Any:
+    """The live run's monitor outputs over time (a :class:`report_figures.Series`) from the recorded
+    ``/ssm/status``, on the offline evaluation's time axis: s from the bag's first camera frame, by each
+    status's robot stamp (the bag's own stamps, replayed); a status with none yet (before the first robot
+    state) is placed by its receive time, shifted by the median receive-minus-stamp offset. ``truth``: a
+    Series whose ground truth is copied (the same bag)."""
+    from .bag_io import read_bag
+    from .report_figures import Series
+
+    t0 = next(iter(read_bag(bag, ["/camera/color/image_raw"]))).decode().header.stamp
+    t0_ns = t0.sec * 1_000_000_000 + t0.nanosec
+    rows: list[tuple[int, int | None, dict[str, str]]] = []
+    for m in read_bag(outputs, ["/ssm/status"]):
+        kv = {x.key: x.value for x in m.decode().status[0].values}
+        rs = kv.get("robot_stamp_ns", "")
+        rows.append((m.t_ns, int(rs) if rs else None, kv))
+    offs = [recv - rs for recv, rs, _ in rows if rs is not None]
+    off = int(np.median(offs)) if offs else 0
+
+    def f(kv: dict[str, str], k: str) -> float:
+        try:
+            return float(kv.get(k, "nan"))
+        except ValueError:
+            return math.nan
+
+    t = np.array([((rs if rs is not None else recv - off) - t0_ns) * 1e-9 for recv, rs, _ in rows])
+    # before the replay the monitor has no robot state: that wait is the set-up's, not the run's; it is shown
+    # from the bag's start (the last status before it placed at t = 0)
+    before = np.flatnonzero(t < 0)
+    if before.size:
+        t[before[np.argmax(t[before])]] = 0.0
+    keep = np.flatnonzero(t >= 0)
+    t, rows = t[keep], [rows[i] for i in keep]
+    order = np.argsort(t, kind="stable")
+    kvs = [rows[i][2] for i in order]
+    s = Series(
+        "live graph over DDS (recorded /ssm/status)",
+        t[order],
+        np.array([f(kv, "min_distance_m") for kv in kvs]),
+        np.array([f(kv, "S_p_m") for kv in kvs]),
+        np.array([f(kv, "speed_scale") for kv in kvs]),
+        [kv.get("state", "") for kv in kvs],
+        [kv.get("reason", "") for kv in kvs],
+    )
+    if truth is not None:
+        s.truth_t, s.truth_distance, s.truth_safe_scale = truth.truth_t, truth.truth_distance, truth.truth_safe_scale
+    return s
 
 
 def _own_cpu_s() -> float:
@@ -251,14 +307,28 @@ def _stage_latencies(outputs: Path, arrivals_rec: dict[int, int]) -> dict[str, d
 
 
 def _drop_note(live: dict[str, Any]) -> str:
-    """Where the dropped frames went, from mesh_recovery's diagnostics (empty if it did not say)."""
+    """Where the dropped frames went, from camera_ingest's and mesh_recovery's diagnostics; what they do not
+    account for is named as such (frames in flight when the graph stopped, or lost between nodes)."""
     a = live.get("mesh_recovery_frames", {})
-    parts = []
-    if a.get("frames_missed", "0") not in ("0", "unknown"):
-        parts.append(f"{a['frames_missed']} replaced in mesh_recovery's queue while it was busy")
-    parts += [f"{v} {k[8:]}" for k, v in a.items() if k.startswith("dropped_") and v != "0"]
-    if a.get("withheld_frames", "0") != "0":
-        parts.append(f"{a['withheld_frames']} withheld (a person not accounted for)")
+    parts, known = [], 0
+
+    def add(n: str, what: str) -> None:
+        nonlocal known
+        if n.isdigit() and int(n):
+            known += int(n)
+            parts.append(f"{n} {what}")
+
+    for k, v in a.items():
+        if k.startswith("ingest_dropped_"):
+            add(v, f"{k[len('ingest_dropped_') :]} in camera_ingest")
+    add(a.get("frames_missed", "0"), "replaced in mesh_recovery's queue while it was busy")
+    for k, v in a.items():
+        if k.startswith("dropped_"):
+            add(v, f"{k[len('dropped_') :]} in mesh_recovery")
+    add(a.get("withheld_frames", "0"), "withheld (a person not accounted for)")
+    rest = live.get("dropped_frames", 0) - known
+    if parts and rest > 0:
+        parts.append(f"{rest} not counted by either node (in flight when the graph stopped, or lost between them)")
     return ": " + ", ".join(parts) if parts else ""
 
 
@@ -296,29 +366,24 @@ def run_demo(
 ) -> tuple[int, dict[str, Any]]:
     """The main job: live run (played at ``rate``), then the report. Returns (exit code, metrics)."""
     from .evaluate import run_bag
+    from .progress import ProgressBar
+    from .report_figures import series_from_timeline
     from .ssm_report import format_run_summary, write_report
 
-    out = Path(out)
+    out, bag = Path(out), Path(bag)
     t0 = time.monotonic()
     live = run_live(bag, out, log=log, rate=rate)
     log(f"live run done in {time.monotonic() - t0:.0f} s; evaluating the bag offline for the report")
     calib = read_calibration(bag)
     assert calib is not None
-    res = run_bag(bag)
-    metrics = write_report(res, out / "report", calib.robot_urdf)
-    metrics["live"] = live
-    (out / "report" / "metrics.json").write_text(json.dumps(metrics, indent=2, allow_nan=True, default=str) + "\n")
-    _append_live_html(out / "report" / "index.html", live)
+    res = run_bag(bag, progress=ProgressBar("offline evaluation"))
+    log("writing the report (figures, 3D scenes)")
+    truth = series_from_timeline(res.timeline)
+    metrics = write_report(
+        res, out / "report", calib.robot_urdf, live=live, live_series=live_series(out / "outputs", bag, truth)
+    )
     print(format_run_summary(metrics))
     print(format_live(live))
     print(f"report: {(out / 'report' / 'index.html').resolve()}; recorded outputs: {(out / 'outputs').resolve()}")
     failed = bool(live["nodes_died_during_run"]) or any(c != 0 for c in live["node_exit_codes"].values())
     return (1 if failed else 0), metrics
-
-
-def _append_live_html(index: Path, live: dict[str, Any]) -> None:
-    import html
-
-    text = index.read_text()
-    section = f"<h2>Live graph over DDS</h2><pre>{html.escape(format_live(live))}</pre>"
-    index.write_text(text.replace("<h2>All figures</h2>", section + "<h2>All figures</h2>", 1))

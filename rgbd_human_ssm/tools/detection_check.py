@@ -11,6 +11,7 @@ knees, ankles) to the projected truth is under 15 % of the true body height in p
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,7 +20,7 @@ import numpy as np
 from ..core.body_model import COCO_KEYPOINTS
 from ..core.pose_network import BLAZEPOSE_LANDMARKS, BlazePose
 from .bag_frames import load_frames
-from .bag_io import BagError, read_bag, read_calibration
+from .bag_io import BagError, bag_info, read_bag, read_calibration
 
 #: The 12 limb keypoints scored (shoulders, elbows, wrists, hips, knees, ankles).
 LIMBS = COCO_KEYPOINTS[5:17]
@@ -41,8 +42,14 @@ class DetectionReport:
         return self.found / self.eligible if self.eligible else float("nan")
 
 
-def check_bag(bag: str | Path, min_visible: float = 0.5, min_in_view: float = 0.5) -> DetectionReport:
-    """Run BlazePose over every colour frame of ``bag`` and score it against the ground truth."""
+def check_bag(
+    bag: str | Path,
+    min_visible: float = 0.5,
+    min_in_view: float = 0.5,
+    progress: Callable[[int, int], None] | None = None,
+) -> DetectionReport:
+    """Run BlazePose over every colour frame of ``bag`` and score it against the ground truth;
+    ``progress(done, total)`` after each frame."""
     import time
 
     from ..ros.conversions import decode_color_msg, stamp_to_ns
@@ -59,6 +66,7 @@ def check_bag(bag: str | Path, min_visible: float = 0.5, min_in_view: float = 0.
     rep = DetectionReport()
     idx_bp = [BLAZEPOSE_LANDMARKS.index(n) for n in LIMBS]
     idx_gt = [COCO_KEYPOINTS.index(n) for n in LIMBS]
+    total = bag_info(bag).counts.get("/camera/color/image_raw", 0)
     with BlazePose(tracking=True) as net:
         for m in read_bag(bag, ["/camera/color/image_raw"]):
             img = m.decode()
@@ -68,6 +76,8 @@ def check_bag(bag: str | Path, min_visible: float = 0.5, min_in_view: float = 0.
             det = net.detect(rgb)
             rep.ms.append((time.perf_counter() - t) * 1e3)
             rep.frames += 1
+            if progress is not None:
+                progress(rep.frames, total)
             gt = truth.get(stamp)
             if gt is None or stamp not in keypoints:
                 continue

@@ -6,9 +6,28 @@ The same core code as the nodes, fed from the bag without DDS: every colour + de
 :class:`~rgbd_human_ssm.core.mesh_recovery.MeshRecovery` (the mesh method, and the skeleton baseline on the
 same network result); every ``/joint_states`` message poses the robot (:class:`RobotTwin`) and is evaluated by
 :class:`~rgbd_human_ssm.core.separation.SeparationEvaluator` with the latest mesh, on the bag's clock. The
-bag needs the camera contract, ``/joint_states`` and a ``calibration.yaml`` (camera pose, robot URDF and
-base); ground truth (``/ground_truth/*`` from ``rgbd-ssm synth``) is optional and enables the accuracy and
-safety figures.
+bag needs the camera contract, ``/joint_states`` and a calibration (camera pose, robot URDF and base): the
+bag's ``calibration.yaml``, or a file of the same schema elsewhere (``RunConfig.calibration``; the bag folder
+is then only read, nothing is written into it); ground truth (``/ground_truth/*`` from ``rgbd-ssm synth``)
+is optional and enables the accuracy and safety figures.
+
+Modes (``RunResult.mode``, :data:`MODES`), for a camera-only bag (no ``/joint_states``, e.g. a RealSense
+recording of a person without a robot):
+
+- ``ssm`` (default): the robot from the bag's ``/joint_states``, as above. A bag without them is refused
+  with a BagError naming the two options below.
+- ``robot_fixed`` (``RunConfig.robot_at``, :func:`parse_robot_at`): the robot stands still at that
+  configuration for the whole bag, at the calibration's base pose. Its state is stamped at every camera
+  frame's stamp (as a joint state arriving with the frame: a ``robot`` evaluation, then the frame's), so the
+  monitor's freshness rules hold and a standing robot is never stale; its speed is 0. A fixed robot is a
+  known one, not an estimate; the bag must have no ``/joint_states`` (a recorded robot is not overridden).
+  The bag's ``/ground_truth/separation`` (the distance to the robot the bag was made with) is not used, so
+  there are no safety figures; the accuracy figures are as in ``ssm``.
+- ``perception_only`` (``RunConfig.perception_only``): no robot at all (none is loaded, none explains its
+  pixels in the depth); mesh recovery and the accuracy figures run, SSM is not evaluated: the SSM fields of
+  :class:`RunResult` (``eval_*``, ``frame_est_distance``, ``frame_scale``, ``frame_stop``, ``timeline``,
+  ``views``) stay empty and :func:`safety_metrics` is empty. ``RunResult.mode_note`` says so
+  (:data:`MODE_NOTES`).
 
 Safety figures (with ground truth). Every camera frame is evaluated at its stamp, where the truth is exact.
 The **true safe scale** is the largest scale the same S_p rule (:func:`~rgbd_human_ssm.core.ssm.safe_scale`,
@@ -47,6 +66,7 @@ from __future__ import annotations
 
 import math
 import queue
+import re
 import sys
 import threading
 import time
@@ -67,25 +87,51 @@ from ..core.freshness import FreshnessLimits, InputFreshness
 from ..core.joint_state import JointStateRejected
 from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose, PoseDetection
-from ..core.robot_model import load_robot_model
+from ..core.robot_model import RobotModel, load_robot_model
 from ..core.robot_twin import RobotTwin
 from ..core.separation import PART_VELOCITY_WINDOW, SeparationEvaluator
 from ..core.ssm import ISO13855_WALKING_SPEED, SSMMonitor, SSMParams, human_speed, protective_separation, safe_scale
 from .bag_frames import TOPICS, decode_part
-from .bag_io import BagError, BagMessage, BagSkip, bag_info, read_bag, read_calibration
+from .bag_io import (
+    BagError,
+    BagMessage,
+    BagSkip,
+    Calibration,
+    bag_info,
+    read_bag,
+    read_calibration,
+    read_calibration_file,
+)
 from .evaluate_mesh import Evaluation as MeshEvaluation
 from .evaluate_mesh import MethodErrors, record_frame
 
 COLOR, DEPTH, INFO = "/camera/color/image_raw", "/camera/aligned_depth_to_color/image_raw", "/camera/color/camera_info"
 JOINTS = "/joint_states"
 GT_PARTS = ("keypoints", "pelvis", "separation")  # the ground truth used (bag_frames.TOPICS names)
-#: The topics (and types) a bag must have.
-REQUIRED_TOPICS = {
+#: The camera topics (and types) every bag must have.
+CAMERA_TOPICS = {
     COLOR: "sensor_msgs/msg/Image",
     DEPTH: "sensor_msgs/msg/Image",
     INFO: "sensor_msgs/msg/CameraInfo",
-    JOINTS: "sensor_msgs/msg/JointState",
 }
+#: The topics (and types) a bag must have for the ``ssm`` mode.
+REQUIRED_TOPICS = CAMERA_TOPICS | {JOINTS: "sensor_msgs/msg/JointState"}
+
+#: ``RunResult.mode``: the robot from ``/joint_states``; a robot standing still at a given configuration; no
+#: robot and no SSM (see the module docstring).
+MODES = ("ssm", "robot_fixed", "perception_only")
+#: One line per mode for the summary and ``metrics.json`` (``robot_fixed``'s is completed with the joints).
+MODE_NOTES = {
+    "ssm": "SSM: the robot from the bag's /joint_states",
+    "robot_fixed": "robot fixed: the bag has no /joint_states; the robot stands still at {at} for the whole bag "
+    "(a known configuration, stamped at every frame), SSM evaluated against it",
+    "perception_only": "perception only: no robot, no SSM evaluated",
+}
+#: How to evaluate a bag without ``/joint_states``: the CLI's options.
+CAMERA_ONLY_HINT = (
+    "a camera-only bag needs --robot-at JOINTS (the robot stands still there for the whole bag) or "
+    "--perception-only (mesh recovery and accuracy, no SSM)"
+)
 
 
 #: ``timeline.csv``'s columns: name -> meaning (units). Truth columns are empty where there is no truth
@@ -170,8 +216,26 @@ class RunConfig:
     # goes into the next evaluation; 0: every joint state. At or above the bag's joint-state rate it changes
     # nothing (the generated scenarios' 100 Hz).
     max_rate: float = 100.0
+    # s from the first camera frame: the first frame at or after each is also kept for the report's 3D view
+    # and written as a .glb scene (``rgbd-ssm evaluate --scene-at``)
+    scene_at: tuple[float, ...] = ()
+    # a calibration.yaml (or a folder with one) to use instead of the bag's; the bag folder is then only read
+    calibration: str = ""
+    # robot_fixed mode: the robot stands still at this configuration (parse_robot_at; a bag without /joint_states)
+    robot_at: str = ""
+    # perception_only mode: no robot, no SSM; mesh recovery and the accuracy figures only
+    perception_only: bool = False
+
+    @property
+    def mode(self) -> str:
+        """The run's mode (:data:`MODES`)."""
+        return "perception_only" if self.perception_only else "robot_fixed" if self.robot_at.strip() else "ssm"
 
     def __post_init__(self) -> None:
+        if self.perception_only and self.robot_at.strip():
+            raise ValueError("robot_at and perception_only exclude each other (a fixed robot, or none)")
+        if not all(math.isfinite(t) and t >= 0 for t in self.scene_at):
+            raise ValueError(f"scene_at must be times >= 0 s, got {list(self.scene_at)}")
         if not (math.isfinite(self.human_timeout) and 0.01 <= self.human_timeout <= 10.0):  # the node's range
             raise ValueError(f"human_timeout must be within [0.01, 10] s, got {self.human_timeout}")
         if not (math.isfinite(self.distance_reuse_tolerance) and 0.0 <= self.distance_reuse_tolerance <= 0.2):
@@ -224,22 +288,126 @@ class RunResult:
     skipped_chunks: list[str] = field(default_factory=list)  # corrupt parts of the bag, one line each
     skipped_messages: dict[str, int] = field(default_factory=dict)  # topic -> messages that did not decode
     timeline: list[dict[str, Any]] = field(default_factory=list)  # one row per evaluation (TIMELINE_COLUMNS)
+    # the run's mode (MODES: ssm, robot_fixed, perception_only) and its line for the summary (MODE_NOTES); in
+    # perception_only the SSM fields above (eval_*, frame_est_distance, frame_scale, frame_stop, timeline,
+    # views) stay empty
+    mode: str = "ssm"
+    mode_note: str = ""
+    robot_fixed_at: dict[str, float] = field(default_factory=dict)  # robot_fixed: joint -> position (rad or m)
+    calibration: str = ""  # the calibration file used
+    urdf: str = ""  # the robot used ("" in perception_only)
+    config: RunConfig | None = None  # what ran (the report shows its parameters)
+    n_views: int = 4  # evenly spaced views kept (run_bag's n_views)
+    faces: NDArray[np.int64] | None = None  # (F, 3) the body mesh's triangles (the views' vertices index them)
 
 
-def check_topics(bag: str | Path) -> None:
-    """Raise one BagError naming every topic of :data:`REQUIRED_TOPICS` the bag lacks (or holds no message
-    of, or of another type)."""
+def check_topics(bag: str | Path, mode: str = "ssm") -> None:
+    """Raise one BagError naming every topic the bag lacks (or holds no message of, or of another type):
+    :data:`REQUIRED_TOPICS` in the ``ssm`` mode, :data:`CAMERA_TOPICS` in the others. Without
+    ``/joint_states`` in the ``ssm`` mode the error names the camera-only options (:data:`CAMERA_ONLY_HINT`);
+    in ``robot_fixed`` a bag that has joint states is refused (its recorded robot is not overridden)."""
     info = bag_info(bag)
+    required = REQUIRED_TOPICS if mode == "ssm" else CAMERA_TOPICS
     problems = [
         f"{t} is {info.topics[t]}, expected {ty}"
-        for t, ty in REQUIRED_TOPICS.items()
+        for t, ty in required.items()
         if t in info.topics and info.topics[t] != ty
     ]
-    missing = [t for t in REQUIRED_TOPICS if t not in info.topics or info.counts.get(t, 0) == 0]
+    missing = [t for t in required if t not in info.topics or info.counts.get(t, 0) == 0]
     if missing:
         problems.insert(0, f"no messages on {', '.join(missing)}")
+    if JOINTS in missing:
+        problems.append(CAMERA_ONLY_HINT)
+    if mode == "robot_fixed" and info.counts.get(JOINTS, 0) > 0:
+        problems.append(
+            f"the bag has {info.counts[JOINTS]} {JOINTS} messages: --robot-at is for a bag without a robot "
+            "(leave it out to evaluate the recorded robot, or use --perception-only)"
+        )
     if problems:
         raise BagError(f"{bag}: {'; '.join(problems)} (the bag has: {', '.join(sorted(info.topics)) or 'nothing'})")
+
+
+def parse_robot_at(spec: str, model: RobotModel, limit_tolerance: float = 0.02) -> NDArray[np.float64]:
+    """The fixed robot configuration of ``--robot-at``: (n_actuated,) positions in rad (revolute) or m
+    (prismatic), in the model's actuated-joint order (``model.actuated_joint_names``, the URDF's).
+
+    ``spec`` is one of: ``name=value,name=value,...`` naming every actuated joint once; the values alone, in
+    that order (separated by commas or spaces); ``zeros`` (every joint at 0); ``mid`` (the middle of each
+    joint's limits, 0 for a continuous joint). The URDF names no home pose, so there is no ``home``. A value
+    further than ``limit_tolerance`` (rad or m) outside its joint's limits is refused; within it, clamped (as
+    the twin clamps a joint state).
+
+    Raises:
+        ValueError: naming what is wrong (a count, a name, a number, a limit) and the accepted forms.
+    """
+    names = list(model.actuated_joint_names)
+    lower, upper = model.limits()
+    forms = (
+        f"use name=value,... for every joint, {len(names)} values in the URDF's order ({', '.join(names)}; "
+        "rad or m), zeros, or mid (a URDF names no home pose)"
+    )
+    text = spec.strip()
+    if text == "zeros":
+        q = np.zeros(len(names))
+    elif text == "mid":
+        both = np.isfinite(lower) & np.isfinite(upper)
+        q = np.where(both, (np.where(both, lower, 0.0) + np.where(both, upper, 0.0)) / 2, 0.0)
+    else:
+        items = [x for x in re.split(r"[,\s]+", text) if x]
+        if not items:
+            raise ValueError(f"--robot-at {spec!r}: empty; {forms}")
+        named = ["=" in x for x in items]
+        try:
+            if all(named):
+                pairs = [x.split("=", 1) for x in items]
+                given = [n.strip() for n, _ in pairs]
+                unknown = sorted(set(given) - set(names))
+                repeated = sorted({n for n in given if given.count(n) > 1})
+                missing = [n for n in names if n not in given]
+                if unknown or repeated or missing:
+                    what = [
+                        f"{label} {', '.join(v)}"
+                        for label, v in (("unknown", unknown), ("repeated", repeated), ("missing", missing))
+                        if v
+                    ]
+                    raise ValueError(f"--robot-at {spec!r}: {'; '.join(what)}; {forms}")
+                value = {n.strip(): float(v) for n, v in pairs}
+                q = np.array([value[n] for n in names])
+            elif not any(named):
+                q = np.array([float(x) for x in items])
+                if len(items) != len(names):
+                    raise ValueError(f"--robot-at {spec!r}: {len(items)} values for {len(names)} joints; {forms}")
+            else:
+                raise ValueError(f"--robot-at {spec!r}: name=value and bare values mixed; {forms}")
+        except ValueError as exc:
+            if str(exc).startswith("--robot-at"):
+                raise
+            raise ValueError(f"--robot-at {spec!r}: not a number ({exc}); {forms}") from exc
+    if not np.isfinite(q).all():
+        raise ValueError(f"--robot-at {spec!r}: not finite; {forms}")
+    out = (q < lower - limit_tolerance) | (q > upper + limit_tolerance)
+    if out.any():
+        bad = ", ".join(f"{names[i]} {q[i]:g} not in [{lower[i]:g}, {upper[i]:g}]" for i in np.flatnonzero(out))
+        raise ValueError(f"--robot-at {spec!r}: outside the joint limits: {bad}")
+    return np.clip(q, lower, upper)
+
+
+def run_calibration(bag: str | Path, calibration: str | Path = "") -> tuple[Calibration, Path]:
+    """The calibration of a run and its file: ``calibration`` (a file, or a folder with a calibration.yaml)
+    when given, else the bag's ``calibration.yaml``. Only reads.
+
+    Raises:
+        BagError: none found (naming ``--calibration``), or an invalid one.
+    """
+    if calibration:
+        path = Path(calibration)
+        return read_calibration_file(path), path / "calibration.yaml" if path.is_dir() else path
+    calib = read_calibration(bag)
+    if calib is None:
+        raise BagError(
+            f"{bag}: no calibration.yaml (the camera's pose in world is needed): give one with --calibration FILE"
+        )
+    return calib, Path(bag) / "calibration.yaml"
 
 
 class _Skips:
@@ -291,6 +459,57 @@ def _stderr(line: str) -> None:
     print(f"warning: {line}", file=sys.stderr)
 
 
+def _view(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: float, true_d: float, why: str) -> dict:
+    """One frame's scene for the report's views and 3D scenes (world frame, m): the body mesh's vertices
+    (V, 3) float32 (``RunResult.faces`` index them; None: no mesh), the measured layers' points (each at most
+    3,000, float32), the robot's collision-shape poses (K, 4, 4) T_world_shape, the closest-point line
+    (human point, robot point) or None, and the estimated and true distances (m; inf: nobody)."""
+    points = {}
+    for k, (_, P, _) in (state.get("points") or {}).items():
+        P = np.asarray(P, dtype=np.float32)
+        points[k] = P[:: max(1, len(P) // 3000)]
+    line = None
+    if ev is not None and ev.result is not None and ev.result.point_human is not None:
+        line = (np.asarray(ev.result.point_human, float), np.asarray(ev.result.point_robot, float))
+    return {
+        "t": t,
+        "why": why,
+        "vertices": est.vertices.astype(np.float32) if est.vertices is not None else None,
+        "points": points,
+        "shape_poses": state["robot"][1].copy(),
+        "line": line,
+        "distance": res.frame_est_distance[-1],
+        "true_distance": true_d,
+        "state": ev.out.state if ev is not None else "STOP",
+        "scale": ev.out.speed_scale if ev is not None else 0.0,
+        "closest_part": res.timeline[-1].get("closest_part", "") if ev is not None and res.timeline else "",
+        "closest_link": res.timeline[-1].get("closest_link", "") if ev is not None and res.timeline else "",
+        "layer": res.timeline[-1].get("layer", "") if ev is not None and res.timeline else "",
+    }
+
+
+def _keep_views(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: float, true_d: float, due: bool) -> None:
+    """Keep the report's views: the evenly spaced frames (``due``), the frames asked for
+    (``RunConfig.scene_at``), and the frames of the closest true and the closest estimated approach so far
+    (each replaced when a closer one comes; ``why`` = "closest true approach" / "closest estimated
+    approach")."""
+    if due and sum(v["why"] == "sampled" for v in res.views) < res.n_views:
+        res.views.append(_view(res, state, ev, est, t, true_d, "sampled"))
+    for want in res.config.scene_at if res.config is not None else ():  # the first frame at or after each
+        why = f"asked for t = {want:g} s"
+        if t >= want - 1e-9 and not any(v["why"] == why for v in res.views):
+            res.views.append(_view(res, state, ev, est, t, true_d, why))
+    for why, d in (("closest true approach", true_d), ("closest estimated approach", res.frame_est_distance[-1])):
+        if not math.isfinite(d):
+            continue
+        old = next((i for i, v in enumerate(res.views) if v["why"] == why), None)
+        key = "true_distance" if why.startswith("closest true") else "distance"
+        if old is None or d < res.views[old][key]:
+            if old is not None:
+                res.views.pop(old)
+            res.views.append(_view(res, state, ev, est, t, true_d, why))
+
+
 def run_bag(
     bag: str | Path,
     cfg: RunConfig | None = None,
@@ -299,38 +518,61 @@ def run_bag(
     n_views: int = 4,
     report: Callable[[str], None] | None = None,
 ) -> RunResult:
-    """Run the pipeline over ``bag`` (see the module docstring). ``report`` gets one line per skipped part
-    of a corrupt bag (default: stderr).
+    """Run the pipeline over ``bag`` (see the module docstring) in the mode of ``cfg`` (:data:`MODES`).
+    ``report`` gets one line per skipped part of a corrupt bag, and the run's warnings (default: stderr).
+    Nothing is written: the bag folder is only read.
 
     Raises:
-        BagError: no calibration.yaml or robot, missing topics, or nothing readable (see the module docstring).
+        BagError: no calibration or robot, missing topics (a bag without ``/joint_states`` in the ``ssm``
+            mode names the camera-only options), or nothing readable (see the module docstring).
         URDFError: the robot cannot be loaded.
+        ValueError: ``cfg.robot_at`` is not a configuration of the robot (:func:`parse_robot_at`).
     """
     cfg = cfg or RunConfig()
     bag = Path(bag)
-    calib = read_calibration(bag)
-    if calib is None:
-        raise BagError(f"{bag}: no calibration.yaml (the camera's pose in world is needed)")
-    urdf = cfg.urdf or calib.robot_urdf
-    if not urdf:
-        raise BagError(f"{bag}: calibration.yaml names no robot urdf (give one with --urdf)")
-    check_topics(bag)
-    model = load_robot_model(urdf)
-    twin = RobotTwin(model, calib.T_world_robot)
-    sep = SeparationEvaluator(
-        model.collision_shapes, cfg.ssm, cfg.link_padding, cfg.part_padding, cfg.distance_reuse_tolerance
+    warn = report or _stderr
+    mode = cfg.mode
+    calib, calib_path = run_calibration(bag, cfg.calibration)
+    check_topics(bag, mode)
+    urdf = "" if mode == "perception_only" else cfg.urdf or calib.robot_urdf
+    if mode != "perception_only" and not urdf:
+        raise BagError(f"{calib_path}: names no robot urdf (give one with --urdf)")
+    model = load_robot_model(urdf) if urdf else None
+    twin = RobotTwin(model, calib.T_world_robot) if model is not None else None
+    sep = (
+        SeparationEvaluator(
+            model.collision_shapes, cfg.ssm, cfg.link_padding, cfg.part_padding, cfg.distance_reuse_tolerance
+        )
+        if model is not None
+        else None
     )
+    fixed_q = parse_robot_at(cfg.robot_at, model) if mode == "robot_fixed" and model is not None else None
     from ..ros.conversions import stamp_to_ns
 
-    res = RunResult(str(bag))
-    skips = _Skips(res, report or _stderr)
+    res = RunResult(str(bag), config=cfg, n_views=n_views, mode=mode, calibration=str(calib_path), urdf=urdf)
+    res.mode_note = MODE_NOTES[mode]
+    if fixed_q is not None and model is not None:
+        res.robot_fixed_at = {n: float(v) for n, v in zip(model.actuated_joint_names, fixed_q, strict=True)}
+        res.mode_note = MODE_NOTES[mode].format(at=", ".join(f"{n}={v:.4g}" for n, v in res.robot_fixed_at.items()))
+        if not calib.robot_urdf:  # the calibration has no robot section: the base pose is the default
+            warn(f"{calib_path} places no robot: the fixed robot's base is at the world origin")
+    skips = _Skips(res, warn)
 
-    # pass 1: joint states, ground truth (small), intrinsics
+    # pass 1: joint states (the ssm mode), ground truth (small), intrinsics. The true separation is the
+    # distance to the robot the bag was made with: only the ssm mode uses it
     joints: list[tuple[int, list[str], list[float]]] = []
     truth: dict[int, dict[str, Any]] = {}
     cam: CameraIntrinsics | None = None
-    gt_topics = {TOPICS[p]: p for p in GT_PARTS} | {"/ground_truth/person1/keypoints": "person1_keypoints"}
-    for m in read_bag(bag, [JOINTS, INFO, *gt_topics], on_skip=skips.chunk):
+    gt_parts = GT_PARTS if mode == "ssm" else tuple(p for p in GT_PARTS if p != "separation")
+    gt_topics = {TOPICS[p]: p for p in gt_parts} | {"/ground_truth/person1/keypoints": "person1_keypoints"}
+    if mode != "ssm":
+        counts = bag_info(bag).counts
+        if counts.get(TOPICS["separation"], 0):
+            warn(f"{TOPICS['separation']} (the distance to the robot the bag was made with) is not used")
+        if mode == "perception_only" and counts.get(JOINTS, 0):
+            warn(f"{JOINTS} is not used (perception only)")
+    pass1 = [JOINTS, INFO, *gt_topics] if mode == "ssm" else [INFO, *gt_topics]
+    for m in read_bag(bag, pass1, on_skip=skips.chunk):
         msg = skips.decode(m)
         if msg is None:
             continue
@@ -351,14 +593,14 @@ def run_bag(
             truth.setdefault(st, {"_stamp_ns": st})[gt_topics[m.topic]] = value
     if cam is None:
         raise BagError(f"{bag}: no valid {INFO} could be read")
-    if not joints:
+    if mode == "ssm" and not joints:
         raise BagError(f"{bag}: no {JOINTS} message could be read")
     joints.sort(key=lambda j: j[0])
     n_color = bag_info(bag).counts.get(COLOR, 0)
     total = min(n_color, cfg.max_frames or n_color)
     res.has_truth = bool(truth)
     body = body or AnnyBody()
-    faces = body.faces
+    faces = res.faces = body.faces
     parts = body.part_of_vertex.astype(np.int64)
     net = BlazePose(tracking=True)
     skel_m = MeshRecovery(
@@ -379,11 +621,15 @@ def run_bag(
         raise BagError(f"{bg_path}: no such background model")
     elif "unknown_points" in res.layers:  # without the empty cell, the table and walls would be "unknown"
         res.layers.remove("unknown_points")
-        (report or _stderr)(
-            f"no background model ({bg_path}): unknown occupancy is not monitored; learn one with "
-            "`rgbd-ssm background EMPTY_CELL_BAG`"
-        )
-    scene = DepthScene(model.collision_shapes, cam, calib.T_world_camera, background, cfg.scene)
+        if mode != "perception_only":
+            warn(
+                f"no background model ({bg_path}): unknown occupancy is not monitored; learn one with "
+                "`rgbd-ssm background EMPTY_CELL_BAG`"
+            )
+    if mode == "perception_only":  # no monitor: no layer is evaluated
+        res.layers = []
+    # perception only: no robot explains its pixels (a robot in view is foreground)
+    scene = DepthScene(model.collision_shapes if model else [], cam, calib.T_world_camera, background, cfg.scene)
     mesh_m = MeshRecovery(cam, calib.T_world_camera, net, body, cfg.mesh, scene)
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
@@ -401,6 +647,7 @@ def run_bag(
     view_every = max(1, total // max(1, n_views))
 
     def eval_at(stamp_ns: int, kind: str) -> Any:
+        assert sep is not None  # (a robot state is only posed with a robot)
         t = time.perf_counter()
         fault = fresh.fault(stamp_ns * 1e-9)
         ev = sep.evaluate(
@@ -430,7 +677,14 @@ def run_bag(
     REJECTED, NOT_READY, BLOCK = -1, -2, 1024
     merged_of: list[int] = []
     merged_q: list[NDArray[np.float64]] = []
+    fixed_names: list[str] = []
+    if fixed_q is not None:  # robot_fixed: one merged state (index 0), posed again at every frame (process_frame)
+        assert twin is not None and model is not None
+        fixed_names = list(model.actuated_joint_names)
+        twin.merge(fixed_names, fixed_q.tolist(), 0)
+        merged_q.append(twin.tracker.positions.copy())
     for st, names, pos in joints:
+        assert twin is not None
         try:
             twin.merge(names, pos, st)
         except JointStateRejected:
@@ -450,6 +704,7 @@ def run_bag(
             if len(fk_blocks) >= 2:
                 fk_blocks.pop(min(fk_blocks))
             q = np.stack(merged_q[b * BLOCK : (b + 1) * BLOCK])
+            assert twin is not None
             fk_blocks[b] = twin.kinematics.shape_transforms(q, twin.T_world_root)
         return fk_blocks[b][k - b * BLOCK]
 
@@ -524,6 +779,9 @@ def run_bag(
         nonlocal t0_ns
         if t0_ns is None:
             t0_ns = st
+        if fixed_q is not None:  # the standing robot's state arrives with the frame, stamped with it
+            joints.append((st, fixed_names, []))
+            merged_of.append(0)
         advance_joints(st)
         if robot_eval["held"] is not None:
             pose_robot(*robot_eval["held"])
@@ -562,21 +820,14 @@ def run_bag(
         judged.append((st, gt, len(res.timeline) - 1 if ev is not None else -1, v_r))
         res.frame_t.append((st - t0_ns) * 1e-9)
         res.frame_status.append(est.status)
-        res.frame_est_distance.append(ev.result.distance if ev is not None and ev.result is not None else math.inf)
         res.frame_true_distance.append(true_d)
-        res.frame_scale.append(ev.out.speed_scale if ev is not None else 0.0)
-        res.frame_stop.append(ev.out.protective_stop if ev is not None else True)
-        if (res.frames - 1) % view_every == 0 and len(res.views) < n_views and state["robot"] is not None:
-            res.views.append(
-                {
-                    "t": (st - t0_ns) * 1e-9,
-                    "vertices": est.vertices[::7].copy() if est.vertices is not None else None,
-                    "shape_poses": state["robot"][1].copy(),
-                    "line": ((ev.result.point_human, ev.result.point_robot) if ev is not None and ev.result else None),
-                    "distance": res.frame_est_distance[-1],
-                    "true_distance": true_d,
-                }
-            )
+        if mode != "perception_only":  # (no SSM: these stay empty)
+            res.frame_est_distance.append(ev.result.distance if ev is not None and ev.result is not None else math.inf)
+            res.frame_scale.append(ev.out.speed_scale if ev is not None else 0.0)
+            res.frame_stop.append(ev.out.protective_stop if ev is not None else True)
+        if state["robot"] is not None:
+            due = (res.frames - 1) % view_every == 0
+            _keep_views(res, state, ev, est, t=(st - t0_ns) * 1e-9, true_d=true_d, due=due)
         if "keypoints" in gt:  # accuracy against the ground truth, as rgbd-ssm evaluate-mesh
             record_frame(mev, est, sk, gt, st, calib.T_world_camera, vis, in_view, with_v2v=False)
         if progress is not None:
@@ -885,7 +1136,7 @@ def safety_metrics(r: RunResult) -> dict[str, Any]:
     est = np.asarray(r.frame_est_distance)
     t = np.asarray(r.frame_t)
     out: dict[str, Any] = {}
-    if not r.has_truth or not (np.isfinite(td) | np.isinf(td)).any():
+    if r.mode == "perception_only" or not r.has_truth or not (np.isfinite(td) | np.isinf(td)).any():
         return out
     judged = [row for row in r.timeline if row["kind"] == "frame" and "true_safe_scale" in row]
     unsafe = [row for row in judged if row["unsafe"]]

@@ -13,6 +13,7 @@ is in view (half of the body inside the image, :meth:`Evaluation.rows`) and are 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -147,8 +148,10 @@ def evaluate_bag(
     body: AnnyBody | None = None,
     config: MeshRecoveryConfig | None = None,
     max_frames: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Evaluation:
-    """Run both methods over ``bag`` (colour, depth, camera_info, ground truth) and collect their errors."""
+    """Run both methods over ``bag`` (colour, depth, camera_info, ground truth) and collect their errors;
+    ``progress(done, total)`` after each frame."""
     calib = read_calibration(bag)
     if calib is None:
         raise BagError(f"{bag}: no calibration.yaml")
@@ -162,14 +165,16 @@ def evaluate_bag(
     ev = Evaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
-    for st in sorted(by_stamp):
+    stamps = [st for st in sorted(by_stamp) if {"rgb", "depth", "keypoints"} <= set(by_stamp[st])]
+    total = min(len(stamps), max_frames) if max_frames is not None else len(stamps)
+    for st in stamps:
         d = by_stamp[st]
-        if not {"rgb", "depth", "keypoints"} <= set(d):
-            continue
         det = net.detect(d["rgb"])
         est_mesh = mesh_m.process(d["rgb"], d["depth"], st, det)
         est_skel = skel_m.process(d["rgb"], d["depth"], st, det)
         record_frame(ev, est_mesh, est_skel, d, st, T, vis, in_view, with_v2v=True)
+        if progress is not None:
+            progress(ev.frames, total)
         if max_frames is not None and ev.frames >= max_frames:
             break
     net.close()

@@ -50,11 +50,13 @@ def _ros_value(v: object) -> str:
 
 @dataclass
 class NodeSpec:
-    """One node: its name, parameter overrides and remappings."""
+    """One node: its name, parameter overrides and remappings; ``module``: run as ``python -m module`` when its
+    console script is not installed (an optional node, e.g. :func:`foxglove_spec`)."""
 
     name: str
     params: dict[str, object] = field(default_factory=dict)
     remap: dict[str, str] = field(default_factory=dict)
+    module: str = ""
 
 
 class Graph:
@@ -84,7 +86,13 @@ class Graph:
 
     def command(self, spec: NodeSpec) -> list[str]:
         # each node in its SROS2 enclave (config/sros2/policy.xml): inert unless ROS_SECURITY_ENABLE=true
-        cmd = [*console_script(spec.name), "--ros-args", "--enclave", f"/rgbd_human_ssm/{spec.name}"]
+        try:
+            exe = console_script(spec.name)
+        except FileNotFoundError:
+            if not spec.module:
+                raise
+            exe = [sys.executable, "-m", spec.module]
+        cmd = [*exe, "--ros-args", "--enclave", f"/rgbd_human_ssm/{spec.name}"]
         params_file = self.config_dir / f"{spec.name}.yaml"
         if params_file.is_file():
             cmd += ["--params-file", str(params_file)]
@@ -235,6 +243,18 @@ def bag_graph(calib: object, urdf: str, use_sim_time: bool = False, background: 
         NodeSpec("mesh_recovery", {"background_path": background} if background else {}),
         NodeSpec("separation_monitor"),
     ]
+
+
+#: the optional Foxglove bridge (``rgbd-ssm run --foxglove``): not one of NODES, the graph runs without it
+FOXGLOVE_BRIDGE = "foxglove_bridge"
+
+
+def foxglove_spec(port: int | None = None) -> NodeSpec:
+    """The Foxglove bridge (``nodes/foxglove_bridge_node.py``, parameters ``config/foxglove_bridge.yaml``), on
+    ``port`` (default: the YAML's, 8765), as its console script or ``python -m`` its module."""
+    return NodeSpec(
+        FOXGLOVE_BRIDGE, {} if port is None else {"port": int(port)}, module="rgbd_human_ssm.nodes.foxglove_bridge_node"
+    )
 
 
 #: how the player renames the bag's camera contract for camera_ingest's ``topics`` source

@@ -151,13 +151,28 @@ def write_mesh_report(ev: Evaluation, out_dir: str | Path) -> dict[str, Any]:
     names = list(metrics["mesh"]["per_joint"])
     x = np.arange(len(names))
     fig, ax = plt.subplots(figsize=(12, 4))
+    # the scale is the mesh's (the method under test): a skeleton value beyond 1.3x the mesh's largest p95 is
+    # drawn at the top edge with its value written, not allowed to squash the mesh's bars
+    mesh_vals = [metrics["mesh"]["per_joint"][n][k] * 100 for n in names for k in ("median", "p95")]
+    finite = [v for v in mesh_vals if np.isfinite(v)]
+    top = 1.3 * max(finite) if finite else 1.0
     for off, method in ((-0.2, "mesh"), (0.2, "skeleton")):
         pj = metrics[method]["per_joint"]
-        ax.bar(x + off, [pj[n]["median"] * 100 for n in names], 0.4, label=f"{method} median")
-        ax.scatter(x + off, [pj[n]["p95"] * 100 for n in names], marker="_", s=200, label=f"{method} p95")
+        med = np.array([pj[n]["median"] * 100 for n in names])
+        p95 = np.array([pj[n]["p95"] * 100 for n in names])
+        ax.bar(x + off, np.minimum(med, top), 0.4, label=f"{method} median")
+        ax.scatter(x + off, np.minimum(p95, top), marker="_", s=200, label=f"{method} p95")
+        for xi, mv, pv in zip(x + off, med, p95, strict=True):
+            if pv > top:
+                ax.annotate(
+                    f"{'p95' if mv <= top else 'median'} {pv if mv <= top else mv:.0f}",
+                    (xi, top), xytext=(0, -2), textcoords="offset points", ha="center", va="top", fontsize=6,
+                    rotation=90,
+                )  # fmt: skip
+    ax.set_ylim(0, top)
     ax.set_xticks(x, names, rotation=60, ha="right", fontsize=8)
     ax.set_ylabel("error (cm)")
-    ax.set_title("joint error in world")
+    ax.set_title(f"joint error in world (axis cut at {top:.0f} cm: larger values written at the top)")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "joint_errors.png", dpi=110)

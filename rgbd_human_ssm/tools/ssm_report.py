@@ -1,13 +1,15 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""The evaluation report of a run: ``index.html`` with PNG figures, and ``metrics.json``.
+"""The evaluation report of a run: ``index.html``, ``metrics.json``, ``timeline.csv``, figures and 3D scenes.
 
-Beside them ``timeline.csv``: one row per evaluation (columns: ``evaluate.TIMELINE_COLUMNS``).
-Figures: ``distance.png`` (the minimum distance over time, estimate vs ground truth, with S_p and the stop
-events), ``speed_scale.png`` (the speed scale and the SSM state over time), ``views.png`` (top and front views
-of the human mesh and the robot at a few frames with the closest-point line), and, with ground truth, the
-mesh report's ``pelvis_trajectory.png``, ``right_hand_depth.png`` and ``joint_errors.png``
-(:mod:`rgbd_human_ssm.tools.mesh_report`).
+``index.html`` leads with the verdict (:func:`verdict`: kept safe or not by the strict rule, the stop
+fraction against the true-geometry baseline, the worst moment with its body part and link), then the run
+over time (``timeline.png``, :mod:`.report_figures`; offline and live side by side when the live graph's
+recorded series is given), the stop episodes with their causes, an interactive 3D view of chosen frames
+(plotly inline, offline) with one ``scene_<k>_t<time>.glb`` each (:mod:`.scene_export`), ``views.png`` (top
+and front views, m), the mesh report's figures with ground truth (:mod:`.mesh_report`), the context
+(parameters, version, commit, date, machine) and every figure with its unit. Units: positions in m;
+distances, S_p and errors in cm. ``timeline.csv``: one row per evaluation (``evaluate.TIMELINE_COLUMNS``).
 """
 
 from __future__ import annotations
@@ -20,12 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from ..core.render import primitive_mesh
 from ..core.robot_model import load_robot_model
 from .evaluate import RunResult, safety_metrics, write_timeline
 from .mesh_report import mesh_metrics, write_mesh_report
 
-__all__ = ["run_metrics", "write_report", "format_run_summary", "compare_metrics"]
+__all__ = ["run_metrics", "write_report", "format_run_summary", "compare_metrics", "verdict"]
 
 
 def _stats(a: list[float]) -> dict[str, float]:
@@ -40,6 +41,10 @@ def run_metrics(r: RunResult) -> dict[str, Any]:
     states = np.asarray(r.eval_state)
     m: dict[str, Any] = {
         "bag": r.bag,
+        "mode": r.mode,  # evaluate.MODES: ssm, robot_fixed, perception_only (no robot, no SSM evaluated)
+        "mode_note": r.mode_note,  # the mode in one line (evaluate.MODE_NOTES)
+        "robot_fixed_at": dict(r.robot_fixed_at),  # robot_fixed: joint -> position, rad or m
+        "calibration": r.calibration,  # the calibration file used
         "frames": r.frames,
         "detection_rate": r.detected / r.frames if r.frames else math.nan,
         "tracked_fraction": float(np.mean([s.startswith("tracked") for s in r.frame_status])) if r.frames else math.nan,
@@ -67,7 +72,30 @@ def run_metrics(r: RunResult) -> dict[str, Any]:
     }
     if r.mesh_eval is not None:
         m["accuracy"] = mesh_metrics(r.mesh_eval)
+    if m["safety"]:
+        m["safety"]["closest_true_approach"] = _closest_true_approach(r.timeline)
     return m
+
+
+def _closest_true_approach(timeline: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The judged camera frame with the smallest true distance: its time, true and estimated distance (m),
+    true body part and link, and what the monitor did (state, scale, the scale the truth allows)."""
+    rows = [r for r in timeline if r.get("kind") == "frame" and "true_safe_scale" in r]
+    rows = [r for r in rows if isinstance(r.get("true_distance_m"), float) and math.isfinite(r["true_distance_m"])]
+    if not rows:
+        return None
+    w = min(rows, key=lambda r: r["true_distance_m"])
+    est = w.get("est_distance_m")
+    return {
+        "t_s": float(w["t_s"]),
+        "true_distance_m": float(w["true_distance_m"]),
+        "est_distance_m": float(est) if isinstance(est, (int, float)) else math.nan,
+        "true_part": str(w.get("true_part") or ""),
+        "true_link": str(w.get("true_link") or ""),
+        "state": str(w.get("state", "")),
+        "scale": float(w["scale"]),
+        "true_safe_scale": float(w["true_safe_scale"]),
+    }
 
 
 def format_run_summary(m: dict[str, Any]) -> str:
@@ -78,13 +106,18 @@ def format_run_summary(m: dict[str, Any]) -> str:
         f"frames {m['frames']}, detection rate {100 * m['detection_rate']:.1f} %, "
         f"{m['throughput_fps']:.1f} frames/s ({m['realtime_factor']:.2f}x real time)",
         "states: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in m["state_fractions"].items()),
-        f"closest estimated approach {m['min_estimated_distance_m']:.3f} m",
+        _approach_line(m),
         "layers: "
         + ", ".join(m.get("layers", []))
         + (f" (background {m['background']})" if m.get("background") else "")
         + "; closest: "
         + (", ".join(f"{k} {v}" for k, v in m.get("closest_layer_counts", {}).items()) or "none"),
     ]
+    if m.get("mode", "ssm") != "ssm":  # a camera-only run says so first; perception only has no SSM lines
+        ssm_lines = ("states:", "closest approach", "layers:")
+        lines = [m["mode_note"]] + [
+            ln for ln in lines if m["mode"] != "perception_only" or not ln.startswith(ssm_lines)
+        ]
     if m.get("withheld_frames"):
         lines.append(
             f"no human/mesh for {m['withheld_frames']} frames (a person in view not accounted for; the monitor "
@@ -138,6 +171,23 @@ def format_run_summary(m: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _approach_line(m: dict[str, Any]) -> str:
+    """The closest approach, estimated and (with ground truth) true, in cm."""
+    est = m["min_estimated_distance_m"]
+    true = m.get("safety", {}).get("min_true_distance_m")
+    line = f"closest approach: estimated {_cm(est)}"
+    return line + (f", true {_cm(true)}" if true is not None else " (no ground truth)")
+
+
+def _cm(v: float | None, nd: int = 1) -> str:
+    """A length in m as "12.3 cm"; inf as "nobody in view", nan/None as "n/a"."""
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "n/a"
+    if math.isinf(v):
+        return "nobody in view"
+    return f"{100 * v:.{nd}f} cm"
+
+
 def _visible_line(s: dict[str, Any]) -> str:
     """The distance error where the true closest point is visible, and where it is hidden."""
     parts = []
@@ -171,18 +221,288 @@ def compare_metrics(a: dict[str, Any], b: dict[str, Any], names: tuple[str, str]
     return "\n".join(lines)
 
 
-def write_report(r: RunResult, out_dir: str | Path, urdf: str) -> dict[str, Any]:
-    """Write ``metrics.json``, the figures and ``index.html`` into ``out_dir``; returns the metrics."""
+def verdict(m: dict[str, Any]) -> dict[str, Any]:
+    """The report's first answer, from :func:`run_metrics`'s dict: ``status`` "safe" | "unsafe" |
+    "not judged", a one-line ``headline``, and ``lines`` (unsafe evaluations by the strict rule, stop
+    fraction against the true-geometry baseline, the worst moment with its body part and link)."""
+    s = m.get("safety", {})
+    if m.get("mode") == "perception_only":
+        return {
+            "status": "not judged",
+            "headline": "Perception only: no robot, so no speed-and-separation monitoring was evaluated",
+            "lines": [],
+        }
+    if not s:
+        return {
+            "status": "not judged",
+            "headline": "Not judged: the bag has no ground truth, so the monitor's speed cannot be checked against "
+            "the true distance. The figures below show what the monitor did.",
+            "lines": [f"Stopped {_pct(m.get('state_fractions', {}).get('STOP'))} of the evaluations."],
+        }
+    n_bad = s["unsafe_evaluations"] + s["unsafe_between_frames"]
+    lines = [
+        f"Unsafe evaluations: <b>{s['unsafe_evaluations']}</b> of {s['evaluations_judged']} camera frames judged, and "
+        f"<b>{s['unsafe_between_frames']}</b> robot-state evaluations between frames (unsafe: the published speed "
+        "scale exceeds the largest scale the true distance and the true human speed allow, at any speed, not "
+        "only at full speed).",
+        f"Productivity: the robot was stopped <b>{_pct(s['stop_fraction_frames'])}</b> of the time; the same "
+        f"monitor fed the true geometry (Z_d = 0) {_pct(s['stop_fraction_truth_fed'])} (with the true speed "
+        f"of the past 0.3 s, as a causal monitor: {_pct(s.get('stop_fraction_truth_fed_causal'))}). The extra stops by "
+        "cause, % of the time: "
+        + ", ".join(f"{k.replace('_', ' ')} {100 * v:.0f}" for k, v in s.get("stop_excess", {}).items())
+        + ".",
+    ]
+    if n_bad:
+        first = s["unsafe_events"][0] if s["unsafe_events"] else None
+        worst = max(s["unsafe_events"], key=lambda e: e["scale"] - e["true_safe_scale"]) if s["unsafe_events"] else None
+        for name, e in (("First", first), ("Worst", worst)):
+            if e is not None:
+                lines.append(
+                    f"{name} unsafe moment: t = {e['t_s']:.2f} s, scale {e['scale']:.2f} where the true distance "
+                    f"{_cm(_num(e['true_distance_m']))} allows {e['true_safe_scale']:.2f}; closest "
+                    f"{html.escape(str(e['true_part'] or '?'))} to {html.escape(str(e['true_link'] or '?'))} (the "
+                    f"monitor estimated {_cm(_num(e['est_distance_m']))}, {html.escape(str(e['layer'] or '?'))} layer)."
+                )
+    w = s.get("closest_true_approach")
+    if w:
+        lines.append(
+            f"Closest true approach: {_cm(w['true_distance_m'])} at t = {w['t_s']:.2f} s, "
+            f"{html.escape(w['true_part'] or '?')} to {html.escape(w['true_link'] or '?')}; the monitor estimated "
+            f"{_cm(w['est_distance_m'])} and was in {html.escape(w['state'])} (scale {w['scale']:.2f}, allowed "
+            f"{w['true_safe_scale']:.2f})."
+        )
+    ok = n_bad == 0
+    return {
+        "status": "safe" if ok else "unsafe",
+        "headline": "The person was kept safe" if ok else "The person was NOT kept safe",
+        "lines": lines,
+    }
+
+
+def _num(v: Any) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _pct(v: float | None) -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{100 * v:.0f} %"
+
+
+def _table(head: list[str], rows: list[list[str]]) -> str:
+    th = "".join(f"<th>{html.escape(h)}</th>" for h in head)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
+    return f"<table><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _all_figures_rows(m: dict[str, Any]) -> list[list[str]]:
+    """Every numeric figure, lengths (keys ending in ``_m``) in cm as in the text, each with its unit."""
+    rows = []
+    for k, v in _flatten(m).items():
+        if "per_joint" in k or k.startswith("live.series"):
+            continue
+        leaf = k.rsplit(".", 1)[-1]
+        if leaf.endswith("_m") and math.isfinite(v):
+            rows.append([html.escape(k[:-2]), f"{100 * v:.4g}", "cm"])
+        elif leaf.endswith("_m"):
+            rows.append([html.escape(k[:-2]), "nobody in view" if math.isinf(v) else "n/a", "cm"])
+        else:
+            unit = next((u for suf, u in _UNITS if leaf.endswith(suf)), "")
+            rows.append([html.escape(k), f"{v:.4g}" if math.isfinite(v) else "n/a", unit])
+    return rows
+
+
+_UNITS = (("_ms", "ms"), ("_s", "s"), ("_mps", "m/s"), ("_hz", "Hz"), ("fraction", "0..1"), ("_fps", "frames/s"))
+
+_CSS = """
+body{font-family:system-ui,sans-serif;max-width:1200px;margin:1em auto;padding:0 1em;color:#222}
+.verdict{border-radius:8px;padding:0.6em 1.2em;margin:1em 0}
+.verdict.safe{background:#e6f4ea;border:2px solid #2ca02c}
+.verdict.unsafe{background:#fde8e8;border:2px solid #d62728}
+.verdict.not-judged{background:#f1f1f1;border:2px solid #888}
+.verdict h2{margin:0.3em 0}
+table{border-collapse:collapse;font-size:0.9em;margin:0.5em 0}
+td,th{border:1px solid #ccc;padding:2px 8px;text-align:left}
+.sxs{display:flex;gap:1em;flex-wrap:wrap}.sxs>div{flex:1;min-width:420px}
+img{max-width:100%}pre{background:#f7f7f7;padding:0.5em;overflow-x:auto}
+.small{font-size:0.85em;color:#555}
+"""
+
+
+def _context_rows(m: dict[str, Any], r: RunResult) -> list[list[str]]:
+    from dataclasses import asdict
+
+    from .provenance import provenance
+
+    prov = provenance()
+    m["provenance"] = prov
+    rows = [
+        ["bag", html.escape(r.bag)],
+        ["rgbd_human_ssm version", html.escape(str(prov["version"]))],
+        ["commit", html.escape((prov["commit"] or "not a git clone") + (" (modified)" if prov["dirty"] else ""))],
+        ["date (UTC)", html.escape(prov["date_utc"])],
+        [
+            "machine",
+            html.escape(f"{prov['machine']}, {prov['cpus']} CPUs, {prov['memory_gib']} GiB, {prov['platform']}"),
+        ],
+        ["run mode", html.escape(str(m.get("mode", "ssm")))],
+        [
+            "layers",
+            html.escape(
+                ", ".join(m.get("layers", [])) + (f" (background {m['background']})" if m.get("background") else "")
+            ),
+        ],
+    ]
+    cfg = r.config
+    if cfg is not None:
+        p = asdict(cfg.ssm)
+        units = {"T_r": "s", "T_s": "s", "a_max": "m/s²", "v_max": "m/s", "a_h": "m/s²", "v_h_floor": "m/s",
+                 "v_h_unknown": "m/s", "ramp_up": "1/s", "restart_clear_time": "s", "restart_mode": ""}  # fmt: skip
+        for k, v in p.items():
+            u = units.get(k, "m")
+            val = f"{v}" if isinstance(v, str) else (f"{100 * v:.3g} cm" if u == "m" else f"{v:g} {u}".strip())
+            rows.append([f"SSM {html.escape(k)}", html.escape(val)])
+        rows += [
+            ["monitor human_timeout", f"{cfg.human_timeout:g} s"],
+            ["monitor robot_timeout", f"{cfg.robot_timeout:g} s"],
+            ["monitor max_rate", f"{cfg.max_rate:g} Hz"],
+            [
+                "part padding",
+                html.escape(", ".join(f"{k} {100 * v:.3g} cm" for k, v in cfg.part_padding.items()) or "none"),
+            ],
+            [
+                "link padding",
+                html.escape(", ".join(f"{k} {100 * v:.3g} cm" for k, v in cfg.link_padding.items()) or "none"),
+            ],
+        ]
+    return rows
+
+
+def _episodes_html(series: Any) -> str:
+    from .report_figures import cause_fractions, stop_episodes
+
+    eps = stop_episodes(series)
+    if not eps:
+        return "<p>The robot never stopped.</p>"
+    rows = []
+    for e in eps[:40]:
+        held = ", ".join(f"{k} {v:.2f} s" for k, v in sorted(e["held_s"].items(), key=lambda kv: -kv[1]))
+        rows.append(
+            [f"{e['start_s']:.2f}", f"{e['end_s']:.2f}" + (" (end of run)" if e["ends_run"] else ""),
+             f"{e['duration_s']:.2f}", html.escape(e["cause"]), html.escape(e["reason"]), html.escape(held)]
+        )  # fmt: skip
+    more = f"<p class='small'>{len(eps) - 40} more in timeline.csv.</p>" if len(eps) > 40 else ""
+    fr = cause_fractions(series)
+    share = ", ".join(f"{html.escape(k)} {100 * v:.0f} %" for k, v in fr.items())
+    first = eps[0]
+    lead = ""
+    if first["start_s"] <= (series.t[0] if len(series.t) else 0) + 1e-9:
+        lead = (
+            f"<p>The robot is stopped from the start: <i>{html.escape(first['reason'])}</i>. The monitor stops "
+            "until it has human data (it cannot tell an empty cell from a person it has not seen yet), and once "
+            "stopped the restart rule holds the stop until the cause has been clear for restart_clear_time "
+            f"(automatic restart) or until the restart service is called (manual).</p>"
+        )
+    return (
+        lead
+        + f"<p>Time in each state (stops by cause): {share}.</p>"
+        + _table(["from (s)", "to (s)", "duration (s)", "cause at the start", "reason at the start", "held by"], rows)
+        + more
+    )
+
+
+def _views_png(r: RunResult, urdf: str, path: Path) -> bool:
+    """Top and front views (axes in m) of the sampled frames, with the closest-point line."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
 
+    views = [v for v in r.views if v.get("why", "sampled") == "sampled"]
+    if not views:
+        return False
+    model = load_robot_model(urdf)
+    from .scene_export import robot_triangles
+
+    fig, axes = plt.subplots(2, len(views), figsize=(3.6 * len(views), 7), squeeze=False)
+    for j, v in enumerate(views):
+        tris = np.concatenate([V[F] for V, F in robot_triangles(model, v["shape_poses"])])
+        for row, (a, b, name) in enumerate(((0, 1, "top"), (0, 2, "front"))):
+            ax = axes[row, j]
+            ax.add_collection(
+                PolyCollection(tris[:, :, [a, b]], facecolors="tab:orange", edgecolors="none", alpha=0.25)
+            )
+            ax.plot([], [], "s", color="tab:orange", alpha=0.5, ms=6, label="robot")
+            if v["vertices"] is not None:
+                P = v["vertices"][::7]
+                ax.scatter(P[:, a], P[:, b], s=0.3, c="tab:blue", label="human mesh")
+            if v["line"] is not None:
+                ph, pr = v["line"]
+                ax.plot([ph[a], pr[a]], [ph[b], pr[b]], "r-", lw=2, label="closest points")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.set_xlabel("x (m)", fontsize=7)
+            ax.set_ylabel(("y" if b == 1 else "z") + " (m)", fontsize=7)
+            ax.set_title(
+                f"t = {v['t']:.1f} s, {name}\nestimated {_cm(v['distance'])}, true {_cm(v['true_distance'])}",
+                fontsize=8,
+            )
+            ax.tick_params(labelsize=7)
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
+def _scenes(r: RunResult, urdf: str, out: Path) -> tuple[str, list[str]]:
+    """The interactive 3D view (a plotly div, the library inline: it works offline) of the kept views, and
+    one ``scene_<k>.glb`` each. Returns (html, glb file names)."""
+    if not r.views:
+        return "", []
+    from .scene_export import Scene, robot_triangles, scene_glb, scenes_figure
+
+    model = load_robot_model(urdf)
+    scenes, files = [], []
+    for k, v in enumerate(sorted(r.views, key=lambda v: v["t"])):
+        label = (
+            f"t = {v['t']:.2f} s ({v.get('why', 'sampled')}): estimated {_cm(v['distance'])}, "
+            f"true {_cm(v['true_distance'])}"
+        )
+        sc = Scene(label, v["vertices"], r.faces if v["vertices"] is not None else None,
+                   robot_triangles(model, v["shape_poses"]), dict(v.get("points") or {}), v["line"])  # fmt: skip
+        scenes.append(sc)
+        name = f"scene_{k}_t{v['t']:.2f}.glb"
+        (out / name).write_bytes(scene_glb(sc))
+        files.append(name)
+    import plotly.io as pio
+
+    fig = scenes_figure(scenes)
+    div = pio.to_html(fig, full_html=False, include_plotlyjs=True, div_id="scene3d", config={"displaylogo": False})
+    return div, files
+
+
+def write_report(
+    r: RunResult,
+    out_dir: str | Path,
+    urdf: str,
+    live: dict[str, Any] | None = None,
+    live_series: Any | None = None,
+) -> dict[str, Any]:
+    """Write ``metrics.json``, ``timeline.csv``, the figures, the 3D scenes and ``index.html`` into ``out_dir``;
+    returns the metrics. ``live``: the live graph's figures (``rgbd-ssm demo``), shown beside the offline
+    evaluation, with ``live_series`` (a :class:`report_figures.Series` of its recorded ``/ssm/status``)."""
+    from .report_figures import series_from_timeline, timeline_figure
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     m = run_metrics(r)
-    figs = []
+    if live is not None:
+        m["live"] = live
+    v = verdict(m)
+    m["verdict"] = {"status": v["status"], "headline": v["headline"]}
+    figs: list[tuple[str, str]] = []
     if r.mesh_eval is not None:  # its figures (and its metrics.json, replaced below by the run's)
         write_mesh_report(r.mesh_eval, out)
         figs += [
@@ -190,85 +510,69 @@ def write_report(r: RunResult, out_dir: str | Path, urdf: str) -> dict[str, Any]
             ("right_hand_depth.png", "Right hand depth in the camera: mesh vs skeleton vs ground truth"),
             ("joint_errors.png", "Joint error per joint, mesh vs skeleton"),
         ]
-    (out / "metrics.json").write_text(json.dumps(m, indent=2, allow_nan=True) + "\n")
     write_timeline(r, out / "timeline.csv")
-    # distance over time
-    fig, ax = plt.subplots(figsize=(11, 4))
-    et = np.asarray(r.eval_t)
-    ed = np.asarray(r.eval_distance, dtype=float)
-    ax.plot(et, np.where(np.isfinite(ed), ed, np.nan), lw=1, label="estimated min distance")
-    if r.has_truth:
-        ax.plot(r.frame_t, r.frame_true_distance, "k-", lw=1.5, label="true min distance")
-        ax.plot(r.frame_t, r.frame_true_sp, "r--", lw=1, label="true S_p")
-    ax.plot(et, r.eval_sp, "m:", lw=1, label="S_p used by the monitor")
-    stop = np.asarray(r.eval_stop, dtype=bool)
-    if stop.any():
-        ax.fill_between(et, 0, 1, where=stop, transform=ax.get_xaxis_transform(), color="red", alpha=0.12, label="stop")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("m")
-    ax.set_ylim(bottom=0)
-    ax.set_title("minimum human-robot distance")
-    ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(out / "distance.png", dpi=110)
-    plt.close(fig)
-    figs.append(("distance.png", "Minimum distance over time: estimate, ground truth, S_p, stop events"))
-    # speed scale and state
-    fig, ax = plt.subplots(figsize=(11, 3))
-    ax.plot(et, r.eval_scale, label="speed scale")
-    code = {"CLEAR": 3, "WARNING": 2, "REDUCED": 1, "STOP": 0}
-    ax2 = ax.twinx()
-    ax2.plot(et, [code[s] for s in r.eval_state], "k.", ms=1.5, alpha=0.5)
-    ax2.set_yticks(list(code.values()), list(code))
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("speed scale")
-    ax.set_ylim(-0.05, 1.05)
-    ax.set_title("speed scale (line) and SSM state (dots)")
-    fig.tight_layout()
-    fig.savefig(out / "speed_scale.png", dpi=110)
-    plt.close(fig)
-    figs.append(("speed_scale.png", "Speed scale and SSM state over time"))
-    # views
-    if r.views:
-        model = load_robot_model(urdf)
-        shapes = model.collision_shapes
-        fig, axes = plt.subplots(2, len(r.views), figsize=(3.6 * len(r.views), 7), squeeze=False)
-        for j, v in enumerate(r.views):
-            polys = []  # the robot's collision shapes as triangles, in world
-            for k, s in enumerate(shapes):
-                V, Fs = primitive_mesh(s.kind, s.size, s.radius, s.length, s.vertices, s.faces)
-                Tk = v["shape_poses"][k]  # T_world_shape
-                polys.append((np.asarray(V) @ Tk[:3, :3].T + Tk[:3, 3])[np.asarray(Fs)])
-            tris = np.concatenate(polys)  # (n, 3, 3)
-            for row, (a, b, name) in enumerate(((0, 1, "top (x-y)"), (0, 2, "front (x-z)"))):
-                ax = axes[row, j]
-                ax.add_collection(
-                    PolyCollection(tris[:, :, [a, b]], facecolors="tab:orange", edgecolors="none", alpha=0.25)
+    offline = series_from_timeline(r.timeline, "offline evaluation (deterministic, the bag's clock)")
+    runs = [offline] + ([live_series] if live_series is not None else [])
+    sections = []
+    if offline.t.size:
+        timeline_figure(runs, out / "timeline.png")
+        sections.append(
+            "<h2>Over time</h2><p>Distance and S_p (cm), the speed scale (and, with ground truth, the largest "
+            "scale the true distance allows: the published scale above that line is unsafe), and the state with "
+            "the cause of each stop."
+            + (
+                " Left: the offline evaluation; right: the live graph over DDS, from its recorded outputs."
+                if live_series is not None
+                else ""
+            )
+            + "</p><img src='timeline.png' alt='distance, S_p, scale and state over time'>"
+            + "<h2>Why the robot stopped</h2>"
+            + (
+                (
+                    "<div class='sxs'><div><h3>Offline</h3>"
+                    + _episodes_html(offline)
+                    + "</div><div><h3>Live</h3>"
+                    + _episodes_html(live_series)
+                    + "</div></div>"
                 )
-                ax.plot([], [], "s", color="tab:orange", alpha=0.5, ms=6, label="robot")
-                if v["vertices"] is not None:
-                    ax.scatter(v["vertices"][:, a], v["vertices"][:, b], s=0.3, c="tab:blue", label="human mesh")
-                if v["line"] is not None:
-                    ph, pr = v["line"]
-                    ax.plot([ph[a], pr[a]], [ph[b], pr[b]], "r-", lw=2, label="closest points")
-                ax.set_aspect("equal", adjustable="datalim")
-                ax.set_title(
-                    f"t = {v['t']:.1f} s, {name}\nd = {v['distance']:.2f} m (true {v['true_distance']:.2f})", fontsize=8
-                )
-                ax.tick_params(labelsize=7)
-        axes[0, 0].legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(out / "views.png", dpi=100)
-        plt.close(fig)
-        figs.append(("views.png", "Top and front views of the human mesh and the robot with the closest-point line"))
-    rows = "".join(
-        f"<tr><td>{html.escape(k)}</td><td>{v:.4g}</td></tr>" for k, v in _flatten(m).items() if "per_joint" not in k
+                if live_series is not None
+                else _episodes_html(offline)
+            )  # fmt: skip
+        )
+    scene_div, glbs = _scenes(r, urdf, out)
+    if scene_div:
+        links = ", ".join(f"<a href='{f}'>{f}</a>" for f in glbs)
+        sections.append(
+            "<h2>3D scenes</h2><p>Drag to rotate, scroll to zoom, the menu picks the frame (positions in m, world "
+            "frame). The same scenes as glTF for any 3D viewer: " + links + ". Any frame of a recorded run: "
+            "<code>rgbd-ssm scene OUTPUTS_BAG --at T -o scene.glb</code>.</p>" + scene_div
+        )
+    if _views_png(r, urdf, out / "views.png"):
+        figs.append(
+            ("views.png", "Top and front views (m) of the human mesh and the robot with the closest-point line")
+        )
+    if live is not None:
+        from .demo import format_live
+
+        sections.append(f"<h2>Live graph over DDS</h2><pre>{html.escape(format_live(live))}</pre>")
+    sections += [f"<h3>{html.escape(c)}</h3><img src='{f}' alt='{html.escape(c)}'>" for f, c in figs]
+    sections.append(f"<h2>Summary (as printed)</h2><pre>{html.escape(format_run_summary(m))}</pre>")
+    sections.append("<h2>Context</h2>" + _table(["", ""], _context_rows(m, r)))
+    sections.append(
+        "<h2>All figures</h2><p class='small'>Lengths in cm; speeds m/s; times s (ms where named).</p>"
+        + _table(["figure", "value", "unit"], _all_figures_rows(m))
     )
-    body = "".join(f"<h3>{html.escape(c)}</h3><img src='{f}' style='max-width:100%'>" for f, c in figs)
-    summary = html.escape(format_run_summary(m))
+    (out / "metrics.json").write_text(json.dumps(m, indent=2, allow_nan=True, default=str) + "\n")
+    cls = v["status"].replace(" ", "-")
+    items = "".join(f"<li>{line}</li>" for line in v["lines"])
     (out / "index.html").write_text(
-        "<!doctype html><html><head><meta charset='utf-8'><title>rgbd_human_ssm evaluation</title></head><body>"
-        f"<h1>Evaluation of {html.escape(r.bag)}</h1><pre>{summary}</pre>{body}"
-        f"<h2>All figures</h2><table border='1' cellpadding='3'>{rows}</table></body></html>\n"
+        "<!doctype html><html lang='en'><head><meta charset='utf-8'><title>rgbd_human_ssm evaluation: "
+        f"{html.escape(v['headline'])}</title><style>{_CSS}</style></head><body>"
+        f"<h1>Evaluation of {html.escape(Path(r.bag).name)}</h1>"
+        f"<div class='verdict {cls}' id='verdict' data-status='{html.escape(v['status'])}'>"
+        f"<h2>{html.escape(v['headline'])}</h2>"
+        f"<ul>{items}</ul></div>"
+        "<p class='small'>Units: positions in m; distances, S_p and errors in cm; times in s from the first camera "
+        "frame.</p>" + "".join(sections) + "</body></html>\n"
     )
     return m
