@@ -40,7 +40,9 @@ $(STAMP): $(REQUIREMENTS) setup.py package.xml
 	@echo "[setup 7/9] test and development tools: pytest, hypothesis, ruff, colcon, py-spy (~10 s)"
 	@$(PIP) install -r requirements-test.txt -r requirements-dev.txt $(QUIET_PIP_WARNINGS)
 	@echo "[setup 8/9] the package itself, editable (~5 s)"
-	@$(PIP) install --no-deps -e . $(QUIET_PIP_WARNINGS)
+	@# (setuptools warns on every editable install that a folder named like the package may shadow it: that
+	@# folder is the package; its log is shown only if the install fails)
+	@$(PIP) install --no-deps -e . 2> $(VENV)/.editable-install.log || { cat $(VENV)/.editable-install.log >&2; exit 1; }
 	@echo "[setup 9/9] building the Anny body model's cache (~2 min the first time on a machine; then < 5 s)"
 	@$(BIN)/python -c "from rgbd_human_ssm.core.body_model import AnnyBody; AnnyBody()"
 	@touch $@
@@ -73,6 +75,7 @@ bench: setup
 	$(BIN)/python benchmarks/bench_separation_monitor.py
 	$(BIN)/python benchmarks/bench_graph.py
 	$(BIN)/python benchmarks/bench_faults.py
+	$(BIN)/python benchmarks/bench_foxglove_bridge.py --runs 3 --results foxglove_bridge
 	$(BIN)/python benchmarks/fuzz_decoders.py --seconds 60
 	$(BIN)/python benchmarks/soak.py --minutes 2 --fps 30 --record-images none
 

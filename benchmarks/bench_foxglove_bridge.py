@@ -3,6 +3,7 @@
 """The Foxglove bridge's cost while the demo bag plays through the graph, and what it costs the graph.
 
     python benchmarks/bench_foxglove_bridge.py [--bag bags/demo_walk_past] [--runs 1] [--rate 1.0]
+        [--results foxglove_bridge]
 
 Per run, three passes of the bag through the four nodes (as ``rgbd-ssm demo`` starts them), each on its own
 ROS domain: without the bridge (the baseline), with the bridge and no viewer (``subscribe_on_demand``: it
@@ -179,6 +180,7 @@ def main() -> int:
     ap.add_argument("--modes", nargs="*", default=["baseline", "bridge", "client"])
     ap.add_argument("--profile", default="", help="py-spy's collapsed stacks of the bridge to this file")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a bridge parameter (numbers)")
+    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
     args = ap.parse_args()
     params = {k: float(v) if "." in v else int(v) for k, _, v in (a.partition("=") for a in args.set)}
     out = []
@@ -187,7 +189,47 @@ def main() -> int:
             r = one_pass(Path(args.bag), mode, args.rate, args.port, args.profile, params)
             out.append(r)
             print(json.dumps(r), flush=True)
+    summary = summarise(out)
+    for mode, v in summary.items():
+        print(
+            f"{mode}: bridge CPU {v['bridge_cpu_percent']['median']} / {v['bridge_cpu_percent']['p95']} % of a core "
+            f"(median / p95 over {v['passes']} passes); four nodes {v['four_nodes_cpu_percent']['median']} % "
+            f"({v['four_nodes_vs_baseline']} x the baseline's); meshes {v['meshes']['median']}"
+        )
+    if args.results:
+        from results import write_results
+
+        path = write_results(args.results, {"bag": args.bag, "rate": args.rate, "params": params, "summary": summary,
+                                            "passes": out})  # fmt: skip
+        print(f"results: {path}")
     return 0
+
+
+def summarise(passes: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per mode: median and p95 over the passes of the bridge's CPU, the four nodes' CPU (and its ratio to the
+    baseline's median, measured in the same run) and the meshes published."""
+    import numpy as np
+
+    from rgbd_human_ssm.tools.graph_run import FOXGLOVE_BRIDGE
+
+    def stats(xs: list[float]) -> dict[str, float]:
+        a = np.asarray(xs, dtype=float)
+        return {"median": round(float(np.median(a)), 1), "p95": round(float(np.percentile(a, 95)), 1)} if a.size else {}
+
+    modes = sorted({p["mode"] for p in passes})
+    base = [p["four_nodes_cpu_percent"] for p in passes if p["mode"] == "baseline"]
+    out = {}
+    for mode in modes:
+        ps = [p for p in passes if p["mode"] == mode]
+        four = [p["four_nodes_cpu_percent"] for p in ps]
+        out[mode] = {
+            "passes": len(ps),
+            "bridge_cpu_percent": stats([p["cpu_percent_of_one_core"].get(FOXGLOVE_BRIDGE, 0.0) for p in ps]),
+            "four_nodes_cpu_percent": stats(four),
+            "four_nodes_vs_baseline": round(float(np.median(four) / np.median(base)), 2) if base else None,
+            "meshes": stats([p["meshes"] for p in ps]),
+        }
+    return out
 
 
 if __name__ == "__main__":
