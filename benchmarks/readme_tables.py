@@ -153,12 +153,42 @@ def soak_table(docs: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def foxglove_table(doc: dict[str, Any]) -> str:
+    """The bridge's cost (``bench_foxglove_bridge.py --results foxglove_bridge``), per mode, over the passes."""
+    res = doc["results"]
+    names = {
+        "baseline": "the four nodes alone (the baseline)",
+        "bridge": "with the bridge, no client",
+        "client": "with the bridge and a client on every channel",
+    }
+    lines = [
+        "| pass | passes | the bridge's CPU, % of one core: median / p95 | the four nodes' CPU: median / p95 "
+        "(ratio to the baseline's median) | meshes published: median / p95 |",
+        "|---|---|---|---|---|",
+    ]
+    for mode, v in res["summary"].items():
+        b, f, m = v["bridge_cpu_percent"], v["four_nodes_cpu_percent"], v["meshes"]
+        lines.append(
+            f"| {names.get(mode, mode)} | {v['passes']} | {b['median']:.1f} / {b['p95']:.1f} | "
+            f"{f['median']:.0f} / {f['p95']:.0f} % ({v['four_nodes_vs_baseline']:.2f}) | "
+            f"{m['median']:.0f} / {m['p95']:.0f} |"
+        )
+    lines.append("")
+    lines.append(
+        f"Measured {_provenance(doc['provenance'])}: the demo bag played at {res['rate']:g}x real time through the "
+        f"four nodes, each pass on its own ROS domain (`python benchmarks/bench_foxglove_bridge.py --runs 3 "
+        f"--results foxglove_bridge`)."
+    )
+    return "\n".join(lines)
+
+
 #: table name -> (results files, renderer); a table renders when its first file exists
 TABLES: dict[str, tuple[tuple[str, ...], Any]] = {
     "scenarios": (("scenarios",), lambda d: scenarios_table(d["scenarios"])),
     "scenarios_tuned": (("scenarios_tuned",), lambda d: scenarios_table(d["scenarios_tuned"])),
     "graph": (("graph",), lambda d: graph_table(d["graph"])),
     "soak": (("soak_500", "soak_1000"), soak_table),
+    "foxglove_bridge": (("foxglove_bridge",), lambda d: foxglove_table(d["foxglove_bridge"])),
 }
 
 

@@ -616,10 +616,16 @@ def _background(args: argparse.Namespace) -> int:
     from .core.robot_model import URDFError
     from .tools.background import learn_from_bag
     from .tools.bag_io import BagError
+    from .tools.progress import ProgressBar
 
+    progress = ProgressBar("background", "depth frame")
     try:
-        learn_from_bag(args.bag, args.seconds, args.decimation, args.output)
+        learn_from_bag(
+            args.bag, args.seconds, args.decimation, args.output, report=lambda line: (progress.close(), print(line)),
+            progress=progress,
+        )  # fmt: skip
     except (BagError, URDFError, ValueError) as exc:
+        progress.close()
         print(f"error: {exc}", file=sys.stderr)
         return 1
     return 0

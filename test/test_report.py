@@ -165,8 +165,17 @@ def report_dir(tmp_path_factory):
     generate(cfg, bag)
     res = run_bag(bag, RunConfig(scene_at=(1.05,)))  # a frame asked for: the first at or after 1.05 s
     out = root / "report"
+    # an earlier report in the same folder: its scenes (named by their times) and older releases' figures
+    out.mkdir()
+    for stale in ("scene_9_t99.00.glb", "distance.png", "speed_scale.png"):
+        (out / stale).write_bytes(b"old")
     m = write_report(res, out, read_calibration(bag).robot_urdf)
     return out, m
+
+
+def test_a_report_replaces_the_earlier_one_in_its_folder(report_dir):
+    out, _ = report_dir
+    assert not any((out / f).exists() for f in ("scene_9_t99.00.glb", "distance.png", "speed_scale.png"))
 
 
 def test_the_report_leads_with_the_verdict_and_shows_its_context(report_dir):

@@ -44,6 +44,7 @@ def learn_from_bag(
     floor_height: float = 0.0,
     mask_dilation: int = 1,
     report: Callable[[str], None] = print,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Path:
     """Learn the background of ``bag`` and save it; returns the file written (see the module docstring).
 
@@ -53,6 +54,7 @@ def learn_from_bag(
         out: the ``.npz`` to write (default: ``<bag>/background.npz``).
         urdf: the robot (default: calibration.yaml's); a calibration without a robot learns unmasked.
         report: gets the summary lines (default: print).
+        progress: ``progress(done, total)`` after each depth frame read.
 
     Raises:
         BagError: no calibration.yaml, no camera_info or depth frames, no joint states for a robot.
@@ -114,7 +116,10 @@ def learn_from_bag(
     t0: int | None = None
     ji = 0
     state = None
-    for m in read_bag(bag, [DEPTH], on_skip=on_skip):
+    total = info.counts.get(DEPTH, 0)
+    for k, m in enumerate(read_bag(bag, [DEPTH], on_skip=on_skip)):
+        if progress is not None:
+            progress(k + 1, total)
         try:
             msg = m.decode()
             st = stamp_to_ns(msg.header.stamp)

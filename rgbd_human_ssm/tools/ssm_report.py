@@ -313,6 +313,12 @@ def _all_figures_rows(m: dict[str, Any]) -> list[list[str]]:
     return rows
 
 
+#: the files a report writes (beside the scenes ``scene_<k>_t<time>.glb``), and those older releases wrote
+REPORT_FILES = (
+    "index.html", "metrics.json", "timeline.csv", "timeline.png", "views.png", "pelvis_trajectory.png",
+    "right_hand_depth.png", "joint_errors.png", "distance.png", "speed_scale.png",
+)  # fmt: skip
+
 _UNITS = (("_ms", "ms"), ("_s", "s"), ("_mps", "m/s"), ("_hz", "Hz"), ("fraction", "0..1"), ("_fps", "frames/s"))
 
 _CSS = """
@@ -497,6 +503,10 @@ def write_report(
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    # what an earlier report wrote into the same folder (the 3D scenes are named by their times, and older
+    # releases wrote distance.png and speed_scale.png): gone, so that the folder holds this run only
+    for old in [*out.glob("scene_*_t*.glb"), *(out / f for f in REPORT_FILES)]:
+        old.unlink(missing_ok=True)
     m = run_metrics(r)
     if live is not None:
         m["live"] = live
