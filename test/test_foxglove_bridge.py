@@ -612,6 +612,12 @@ def test_run_foxglove_serves_the_channels_as_a_process():
                 time.sleep(0.2)  # (the bridge is still starting)
         client.wait_channels({"/human/mesh", "/ssm/state", "/robot/collision_shapes", "/camera/color/image_raw"})
         client.close()
+        # the server listens (and advertises) before the node logs its URL at the end of its start-up: wait
+        # for that line, else a Ctrl-C in between ends the start-up before it (exit 0, the line never written)
+        banner = f"Foxglove WebSocket on ws://127.0.0.1:{port}"
+        while not any(banner in ln for ln in list(lines)):
+            assert proc.poll() is None and time.monotonic() < deadline + 30.0, "no start-up line:\n" + "".join(lines)
+            time.sleep(0.05)
     finally:
         proc.send_signal(signal.SIGINT)
         code = proc.wait(timeout=30)
