@@ -360,8 +360,18 @@ def _demo(args: argparse.Namespace) -> int:
     from .tools.bag_io import BagError
     from .tools.demo import run_demo
 
+    if args.foxglove:
+        from .nodes.foxglove_bridge_node import PIP_INSTALL, foxglove_available
+
+        if not foxglove_available():
+            print(f"error: --foxglove needs the Foxglove SDK: {PIP_INSTALL}", file=sys.stderr)
+            return 1
+        print(f"Foxglove: connect the app to ws://localhost:{args.foxglove_port} (layout: config/foxglove_layout.json)")
     try:
-        code, _ = run_demo(args.bag, args.out, log=(lambda s: None) if args.quiet else print, rate=args.rate)
+        code, _ = run_demo(
+            args.bag, args.out, log=(lambda s: None) if args.quiet else print, rate=args.rate,
+            foxglove_port=args.foxglove_port if args.foxglove else None,
+        )  # fmt: skip
     except (BagError, URDFError, RuntimeError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -563,6 +573,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--rate", type=float, default=1.0, help="playback speed (0.5 = half; for a machine slower than the bag)"
     )
+    p.add_argument("--foxglove", action="store_true", help="also serve the replay to the Foxglove app (a viewer)")
+    p.add_argument("--foxglove-port", type=int, default=8765, help="its WebSocket port (default 8765)")
     p.set_defaults(func=_demo)
     p = sub.add_parser("run", help="start the four nodes as processes (the pip-world ssm.launch.py)")
     p.add_argument("--config-dir", default="", help="folder of <node>.yaml parameter files (default: config/)")

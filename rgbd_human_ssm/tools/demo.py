@@ -28,7 +28,7 @@ import numpy as np
 from .bag_io import BagError, bag_info, read_calibration
 from .bag_record import BackgroundSpin, BagRecorder
 from .graph_env import isolated_ros_env
-from .graph_run import PLAYER_REMAP, Graph, bag_graph
+from .graph_run import PLAYER_REMAP, Graph, bag_graph, foxglove_spec
 
 RECORDED = (
     "/ssm/speed_scale",
@@ -56,8 +56,12 @@ def run_live(
     log: Callable[[str], None] = print,
     ready_timeout: float = 120.0,
     rate: float = 1.0,
+    foxglove_port: int | None = None,
 ) -> dict[str, Any]:
     """Steps 1-3 of the module docstring; returns the live figures (and ``node_exit_codes``).
+
+    ``foxglove_port``: also start the Foxglove bridge on that port (``rgbd-ssm demo --foxglove``), to watch the
+    replay in the Foxglove app; it is a viewer: the run waits for it only as for any other process.
 
     ``rate`` is the playback speed (0.5 = half speed): below 1 a machine slower than the bag's frame rate
     keeps up instead of dropping frames (the live latency figures then hold for that slower frame rate)."""
@@ -81,7 +85,10 @@ def run_live(
         raise BagError(f"{bag}: needs {', '.join([*PLAYER_REMAP, '/joint_states'])}")
     env = isolated_ros_env()
     bg = bag / "background.npz"
-    graph = Graph(bag_graph(calib, calib.robot_urdf, background=str(bg) if bg.is_file() else ""), log=log)
+    specs = bag_graph(calib, calib.robot_urdf, background=str(bg) if bg.is_file() else "")
+    if foxglove_port is not None:
+        specs.append(foxglove_spec(foxglove_port))
+    graph = Graph(specs, log=log)
     rclpy.init()
     rec_path = out / "outputs"
     if rec_path.exists():
@@ -362,9 +369,14 @@ def format_live(live: dict[str, Any]) -> str:
 
 
 def run_demo(
-    bag: str | Path, out: str | Path, log: Callable[[str], None] = print, rate: float = 1.0
+    bag: str | Path,
+    out: str | Path,
+    log: Callable[[str], None] = print,
+    rate: float = 1.0,
+    foxglove_port: int | None = None,
 ) -> tuple[int, dict[str, Any]]:
-    """The main job: live run (played at ``rate``), then the report. Returns (exit code, metrics)."""
+    """The main job: live run (played at ``rate``; with the Foxglove bridge on ``foxglove_port``), then the
+    report. Returns (exit code, metrics)."""
     from .evaluate import run_bag
     from .progress import ProgressBar
     from .report_figures import series_from_timeline
@@ -372,7 +384,7 @@ def run_demo(
 
     out, bag = Path(out), Path(bag)
     t0 = time.monotonic()
-    live = run_live(bag, out, log=log, rate=rate)
+    live = run_live(bag, out, log=log, rate=rate, foxglove_port=foxglove_port)
     log(f"live run done in {time.monotonic() - t0:.0f} s; evaluating the bag offline for the report")
     calib = read_calibration(bag)
     assert calib is not None
