@@ -1,6 +1,7 @@
 # rgbd_human_ssm: set-up, main job, tests.
 #   make demo    set up .venv (first time only) and run the main job
 #   make test    set up .venv (first time only), lint and run every test
+#   make test-fast  the unit tier (pure tests) without its slow ones, in well under a minute
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV ?= .venv
@@ -9,7 +10,7 @@ STAMP := $(VENV)/.deps-installed
 CHROMIUM_STAMP := $(VENV)/.chromium-installed
 PIP := $(BIN)/python -m pip --disable-pip-version-check -q
 
-.PHONY: setup demo test lint bench demo-bag clean
+.PHONY: setup demo test test-fast lint bench demo-bag clean
 
 WHEELHOUSE := $(VENV)/wheelhouse
 REQUIREMENTS := requirements.txt requirements-nodeps.txt requirements-optional.txt requirements-test.txt \
@@ -64,6 +65,10 @@ $(CHROMIUM_STAMP):
 
 test: setup $(CHROMIUM_STAMP)
 	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/python -m pytest
+
+# the unit tier without its slow tests: pure, in well under a minute (the tiers: pyproject.toml's markers)
+test-fast: setup
+	ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/python -m pytest -m "unit and not slow" -q
 
 lint: setup
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .

@@ -22,6 +22,25 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 URDF_DIR = REPO / "urdf"
 
+#: the test tiers (pyproject.toml's markers): each test has exactly one
+TIERS = ("unit", "node", "graph")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Refuse to run a test that is not in exactly one tier: a new test says what it needs."""
+    wrong = [
+        f"{item.nodeid} ({', '.join(t) or 'none'})"
+        for item in items
+        if len(t := [m.name for m in item.iter_markers() if m.name in TIERS]) != 1
+    ]
+    if wrong:
+        raise pytest.UsageError(
+            "every test needs exactly one tier marker ("
+            + ", ".join(f"pytest.mark.{t}" for t in TIERS)
+            + "): "
+            + "; ".join(wrong)
+        )
+
 
 @pytest.fixture(scope="module")
 def rclpy_context() -> Iterator[object]:

@@ -91,6 +91,7 @@ from conftest import spin_until
 # ------------------------------------------------------------------------------------- images: camera_ingest
 
 
+@pytest.mark.node
 def test_camera_ingest_more_bad_images(rclpy_context, capfd):
     p = Peer(rclpy_context, source="topics", max_future=1.0)
     drv, pubs = _inputs(rclpy_context)
@@ -163,6 +164,7 @@ MW, MH = 64, 48
 MCAM = CameraIntrinsics(MW, MH, 60.0, 60.0, 31.5, 23.5)
 
 
+@pytest.mark.node
 def test_mesh_recovery_bad_images(rclpy_context, capfd):
     """The bad-input path is the same in both modes; skeleton mode spares loading the body model here."""
     node = MeshRecoveryNode(context=rclpy_context, parameter_overrides=[Parameter("mode", value="skeleton")])
@@ -266,6 +268,7 @@ def test_mesh_recovery_bad_images(rclpy_context, capfd):
 # ------------------------------------------------------------------------------------- joint states
 
 
+@pytest.mark.node
 def test_robot_twin_more_bad_joint_states(harness, capfd):  # noqa: F811
     harness.send(NAMES, [0.0] * 6, 10)
     assert spin_until(harness.ex, lambda: len(harness.poses) == 1)
@@ -290,6 +293,7 @@ def test_robot_twin_more_bad_joint_states(harness, capfd):  # noqa: F811
     assert "the message names no joints" in err
 
 
+@pytest.mark.node
 def test_robot_twin_set_parameters_refused(rclpy_context):
     node = RobotTwinNode(context=rclpy_context, parameter_overrides=[Parameter("urdf_path", value=UR5E)])
     try:
@@ -354,6 +358,7 @@ class _MonitorFeed:
         ), self.reason()
 
 
+@pytest.mark.node
 def test_monitor_bad_meshes(graph):  # noqa: F811
     mon, ex, got, pubs, V = _ready_monitor(graph)
     feed = _MonitorFeed(ex, got, pubs, V)
@@ -386,6 +391,7 @@ def test_monitor_bad_meshes(graph):  # noqa: F811
     assert mon.mesh[1] == pytest.approx(V.astype(np.float32), abs=1e-6)
 
 
+@pytest.mark.node
 def test_monitor_bad_robot_poses(graph):  # noqa: F811
     mon, ex, got, pubs, V = _ready_monitor(graph)
     feed = _MonitorFeed(ex, got, pubs, V)
@@ -424,6 +430,7 @@ def test_monitor_bad_robot_poses(graph):  # noqa: F811
         feed.clear()
 
 
+@pytest.mark.node
 def test_monitor_broken_robot_description(graph, capfd):  # noqa: F811
     mon, ex, got, pubs, V = _ready_monitor(graph)
     feed = _MonitorFeed(ex, got, pubs, V)
@@ -448,6 +455,7 @@ def test_monitor_broken_robot_description(graph, capfd):  # noqa: F811
 # ------------------------------------------------------------------------------------- parameters
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize(
     ("node", "params", "message"),
     [
@@ -482,6 +490,7 @@ def test_parameters_refused_at_start(rclpy_context, node, params, message):
     assert message in str(info.value), str(info.value)
 
 
+@pytest.mark.node
 @pytest.mark.parametrize(
     ("node", "params", "change"),
     [
@@ -513,6 +522,7 @@ def test_set_parameters_refused_with_reason(rclpy_context, node, params, change)
 # ------------------------------------------------------------------------------------- files: robot
 
 
+@pytest.mark.node
 def test_robot_twin_refuses_broken_robot_files(rclpy_context, tmp_path):
     def make(**params):
         return RobotTwinNode(
@@ -561,12 +571,14 @@ def _corrupt(f, chunk) -> None:
     f.write_bytes(bytes(b))
 
 
+@pytest.mark.unit
 def test_read_bag_absent_topics_yield_nothing(tmp_path):
     bag = make_bag(tmp_path / "b")
     assert list(read_bag(bag, ["/not_in_the_bag"])) == []  # (rosbags reads every topic for an empty list)
     assert {m.topic for m in read_bag(bag, ["/joint_states", "/nope"])} == {"/joint_states"}
 
 
+@pytest.mark.unit
 def test_read_bag_skips_a_corrupt_chunk(tmp_path, caplog):
     bag = tmp_path / "b"
     with BagWriter(bag) as w:  # ~300 kB images: a few 1 MB chunks
@@ -613,6 +625,7 @@ def _small_bag(path, with_image=False, joint_state=None):
     return path
 
 
+@pytest.mark.unit
 def test_evaluate_names_missing_topics(tmp_path, capsys):
     bag = _small_bag(tmp_path / "joints_only")
     with pytest.raises(BagError) as info:
@@ -628,6 +641,8 @@ def test_evaluate_names_missing_topics(tmp_path, capsys):
     assert "Traceback" not in err
 
 
+@pytest.mark.slow
+@pytest.mark.unit
 def test_evaluate_reports_and_skips_a_corrupt_chunk(tmp_path, capsys):
     """``rgbd-ssm evaluate`` on an mcap bag with a corrupt chunk in the middle: the chunk is reported (which
     one, its time span and lost messages per topic), the run goes on with the rest, exit 0; with every chunk
@@ -670,6 +685,7 @@ def test_evaluate_reports_and_skips_a_corrupt_chunk(tmp_path, capsys):
 # ------------------------------------------------------------------------------------- files: calibration
 
 
+@pytest.mark.unit
 def test_calibration_quaternion_tolerance_and_bad_keys(tmp_path, caplog):
     cal = tmp_path / "calibration.yaml"
     cal.write_text("camera: {position: [0, 0, 1], orientation: [0, 0, 0, 1.0005]}\n")

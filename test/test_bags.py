@@ -48,6 +48,7 @@ def make_bag(path, storage="mcap", n=20, period_ns=20_000_000):
     return path
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 def test_round_trip_is_identical(tmp_path, storage):
     bag = make_bag(tmp_path / "bag", storage)
@@ -66,6 +67,7 @@ def test_round_trip_is_identical(tmp_path, storage):
     assert img.encoding == "rgb8" and bytes(img.data) == bytes(6 * 4 * 3)
 
 
+@pytest.mark.unit
 def test_bad_bags(tmp_path):
     with pytest.raises(BagError, match="cannot open"):
         bag_info(tmp_path / "nothing")
@@ -76,6 +78,7 @@ def test_bad_bags(tmp_path):
         BagWriter(tmp_path / "c", storage="rosbag1")
 
 
+@pytest.mark.unit
 def test_calibration_round_trip_and_errors(tmp_path):
     assert read_calibration(tmp_path) is None
     cal = Calibration(
@@ -94,6 +97,7 @@ def test_calibration_round_trip_and_errors(tmp_path):
         read_calibration(tmp_path)
 
 
+@pytest.mark.node
 def test_play_then_record_gives_the_same_messages_and_timing(tmp_path, rclpy_context):
     src = make_bag(tmp_path / "src", n=50, period_ns=20_000_000)  # 1 s of joint states at 50 Hz
     rec = BagRecorder(
@@ -131,6 +135,7 @@ def test_play_then_record_gives_the_same_messages_and_timing(tmp_path, rclpy_con
     assert span == pytest.approx((orig[-6].t_ns - orig[5].t_ns) * 1e-9, abs=0.05)
 
 
+@pytest.mark.node
 def test_play_rate_offset_and_topic_selection(tmp_path, rclpy_context):
     src = make_bag(tmp_path / "src", n=50)
     stats = play_bag(
@@ -142,12 +147,14 @@ def test_play_rate_offset_and_topic_selection(tmp_path, rclpy_context):
         play_bag(src, context=rclpy_context, topics=["/nope"])
 
 
+@pytest.mark.node
 def test_loop(tmp_path, rclpy_context):
     src = make_bag(tmp_path / "src", n=5)
     stats = play_bag(src, context=rclpy_context, loop=True, max_loops=3, rate=10.0, delay=0.0, clock_hz=0)
     assert stats.loops == 3 and stats.published["/joint_states"] == 15
 
 
+@pytest.mark.node
 def test_clock_is_published(tmp_path, rclpy_context):
     from rosgraph_msgs.msg import Clock
 
@@ -167,6 +174,7 @@ def test_clock_is_published(tmp_path, rclpy_context):
     assert t == sorted(t) and t[0] >= 1.0 and t[-1] <= 1.0 + 24 * 0.02 + 1e-9
 
 
+@pytest.mark.node
 def test_record_loses_nothing_at_camera_and_joint_rates(tmp_path, rclpy_context):
     """Play 2 s of 640x480 colour + depth at 30 FPS and joint states at 500 Hz; the recorder writes every one."""
     from rgbd_human_ssm.ros.conversions import depth_msg

@@ -22,6 +22,8 @@ from rgbd_human_ssm.core.camera import (
     register_depth,
 )
 
+pytestmark = pytest.mark.unit
+
 CAM = CameraIntrinsics(64, 48, 50.0, 52.0, 31.5, 23.5)
 
 

@@ -30,6 +30,8 @@ from rgbd_human_ssm.ros.qos import LATCHED_QOS, SENSOR_QOS
 
 from conftest import spin_until
 
+pytestmark = pytest.mark.node
+
 CAM = CameraIntrinsics(W, H, 30.0, 30.0, 15.5, 11.5)
 
 

@@ -7,9 +7,13 @@ from __future__ import annotations
 import json
 import os
 
+import pytest
+
 from rgbd_human_ssm.cli import main
 
 from conftest import URDF_DIR
+
+pytestmark = pytest.mark.unit
 
 
 def test_describe_lists_joints_and_shapes_in_order(capsys):
@@ -27,6 +31,7 @@ def test_describe_broken_urdf_exits_1(tmp_path, capsys):
     assert "not valid XML" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_twin_demo_short_run(tmp_path, capsys):
     out = tmp_path / "summary.json"
     domain = os.environ["ROS_DOMAIN_ID"]  # stay in this test process's domain
@@ -42,6 +47,7 @@ def test_twin_demo_short_run(tmp_path, capsys):
     assert "latency joint_states -> poses" in text
 
 
+@pytest.mark.slow
 def test_evaluate_mesh_writes_the_report(tmp_path, capsys):
     from rgbd_human_ssm.tools.synth import SynthConfig, generate
 

@@ -14,6 +14,8 @@ import pytest
 
 from conftest import REPO
 
+pytestmark = pytest.mark.graph
+
 
 def test_colcon_build_installs_ament_layout(tmp_path):
     colcon = Path(sys.executable).parent / "colcon"

@@ -12,6 +12,8 @@ from rgbd_human_ssm.core.robot_model import CollisionShape, load_robot_model
 
 from conftest import URDF_DIR
 
+pytestmark = pytest.mark.unit
+
 SAMPLES_PER_SEGMENT = 50
 N_CONFIGS = 25
 

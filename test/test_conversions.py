@@ -11,6 +11,8 @@ from std_msgs.msg import Header
 from rgbd_human_ssm.core.camera import CameraIntrinsics, ImageError
 from rgbd_human_ssm.ros.conversions import camera_from_info, camera_info_msg, point_cloud, points_from_cloud
 
+pytestmark = pytest.mark.unit
+
 
 def test_point_cloud_round_trip_with_extra_fields():
     pts = np.array([[1.0, 2.0, 3.0], [-0.5, 0.25, 4.0]])

@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
 import yaml
 from geometry_msgs.msg import Pose, PoseArray
 from hypothesis import HealthCheck, assume, given, settings
@@ -56,6 +57,8 @@ from rgbd_human_ssm.ros.conversions import (
     transforms_from_pose_array,
 )
 from rgbd_human_ssm.tools.bag_io import BagError, Calibration, calibration_from_dict, read_bag, read_calibration
+
+pytestmark = pytest.mark.unit
 
 ACCEPTED, REJECTED = "accepted", "rejected"
 REPO = Path(__file__).resolve().parents[1]

@@ -13,6 +13,8 @@ from rgbd_human_ssm.cli import main
 from rgbd_human_ssm.tools.demo import run_demo
 from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate, legacy_motion
 
+pytestmark = pytest.mark.graph
+
 
 @pytest.fixture(scope="module")
 def reach_bag(tmp_path_factory):

@@ -12,6 +12,8 @@ from rgbd_human_ssm.core.body_model import BODY_PARTS
 from rgbd_human_ssm.core.camera import CameraIntrinsics
 from rgbd_human_ssm.core.depth_fit import DepthFitConfig, SegmentSpec, fit_rotation_about, refine_limbs
 
+pytestmark = pytest.mark.unit
+
 CAM = CameraIntrinsics(160, 120, 150.0, 150.0, 79.5, 59.5)
 PIVOT = np.array([-0.2, -0.2, 2.0])
 RADIUS, LENGTH = 0.05, 0.6

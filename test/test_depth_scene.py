@@ -31,6 +31,8 @@ from rgbd_human_ssm.core.render import look_at
 from rgbd_human_ssm.core.robot_model import CollisionShape
 from rgbd_human_ssm.core.transforms import rpy_to_matrix
 
+pytestmark = pytest.mark.unit
+
 CAM = CameraIntrinsics(640, 480, 385.0, 385.0, 319.5, 239.5)  # a D455 at 640x480
 D = 4
 T_WC = look_at((3.0, -1.0, 1.6), (0.0, 0.3, 0.7))

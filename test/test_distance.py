@@ -12,6 +12,8 @@ from rgbd_human_ssm.core.distance import RobotGeometry, point_shape_distance
 from rgbd_human_ssm.core.robot_model import CollisionShape
 from rgbd_human_ssm.core.transforms import pose_to_matrix
 
+pytestmark = pytest.mark.unit
+
 EYE = np.eye(4)
 
 
@@ -54,6 +56,7 @@ def _surface_samples(s: CollisionShape, h: float) -> np.ndarray:
     return np.vstack([pts, mesh.vertices])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "s",
     [

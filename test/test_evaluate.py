@@ -17,6 +17,8 @@ from rgbd_human_ssm.core.body_model import AnnyBody
 from rgbd_human_ssm.tools.evaluate import RunConfig, run_bag, safety_metrics
 from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate, legacy_motion
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def body():
@@ -35,6 +37,7 @@ def reach_bag(tmp_path_factory, body):
     return out
 
 
+@pytest.mark.slow
 def test_offline_run_matches_the_truth_and_is_safe(reach_bag, body):
     r = run_bag(reach_bag, RunConfig(), body=body)
     assert r.frames == 30 and r.detected >= 25
@@ -57,6 +60,7 @@ def test_offline_run_matches_the_truth_and_is_safe(reach_bag, body):
     assert np.corrcoef(td[np.isfinite(ed)], ed[np.isfinite(ed)])[0, 1] > 0.9
 
 
+@pytest.mark.slow
 def test_cli_report_and_compare(reach_bag, tmp_path, capsys):
     assert main(["evaluate", str(reach_bag), "-o", str(tmp_path / "a"), "--max-frames", "12"]) == 0
     out = capsys.readouterr().out
@@ -311,6 +315,7 @@ def _error_lines(err: str) -> list[str]:
     return [ln for ln in err.splitlines() if ln.startswith("error:")]
 
 
+@pytest.mark.slow
 def test_a_camera_only_bag_is_refused_naming_both_options(camera_only, tmp_path, capsys):
     bag, cal = camera_only
     # no calibration.yaml in the bag and no --calibration: one line naming the option

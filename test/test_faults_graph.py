@@ -18,6 +18,8 @@ import pytest
 
 from rgbd_human_ssm.tools import faults as F
 
+pytestmark = pytest.mark.graph
+
 #: the restart rule's clear period, as measured here on the robot-state stamps of the monitor's statuses
 #: (the twin's latency and its jitter on a loaded machine allowed)
 CLEAR_TOLERANCE = 0.2

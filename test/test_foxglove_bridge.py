@@ -62,6 +62,7 @@ def _scene_update_class() -> Any:
 # ----------------------------------------------------------------------------------- the ROS-free scene
 
 
+@pytest.mark.unit
 def test_a_box_is_a_cube_at_its_pose():
     [p] = sx.robot_primitives([_shape("box", size=np.array([0.1, 0.2, 0.3]))], [[1.0, 2.0, 3.0]], [Q_90_Z])
     assert p.kind == "cube" and p.shape_index == 0
@@ -70,6 +71,7 @@ def test_a_box_is_a_cube_at_its_pose():
     np.testing.assert_allclose(p.orientation, Q_90_Z)
 
 
+@pytest.mark.unit
 def test_cylinder_sphere_and_capsule_sizes_and_caps():
     shapes = [
         _shape("cylinder", index=0, radius=0.05, length=0.4),
@@ -91,6 +93,7 @@ def test_cylinder_sphere_and_capsule_sizes_and_caps():
     np.testing.assert_allclose(prims[3].size, [0.1, 0.1, 0.1])
 
 
+@pytest.mark.unit
 def test_a_mesh_shape_is_a_triangle_list_and_the_pose_count_is_checked():
     V, F = np.eye(3), np.array([[0, 1, 2]])
     [p] = sx.robot_primitives([_shape("mesh", vertices=V, faces=F)], [[0.0, 0.0, 1.0]], [[0.0, 0.0, 0.0, 1.0]])
@@ -101,6 +104,7 @@ def test_a_mesh_shape_is_a_triangle_list_and_the_pose_count_is_checked():
         sx.robot_primitives([_shape("sphere", radius=0.1)], [[math.nan, 0, 0]], [[0, 0, 0, 1.0]])
 
 
+@pytest.mark.unit
 def test_support_values_are_depth_scenes():
     from rgbd_human_ssm.core import depth_scene
 
@@ -109,6 +113,7 @@ def test_support_values_are_depth_scenes():
     )  # fmt: skip
 
 
+@pytest.mark.unit
 def test_vertex_colors_follow_support():
     c = sx.mesh_vertex_colors(4, [1.0, 0.0, 2.0, 7.0])
     assert c is not None
@@ -119,6 +124,7 @@ def test_vertex_colors_follow_support():
         sx.mesh_vertex_colors(3, [1, 1])
 
 
+@pytest.mark.unit
 def test_state_message_numbers_and_null_for_inf():
     msg = sx.state_message(
         {"state": "REDUCED", "protective_stop": "False", "speed_scale": "0.4000", "min_distance_m": "inf",
@@ -135,12 +141,14 @@ def test_state_message_numbers_and_null_for_inf():
         assert key in msg and key in sx.STATE_SCHEMA["properties"]
 
 
+@pytest.mark.unit
 def test_closest_label():
     d, mid, text = sx.closest_label([0.0, 0.0, 1.0], [0.3, 0.4, 1.0])
     assert d == pytest.approx(0.5) and text == "0.50 m"
     np.testing.assert_allclose(mid, [0.15, 0.2, 1.0])
 
 
+@pytest.mark.unit
 def test_two_triangle_mesh_decodes_with_the_sdk_schema():
     SceneUpdate = _scene_update_class()
     V = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.5]])
@@ -179,6 +187,7 @@ def test_two_triangle_mesh_decodes_with_the_sdk_schema():
     assert SceneUpdate.FromString(flat) == SceneUpdate.FromString(sdk)
 
 
+@pytest.mark.unit
 def test_deletions_and_an_sdk_update_joined_with_an_encoded_one():
     SceneUpdate = _scene_update_class()
     fxm = importlib.import_module("foxglove.messages")
@@ -198,6 +207,7 @@ def test_deletions_and_an_sdk_update_joined_with_an_encoded_one():
     assert t.pose.orientation.z == pytest.approx(Q_90_Z[2])
 
 
+@pytest.mark.unit
 def test_config_yaml_matches_the_declared_parameters():
     from rgbd_human_ssm.nodes import foxglove_bridge_node as node
 
@@ -224,6 +234,7 @@ def _layout_leaves(node: Any) -> list[str]:
     return [node] if isinstance(node, str) else _layout_leaves(node["first"]) + _layout_leaves(node["second"])
 
 
+@pytest.mark.unit
 def test_layout_shows_the_bridges_channels():
     layout = json.loads((REPO / "config" / "foxglove_layout.json").read_text())
     panels = layout["configById"]
@@ -452,6 +463,7 @@ SCENE_TOPICS = ["/human/mesh", "/camera/color/image_raw", "/ssm/state", "/robot/
                 "/ssm/closest_points", "/human/points", "/tf"]  # fmt: skip
 
 
+@pytest.mark.node
 def test_a_websocket_client_receives_the_scene(bridge):
     from shape_msgs.msg import Mesh, MeshTriangle
 
@@ -525,6 +537,7 @@ def test_a_websocket_client_receives_the_scene(bridge):
     assert node.forwarded["/human/mesh"] >= 2
 
 
+@pytest.mark.node
 def test_stale_pictures_are_removed_and_a_client_that_leaves_unsubscribes(bridge):
     node, peer, client = bridge["node"], bridge["peer"], bridge["client"]
     client.wait_channels({"/robot/collision_shapes", "/ssm/closest_points"})
@@ -553,6 +566,7 @@ def test_stale_pictures_are_removed_and_a_client_that_leaves_unsubscribes(bridge
     assert node.streams and all(s.sub is None for s in node.streams)
 
 
+@pytest.mark.node
 def test_a_taken_port_is_one_clear_error(rclpy_context):
     importlib.import_module("foxglove")
     from rclpy.parameter import Parameter
@@ -573,6 +587,7 @@ def test_a_taken_port_is_one_clear_error(rclpy_context):
 # ----------------------------------------------------------------------------------- rgbd-ssm run --foxglove
 
 
+@pytest.mark.graph
 def test_run_without_the_sdk_names_the_pip_command(monkeypatch, capsys):
     from rgbd_human_ssm import cli
     from rgbd_human_ssm.nodes import foxglove_bridge_node
@@ -584,6 +599,7 @@ def test_run_without_the_sdk_names_the_pip_command(monkeypatch, capsys):
     assert cli.main(["run", "--foxglove-port", "9000", "--duration", "0"]) == 2
 
 
+@pytest.mark.graph
 def test_run_foxglove_serves_the_channels_as_a_process():
     """``rgbd-ssm run --foxglove`` with the four nodes left out: the bridge alone, as the graph starts it (its
     console script, or ``python -m`` its module), on an isolated domain; a client sees its channels; Ctrl-C

@@ -11,6 +11,8 @@ import pytest
 
 from rgbd_human_ssm.core.freshness import FreshnessLimits, InputFreshness
 
+pytestmark = pytest.mark.unit
+
 S = 1_000_000_000  # ns per s
 
 

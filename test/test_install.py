@@ -30,7 +30,7 @@ import pytest
 
 from conftest import REPO, spin_until
 
-pytestmark = [pytest.mark.slow, pytest.mark.timeout(900)]
+pytestmark = [pytest.mark.graph, pytest.mark.slow, pytest.mark.timeout(900)]
 
 WHEELHOUSE = Path(sys.prefix) / "wheelhouse"  # `make setup`: .venv/wheelhouse
 PIP_QUIET = ["--disable-pip-version-check", "-q"]

@@ -16,6 +16,8 @@ from rgbd_human_ssm.core.robot_model import load_robot_model
 
 from conftest import URDF_DIR
 
+pytestmark = pytest.mark.unit
+
 MODEL = load_robot_model(URDF_DIR / "ur5e.urdf")
 NAMES = list(MODEL.actuated_joint_names)
 

@@ -13,6 +13,8 @@ from rgbd_human_ssm.core.robot_model import load_robot_model
 from conftest import URDF_DIR
 from dh_oracle import INDY_RP2, UR5E, modified_dh, standard_dh
 
+pytestmark = pytest.mark.unit
+
 N_CONFIGS = 100
 TOL_M = 1e-4  # 0.1 mm, the requirement
 ROT_TOL = 1e-6  # rad-equivalent on the rotation matrix entries

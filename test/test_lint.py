@@ -26,16 +26,19 @@ def _ruff() -> list[str]:
     return [found]
 
 
+@pytest.mark.graph
 def test_ruff_check():
     res = subprocess.run([*_ruff(), "check", "."], cwd=REPO, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
 
 
+@pytest.mark.graph
 def test_ruff_format():
     res = subprocess.run([*_ruff(), "format", "--check", "."], cwd=REPO, capture_output=True, text=True)
     assert res.returncode == 0, "run `ruff format .`:\n" + res.stdout + res.stderr
 
 
+@pytest.mark.unit
 def test_copyright_and_license_headers():
     files = [REPO / "setup.py"] + [p for d in PY_DIRS for p in (REPO / d).rglob("*.py")]
     assert len(files) > 10

@@ -14,6 +14,8 @@ from rgbd_human_ssm.core.camera import CameraIntrinsics
 from rgbd_human_ssm.core.kalman import ConstantVelocityKalman, wrap_angle
 from rgbd_human_ssm.core.keypoint_depth import sample_keypoint_depth
 
+pytestmark = pytest.mark.unit
+
 CAM = CameraIntrinsics(64, 48, 50.0, 50.0, 31.5, 23.5)
 
 

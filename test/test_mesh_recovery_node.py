@@ -23,6 +23,8 @@ from rgbd_human_ssm.tools.synth import SynthConfig, generate, legacy_motion
 
 from conftest import spin_until
 
+pytestmark = pytest.mark.node
+
 
 @pytest.fixture(scope="module")
 def body():

@@ -14,6 +14,8 @@ from rgbd_human_ssm.tools.evaluate_mesh import Evaluation, MethodErrors
 from rgbd_human_ssm.tools.mesh_report import format_summary, mesh_metrics, write_mesh_report
 from rgbd_human_ssm.tools.mesh_sweep import PATH_CENTRE, PELVIS_HEIGHT, Condition, conditions
 
+pytestmark = pytest.mark.unit
+
 
 def _evaluation() -> Evaluation:
     """Four frames; frame 3 is out of view (ignored); frame 2 is occluded. Mesh joint errors 1, 2, 3 cm in

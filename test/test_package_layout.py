@@ -20,6 +20,8 @@ from rgbd_human_ssm.nodes import camera_ingest_node, mesh_recovery_node, robot_t
 
 from conftest import REPO
 
+pytestmark = pytest.mark.unit
+
 NODES = {
     "robot_twin": robot_twin_node,
     "camera_ingest": camera_ingest_node,

@@ -7,7 +7,11 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
+
 from rgbd_human_ssm.core.pipeline import LatestFramePipeline
+
+pytestmark = pytest.mark.unit
 
 
 def _wait(cond, timeout: float = 10.0) -> bool:

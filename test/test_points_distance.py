@@ -13,6 +13,8 @@ from rgbd_human_ssm.core.distance import RobotGeometry, point_shape_distance
 from rgbd_human_ssm.core.robot_model import CollisionShape
 from rgbd_human_ssm.core.transforms import pose_to_matrix
 
+pytestmark = pytest.mark.unit
+
 EYE = np.eye(4)
 EXTENT = 0.3
 H_COARSE, H_FINE = 1e-3, 1e-6  # the oracle's sampling along a segment: 1 mm, then 1 um where it matters
@@ -137,6 +139,7 @@ def test_several_shapes_with_padding_against_brute_force(seed):
     check_point(geo, poses, P, U, EXTENT, res, pad)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_mesh_shape_against_brute_force(seed):
     """A non-convex robot mesh (alone and next to a primitive): fcl's exact triangle distance to thin

@@ -18,6 +18,7 @@ from rgbd_human_ssm.core.pose_network import BlazePose, native_stderr_filtered
 BIN = Path(sys.executable).parent
 
 
+@pytest.mark.unit
 def test_the_native_notices_are_dropped_and_every_other_line_of_fd_2_is_kept(capfd):
     noise = (
         "INFO: Created TensorFlow Lite XNNPACK delegate for CPU.\n"
@@ -33,6 +34,7 @@ def test_the_native_notices_are_dropped_and_every_other_line_of_fd_2_is_kept(cap
     assert len(dropped) == 3
 
 
+@pytest.mark.unit
 def test_the_first_inference_prints_nothing_to_stderr(capfd):
     net = BlazePose(tracking=True)
     try:
@@ -46,6 +48,7 @@ def test_the_first_inference_prints_nothing_to_stderr(capfd):
     assert err == "", err
 
 
+@pytest.mark.graph
 @pytest.mark.parametrize(
     ("node", "override", "says"),
     [

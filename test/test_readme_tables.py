@@ -8,7 +8,11 @@ from __future__ import annotations
 import importlib.util
 import sys
 
+import pytest
+
 from conftest import REPO
+
+pytestmark = pytest.mark.unit
 
 
 def _module():

@@ -12,6 +12,8 @@ from rgbd_human_ssm.core.camera import CameraIntrinsics
 from rgbd_human_ssm.core.depth_noise import StereoDepthNoise
 from rgbd_human_ssm.core.render import MeshObject, Plane, Renderer, look_at
 
+pytestmark = pytest.mark.unit
+
 CAM = CameraIntrinsics(160, 120, 100.0, 100.0, 79.5, 59.5)
 
 

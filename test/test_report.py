@@ -19,6 +19,7 @@ from rgbd_human_ssm.tools.ssm_report import _all_figures_rows, verdict
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize(
     ("reason", "cause"),
     [
@@ -42,6 +43,7 @@ def _series(states, reasons, dt=0.1):
     return Series("x", np.arange(n) * dt, z, z, z, list(states), list(reasons))
 
 
+@pytest.mark.unit
 def test_stop_episodes_begin_with_their_cause_and_sum_the_time_held():
     lat = "stopped, awaiting restart (separation 0.3 m, S_p at standstill 0.4 m)"
     s = _series(
@@ -77,6 +79,7 @@ def _metrics(unsafe=0, between=0, truth=True):
     }  # fmt: skip
 
 
+@pytest.mark.unit
 def test_the_verdict_counts_every_unsafe_evaluation_and_names_the_worst_moment():
     ok = verdict(_metrics())
     assert ok["status"] == "safe" and "kept safe" in ok["headline"]
@@ -91,6 +94,7 @@ def test_the_verdict_counts_every_unsafe_evaluation_and_names_the_worst_moment()
     assert verdict({"mode": "perception_only"})["status"] == "not judged"
 
 
+@pytest.mark.unit
 def test_the_all_figures_table_gives_lengths_in_cm_and_never_prints_inf():
     rows = {r[0]: r[1:] for r in _all_figures_rows({"a_m": 0.25, "b_m": math.inf, "c_ms": 3.0, "d": math.nan})}
     assert rows["a"] == ["25", "cm"]
@@ -110,6 +114,7 @@ def _box_scene(with_line=True):
     return Scene("t = 1.00 s", human_v, human_f, [(np.asarray(box.vertices), np.asarray(box.faces))], {}, line)
 
 
+@pytest.mark.unit
 def test_the_glb_holds_the_human_the_robot_and_the_line_where_they_are(tmp_path):
     import trimesh
 
@@ -133,11 +138,13 @@ def test_the_glb_holds_the_human_the_robot_and_the_line_where_they_are(tmp_path)
     assert loaded.bounds[1][1] == pytest.approx(1.7, abs=1e-6)
 
 
+@pytest.mark.unit
 def test_a_scene_with_nothing_in_it_is_refused():
     with pytest.raises(ValueError, match="nothing to export"):
         scene_glb(Scene("empty", None, None, [], {}, None))
 
 
+@pytest.mark.unit
 def test_the_3d_figure_shows_one_scene_at_a_time():
     a, b = _box_scene(), _box_scene(with_line=False)
     b.label = "t = 2.00 s"
@@ -173,11 +180,15 @@ def report_dir(tmp_path_factory):
     return out, m
 
 
+@pytest.mark.slow
+@pytest.mark.unit
 def test_a_report_replaces_the_earlier_one_in_its_folder(report_dir):
     out, _ = report_dir
     assert not any((out / f).exists() for f in ("scene_9_t99.00.glb", "distance.png", "speed_scale.png"))
 
 
+@pytest.mark.slow
+@pytest.mark.unit
 def test_the_report_leads_with_the_verdict_and_shows_its_context(report_dir):
     out, m = report_dir
     text = (out / "index.html").read_text()
@@ -194,6 +205,7 @@ def test_the_report_leads_with_the_verdict_and_shows_its_context(report_dir):
         assert (out / png).stat().st_size > 1000, png
 
 
+@pytest.mark.graph
 def test_the_report_renders_in_headless_chromium_without_script_errors(report_dir):
     from playwright.sync_api import sync_playwright
 

@@ -14,6 +14,8 @@ import yaml
 
 from rgbd_human_ssm.core.rgbd_sources import FolderSequence, SourceError, TumSequence, load_intrinsics_file
 
+pytestmark = pytest.mark.unit
+
 W, H = 32, 24
 
 

@@ -17,6 +17,8 @@ from rgbd_human_ssm.core.transforms import transform_points
 
 from conftest import URDF_DIR
 
+pytestmark = pytest.mark.unit
+
 
 def two_link_urdf(collision_a: str, collision_b: str = "", extra: str = "") -> str:
     """A 2-DoF arm: base -> j1 (revolute z) -> link_a -> j2 (revolute y, 0.5 m up) -> link_b."""

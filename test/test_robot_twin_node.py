@@ -26,6 +26,8 @@ from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS, LATCHED_QOS, MARKERS_QOS, R
 
 from conftest import URDF_DIR, spin_until
 
+pytestmark = pytest.mark.node
+
 UR5E = str(URDF_DIR / "ur5e.urdf")
 NAMES = list(load_robot_model(UR5E).actuated_joint_names)
 

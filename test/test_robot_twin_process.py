@@ -23,6 +23,8 @@ from rgbd_human_ssm.tools.graph_run import console_script
 
 from conftest import REPO, spin_until
 
+pytestmark = pytest.mark.graph
+
 
 def _console_script(name: str) -> list[str]:
     try:

@@ -71,6 +71,7 @@ FORBIDDEN = {
 }
 
 
+@pytest.mark.unit
 def test_no_code_execution_from_data_in_the_source():
     assert len(SOURCES) > 30
     found = []
@@ -82,6 +83,7 @@ def test_no_code_execution_from_data_in_the_source():
     assert not found, "calls that can run code from data:\n" + "\n".join(found)
 
 
+@pytest.mark.graph
 def test_the_scan_finds_what_it_looks_for(tmp_path):
     bad = tmp_path / "bad.py"
     bad.write_text(
@@ -92,6 +94,7 @@ def test_the_scan_finds_what_it_looks_for(tmp_path):
     assert {"eval", "pickle.loads", "shell=True", "allow_pickle"} <= names
 
 
+@pytest.mark.unit
 def test_robot_description_cannot_read_local_files_through_entities(tmp_path):
     secret = tmp_path / "secret.txt"
     secret.write_text("TOPSECRET")
@@ -107,6 +110,7 @@ def test_robot_description_cannot_read_local_files_through_entities(tmp_path):
         assert "TOPSECRET" not in model.name and "TOPSECRET" not in model.urdf_xml
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize(
     ("target", "message"),
     [("/etc/hostname", "not a mesh file"), ("/dev/zero", "not found")],

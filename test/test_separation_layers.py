@@ -13,6 +13,8 @@ from rgbd_human_ssm.core.robot_model import CollisionShape
 from rgbd_human_ssm.core.separation import SeparationEvaluator
 from rgbd_human_ssm.core.ssm import SSMParams, protective_separation
 
+pytestmark = pytest.mark.unit
+
 S = 1_000_000_000
 
 

@@ -87,6 +87,7 @@ def _status(msg: DiagnosticArray) -> dict[str, str]:
     return {kv.key: kv.value for kv in msg.status[0].values}
 
 
+@pytest.mark.node
 def test_distance_scale_and_stop(graph, rclpy_context):
     mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
     V, F = _robot_and_faces(mon, ex, pubs, 1.5)
@@ -126,6 +127,7 @@ def test_distance_scale_and_stop(graph, rclpy_context):
     assert spin_until(ex, lambda: got["stop"][-1] is False and got["scale"][-1] > 0.0)
 
 
+@pytest.mark.node
 def test_fail_safe_timeouts_and_bad_mesh(graph):
     mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=0.3, robot_timeout=0.2)
     V, F = _robot_and_faces(mon, ex, pubs, 3.0)
@@ -163,6 +165,7 @@ def test_fail_safe_timeouts_and_bad_mesh(graph):
     assert spin_until(ex, lambda: got["stop"][-1] is False and got["scale"][-1] > 0)
 
 
+@pytest.mark.node
 def test_parameters_rejected(rclpy_context):
     with pytest.raises(ParameterError, match="body parts"):
         SeparationMonitorNode(
@@ -172,6 +175,7 @@ def test_parameters_rejected(rclpy_context):
         SeparationMonitorNode(context=rclpy_context, parameter_overrides=[Parameter("T_r", value=-1.0)])
 
 
+@pytest.mark.node
 def test_more_fail_safe_conditions(graph):
     """A short point cloud, a mesh whose size disagrees with the faces, a robot clock jump, and an exception
     inside the evaluation: each a protective stop with its reason; the node keeps publishing."""
@@ -215,6 +219,7 @@ def test_more_fail_safe_conditions(graph):
     assert got["stop"][-1] is True and got["scale"][-1] == 0.0
 
 
+@pytest.mark.unit
 def test_the_node_defaults_are_the_cores_and_the_yamls():
     """The live monitor and ``rgbd-ssm evaluate`` (SSMParams' defaults) run the same S_p: every SSM parameter
     the node declares defaults to SSMParams' value, and config/separation_monitor.yaml ships the same."""
@@ -235,6 +240,7 @@ def test_the_node_defaults_are_the_cores_and_the_yamls():
     assert {k: shipped[k] for k in node if k in shipped} == {k: core[k] for k in node if k in shipped}
 
 
+@pytest.mark.node
 def test_the_mesh_support_field_is_read(graph):
     """``human/mesh``'s ``support`` field (depth_scene.SUPPORT_*): measured vertices give the S_p margin Z_d_seen,
     a support field with values outside the three is ignored (the mesh's Z_d), and no field is no support."""
@@ -262,6 +268,7 @@ def test_the_mesh_support_field_is_read(graph):
         assert spin_until(ex, done), _status(got["status"][-1]) if got["status"] else "no status"
 
 
+@pytest.mark.node
 def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
     """A camera frame's mesh and measured layers are separate topics, arriving in no fixed order: a status
     names a frame (``human_stamp_ns``) only once its mesh and its layers were all used; a layer that arrives
@@ -319,6 +326,7 @@ def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
     assert not mon.pending and mon.points["unknown_points"][0] == t4
 
 
+@pytest.mark.node
 @pytest.mark.parametrize("max_rate", [50.0, 0.0])
 def test_robot_states_faster_than_max_rate_are_merged_and_the_newest_is_evaluated(graph, max_rate):
     """A 1 kHz robot: fewer evaluations than robot states (those within a period are held), and the newest

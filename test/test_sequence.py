@@ -4,7 +4,11 @@
 
 from __future__ import annotations
 
+import pytest
+
 from rgbd_human_ssm.ros.sequence import SequenceGaps
+
+pytestmark = pytest.mark.unit
 
 
 def info(seq):

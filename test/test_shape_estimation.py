@@ -13,6 +13,8 @@ import trimesh
 from rgbd_human_ssm.core.body_model import AnnyBody, Phenotype
 from rgbd_human_ssm.core.shape_estimation import GirthConfig, GirthEstimator, vertex_normals
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def body():

@@ -19,6 +19,8 @@ from rgbd_human_ssm.ros.qos import DIAGNOSTICS_QOS
 
 from conftest import URDF_DIR, spin_until
 
+pytestmark = pytest.mark.node
+
 CASES = {
     "robot_twin": (RobotTwinNode, {"urdf_path": str(URDF_DIR / "ur5e.urdf")}),
     "camera_ingest": (CameraIngestNode, {"source": "topics"}),

@@ -11,6 +11,8 @@ import pytest
 
 from rgbd_human_ssm.core.smpl_body import SMPLBody, SMPLFileError
 
+pytestmark = pytest.mark.unit
+
 PARENTS = np.r_[-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21]
 
 

@@ -50,6 +50,7 @@ def _stamps(bag, topic):
 
 
 # --------------------------------------------------------------------------- the player's loop, small and fast
+@pytest.mark.node
 def test_restamped_loop_keeps_stamps_increasing(tmp_path, rclpy_context):
     """Three passes of a 1 kHz bag: every message arrives (reliable, recorder drains its queue), stamps and bag
     times go on increasing across the seams by one period, and ``max_duration`` stops on time."""
@@ -98,6 +99,7 @@ def soak_run(tmp_path_factory):
     return m, d / "run" / "recording"
 
 
+@pytest.mark.graph
 def test_every_node_stays_up_and_exits_0(soak_run):
     m, _ = soak_run
     for name, stacks in (m["nodes_stuck_at_stop"] or {}).items():  # whole (an assertion message is cut short)
@@ -107,6 +109,7 @@ def test_every_node_stays_up_and_exits_0(soak_run):
     assert m["player_exit_code"] == 0 and m["player"]["stopped_early"] is False
 
 
+@pytest.mark.graph
 def test_nothing_reliable_is_lost(soak_run):
     m, rec = soak_run
     topics = m["topics"]
@@ -141,6 +144,7 @@ def test_nothing_reliable_is_lost(soak_run):
     assert m["node_clock_jump_lines"] == {}, m["node_warnings"]
 
 
+@pytest.mark.graph
 def test_memory_is_flat(soak_run):
     m, _ = soak_run
     for name in NODES:
@@ -150,6 +154,7 @@ def test_memory_is_flat(soak_run):
         assert r["end_mb"] - r["start_mb"] <= RSS_GROWTH_FROM_START_MB, (name, r)
 
 
+@pytest.mark.graph
 def test_latency_does_not_grow(soak_run):
     """Nothing in the graph may queue without bound: the DDS queues are keep-last (the twin's input 10, the
     camera's 5, mesh recovery's 1) and must stay so. A queue that grows (a node slower than its input that
@@ -168,6 +173,7 @@ def test_latency_does_not_grow(soak_run):
         assert wins[-1]["n"] > 0.2 * wins[0]["n"], (key, wins)  # outputs kept coming in the last window
 
 
+@pytest.mark.graph
 def test_ssm_outputs_keep_coming(soak_run):
     """The monitor publishes at >= its rate whatever happens; a controller that sees nothing for its deadline
     takes it as gone. The deadline asserted is the monitor's own for its human input (``human_timeout``,
@@ -183,6 +189,7 @@ def test_ssm_outputs_keep_coming(soak_run):
     assert g["max_s"] < 5.0, g
 
 
+@pytest.mark.unit
 def test_rss_figures_tell_a_leak_from_settling():
     """``soak._rss`` on made-up samples (1 s apart, 10 minutes, 60 s warm window): a steady 3 MB/min leak grows
     the second half's maximum by ~15 MB; a step that settles in minute 3 has the same order of slope early on

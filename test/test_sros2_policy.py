@@ -82,6 +82,7 @@ def policy() -> dict[str, dict[str, set[str]]]:
     return _policy(POLICY)
 
 
+@pytest.mark.unit
 def test_policy_has_an_enclave_per_node_and_a_controller(policy):
     assert set(policy) == {*NODES, "controller"}
     ctl = policy["controller"]
@@ -93,6 +94,7 @@ def test_policy_has_an_enclave_per_node_and_a_controller(policy):
             assert not {t for t in rules["publish"] if t.startswith("/ssm/")}, name
 
 
+@pytest.mark.node
 @pytest.mark.parametrize("name", NODES)
 def test_each_node_uses_exactly_what_its_enclave_allows(name, policy, rclpy_context):
     node = _make(name, rclpy_context)

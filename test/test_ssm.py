@@ -23,6 +23,8 @@ from rgbd_human_ssm.core.ssm import (
     protective_separation,
 )
 
+pytestmark = pytest.mark.unit
+
 P = SSMParams(T_r=0.1, T_s=0.3, a_max=3.0, v_max=1.0, C=0.1, Z_d=0.1, Z_r=0.02, a_h=2.0)
 
 

@@ -30,6 +30,8 @@ from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS, LATCHED_QOS, ROBOT_STATE_QO
 
 from conftest import REPO, spin_until
 
+pytestmark = pytest.mark.graph
+
 
 def _start(name: str, *params: str) -> subprocess.Popen:
     args = [*_console_script(name), "--ros-args"]

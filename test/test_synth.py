@@ -40,6 +40,8 @@ from rgbd_human_ssm.tools.synth import (
     warmup_seconds,
 )
 
+pytestmark = pytest.mark.unit
+
 SMALL = CameraIntrinsics(160, 120, 96.25, 96.25, 79.5, 59.5)
 #: a scene time (s) of each scenario with someone close to the robot, for the tiny bags
 CLOSE = {"head_on": 7.0, "swing_arms": 7.2, "occluded": 8.5, "two_people": 7.5, "carry_box": 8.0, "empty": 3.0}
@@ -177,6 +179,7 @@ def test_ground_truth_distance_against_brute_force(small_bag):
         assert vals["robot_link"] in model.links and vals["body_part"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["head_on", "swing_arms", "occluded", "two_people", "carry_box"])
 def test_safety_scenario_truth_is_the_minimum_over_every_entity(scenario_bag, name):
     """Each entity's surface (the bodies from their mesh topics, the box from its CUBE marker) sampled 5 mm
@@ -289,6 +292,7 @@ def _default_configs():
     return [*out, pytest.param(cfg, id="reach-above-indy")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cfg", _default_configs())
 def test_warmup_before_the_approach(cfg, body):
     """From the motion, without rendering: everyone in view and more than 1.5 m from the robot for >= 3 s
@@ -357,6 +361,7 @@ def test_phenotype_sets_the_height(body):
         Phenotype(height_m=1.0)
 
 
+@pytest.mark.slow
 def test_pose_network_finds_the_person(tmp_path, body):
     """BlazePose (full) on a generated scenario finds the person in > 95 % of the frames where the person is in
     view and not occluded beyond half of the body."""

@@ -6,7 +6,11 @@ from __future__ import annotations
 
 import time
 
+import pytest
+
 from rgbd_human_ssm.ros.throttle import PerReasonThrottle
+
+pytestmark = pytest.mark.unit
 
 
 def test_one_line_per_reason_and_period():

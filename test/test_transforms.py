@@ -20,6 +20,8 @@ from rgbd_human_ssm.core.transforms import (
     transform_points,
 )
 
+pytestmark = pytest.mark.unit
+
 S = math.sqrt(0.5)
 
 

@@ -9,7 +9,11 @@ from __future__ import annotations
 
 import time
 
+import pytest
+
 from rgbd_human_ssm.tools import faults as F
+
+pytestmark = pytest.mark.graph
 
 
 def test_an_undetected_person_near_the_robot_stops_it(rclpy_context, tmp_path):
