@@ -299,10 +299,11 @@ def test_robot_twin_set_parameters_refused(rclpy_context):
     try:
         before = (node.stamp_reset_ns, node.marker_period_ns, node.joint_state_timeout_ns)
         for name, value, text in [
-            ("stamp_reset_threshold", -1.0, "stamp_reset_threshold must be >= 0.0"),
-            ("marker_rate", 2000.0, "marker_rate must be <= 1000.0"),
-            ("joint_state_timeout", 0.0, "joint_state_timeout must be >= 0.001"),
-            ("limit_tolerance", math.nan, "must be finite"),
+            # a range is the descriptor's: rclpy refuses the request before the node's callback, in its words
+            ("stamp_reset_threshold", -1.0, "stamp_reset_threshold out of range Min: 0.0"),
+            ("marker_rate", 2000.0, "marker_rate out of range Min: 0.0, Max: 1000.0"),
+            ("joint_state_timeout", 0.0, "joint_state_timeout out of range Min: 0.001"),
+            ("limit_tolerance", math.nan, "value: nan"),
             ("max_coalesce", 5, "read-only"),
         ]:
             res = node.set_parameters([Parameter(name, value=value)])[0]

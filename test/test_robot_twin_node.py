@@ -210,8 +210,8 @@ def test_invalid_parameters_refused(rclpy_context):
         make(marker_color=[1.0, 1.0, 2.0, 1.0])
     node = make()
     try:
-        res = node.set_parameters([Parameter("limit_tolerance", value=-1.0)])[0]
-        assert not res.successful and "limit_tolerance must be >= 0.0" in res.reason
+        res = node.set_parameters([Parameter("limit_tolerance", value=-1.0)])[0]  # rclpy's own range check
+        assert not res.successful and "limit_tolerance out of range" in res.reason and "value: -1.0" in res.reason
         res = node.set_parameters([Parameter("limit_tolerance", value=0.1)])[0]
         assert res.successful and node.twin.tracker.limit_tolerance == 0.1
         res = node.set_parameters([Parameter("urdf_path", value="other.urdf")])[0]
@@ -219,6 +219,50 @@ def test_invalid_parameters_refused(rclpy_context):
         res = node.set_parameters([Parameter("marker_rate", value="fast")])[0]
         assert not res.successful
     finally:
+        node.destroy_node()
+
+
+def test_ranges_are_descriptors_that_a_parameter_set_request_cannot_pass(rclpy_context):
+    """Through the node's real services, as ``ros2 param describe`` / ``ros2 param set`` use them: the range is
+    a FloatingPointRange / IntegerRange, and a request out of it is refused by rclpy, the value kept."""
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import DescribeParameters, SetParameters
+
+    node = RobotTwinNode(context=rclpy_context, parameter_overrides=[Parameter("urdf_path", value=UR5E)])
+    peer = rclpy.create_node("param_client", context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(node)
+    ex.add_node(peer)
+    try:
+        describe = peer.create_client(DescribeParameters, "/robot_twin/describe_parameters")
+        setp = peer.create_client(SetParameters, "/robot_twin/set_parameters")
+        assert spin_until(ex, lambda: describe.service_is_ready() and setp.service_is_ready(), 10.0)
+
+        def call(client, request):
+            future = client.call_async(request)
+            assert spin_until(ex, future.done, 10.0)
+            return future.result()
+
+        d = call(describe, DescribeParameters.Request(names=["limit_tolerance", "marker_rate", "max_coalesce"]))
+        tol, rate, coalesce = d.descriptors
+        assert (tol.floating_point_range[0].from_value, tol.floating_point_range[0].to_value) == (0.0, 1.0)
+        assert rate.floating_point_range[0].to_value == 1000.0
+        assert coalesce.integer_range and coalesce.read_only
+        before = node.get_parameter("marker_rate").value
+
+        def rate(v: float) -> SetParameters.Request:
+            value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+            return SetParameters.Request(parameters=[ParameterMsg(name="marker_rate", value=value)])
+
+        (res,) = call(setp, rate(2000.0)).results
+        assert not res.successful and "out of range" in res.reason and "Max: 1000.0" in res.reason
+        assert node.get_parameter("marker_rate").value == before
+        (res,) = call(setp, rate(5.0)).results
+        assert res.successful and node.get_parameter("marker_rate").value == 5.0
+    finally:
+        ex.shutdown()
+        peer.destroy_node()
         node.destroy_node()
 
 

@@ -3,22 +3,26 @@
 """Typed, validated node parameters.
 
 Each node lists its parameters as :class:`ParamSpec` (name, typed default, unit and meaning, a check).
-:func:`declare_parameters` declares them with descriptors (so ``ros2 param describe`` shows the text and
-ranges), validates the start values (raising :class:`ParameterError` with every reason), and installs a
-``set_parameters`` callback that refuses read-only parameters and values that fail their check, with the
-reason in the result.
+:func:`declare_parameters` declares them with descriptors (so ``ros2 param describe`` shows the text, and
+rclpy enforces the ranges: ``IntegerRange`` / ``FloatingPointRange``), validates the start values (raising
+:class:`ParameterError` with every reason), and installs a ``set_parameters`` callback that refuses read-only
+parameters and values that fail their check, with the reason in the result. A parameter-set request out of
+range is refused by rclpy itself, before the callback, with its own reason ("Parameter X out of range Min: ..,
+Max: .., value: ..").
 """
 
 from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -147,14 +151,41 @@ def existing_paths(kind: str = "dir") -> Check:
     return check
 
 
+#: the widest int64 range (an IntegerRange needs both ends)
+_INT64 = (-(2**63), 2**63 - 1)
+
+
 def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    """Descriptor with the description and, as text, the range (checked by :meth:`ParamSpec.validate`)."""
-    text = spec.description
-    if spec.minimum is not None or spec.maximum is not None:
-        lo = "-inf" if spec.minimum is None else spec.minimum
-        hi = "inf" if spec.maximum is None else spec.maximum
-        text += f" Range [{lo}, {hi}]."
-    return ParameterDescriptor(description=text, read_only=spec.read_only)
+    """Descriptor with the description and, for a number with ``minimum`` / ``maximum``, a real range:
+    ``IntegerRange`` or ``FloatingPointRange`` (an open end is the int64 limit or infinity). rclpy enforces it
+    at declaration and on every parameter-set request, and ``ros2 param describe`` shows it;
+    :meth:`ParamSpec.validate` checks the same range, with the node's own message."""
+    desc = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+    if spec.minimum is None and spec.maximum is None or isinstance(spec.default, bool):
+        return desc
+    if isinstance(spec.default, int):
+        lo = _INT64[0] if spec.minimum is None else math.ceil(spec.minimum)
+        hi = _INT64[1] if spec.maximum is None else math.floor(spec.maximum)
+        desc.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=0)]
+    elif isinstance(spec.default, float):
+        lo = -math.inf if spec.minimum is None else float(spec.minimum)
+        hi = math.inf if spec.maximum is None else float(spec.maximum)
+        desc.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+    return desc
+
+
+def _out_of_range(spec: ParamSpec, exc: InvalidParameterValueException) -> str:
+    """The node's message for a start value that rclpy refused by the descriptor's range (rclpy's reason holds
+    "value: <v>"; the same check on <v> gives the text the node gives for every other bad value)."""
+    m = re.search(r"value: ([-+\w.]+)", str(exc))
+    if m:
+        try:
+            v = float(m.group(1)) if isinstance(spec.default, float) else int(m.group(1))
+        except ValueError:
+            v = None
+        if v is not None and (msg := spec.validate(v)):
+            return msg
+    return f"{spec.name}: {exc}"
 
 
 def declare_parameters(
@@ -181,7 +212,11 @@ def declare_parameters(
             value = node.declare_parameter(spec.name, spec.array_type, desc).value
             value = [] if value is None else list(value)
         else:
-            value = node.declare_parameter(spec.name, spec.default, desc).value
+            try:
+                value = node.declare_parameter(spec.name, spec.default, desc).value
+            except InvalidParameterValueException as exc:  # a start value outside the descriptor's range
+                errors.append(_out_of_range(spec, exc))
+                continue
             if isinstance(value, (list, tuple)) or type(value).__name__ == "array":
                 value = list(value)
         err = spec.validate(value)
