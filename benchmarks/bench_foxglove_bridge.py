@@ -199,7 +199,9 @@ def main() -> int:
     if args.results:
         from results import write_results
 
-        path = write_results(args.results, {"bag": args.bag, "rate": args.rate, "params": params, "summary": summary,
+        bag = Path(args.bag).resolve()  # (relative to the repository when inside it: no machine's paths)
+        bag_name = str(bag.relative_to(REPO)) if bag.is_relative_to(REPO) else bag.name
+        path = write_results(args.results, {"bag": bag_name, "rate": args.rate, "params": params, "summary": summary,
                                             "passes": out})  # fmt: skip
         print(f"results: {path}")
     return 0

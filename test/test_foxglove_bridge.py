@@ -613,27 +613,27 @@ def test_run_foxglove_serves_the_channels_as_a_process():
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     cmd = [sys.executable, "-m", "rgbd_human_ssm.cli", "run", "--isolated", "--foxglove", "--foxglove-port", str(port)]
     proc = subprocess.Popen([*cmd, *without], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # the bridge logs its URL at the end of its start-up, after the server listens: the event to wait for
+    # (a Ctrl-C before it would end the start-up first: exit 0, the line never written)
+    banner = f"Foxglove WebSocket on ws://127.0.0.1:{port}"
     lines: list[str] = []
-    reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)  # type: ignore[arg-type]
+    started = threading.Event()
+
+    def read() -> None:
+        for line in proc.stdout:  # type: ignore[union-attr]
+            lines.append(line)
+            if banner in line:
+                started.set()
+        started.set()  # the output ended: the process exited (checked below)
+
+    reader = threading.Thread(target=read, daemon=True)
     reader.start()
     try:
-        deadline = time.monotonic() + 60.0
-        client = None
-        while client is None:
-            assert proc.poll() is None, "".join(lines)
-            assert time.monotonic() < deadline, "no server within 60 s:\n" + "".join(lines)
-            try:
-                client = FoxgloveClient(f"ws://127.0.0.1:{port}", timeout=5.0)
-            except OSError:
-                time.sleep(0.2)  # (the bridge is still starting)
+        assert started.wait(timeout=90.0), "no server within 90 s:\n" + "".join(lines)
+        assert proc.poll() is None, "".join(lines)
+        client = FoxgloveClient(f"ws://127.0.0.1:{port}", timeout=5.0)
         client.wait_channels({"/human/mesh", "/ssm/state", "/robot/collision_shapes", "/camera/color/image_raw"})
         client.close()
-        # the server listens (and advertises) before the node logs its URL at the end of its start-up: wait
-        # for that line, else a Ctrl-C in between ends the start-up before it (exit 0, the line never written)
-        banner = f"Foxglove WebSocket on ws://127.0.0.1:{port}"
-        while not any(banner in ln for ln in list(lines)):
-            assert proc.poll() is None and time.monotonic() < deadline + 30.0, "no start-up line:\n" + "".join(lines)
-            time.sleep(0.05)
     finally:
         proc.send_signal(signal.SIGINT)
         code = proc.wait(timeout=30)

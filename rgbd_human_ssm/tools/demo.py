@@ -230,7 +230,7 @@ def live_series(outputs: Path, bag: Path, truth: Any | None = None) -> Any:
     state) is placed by its receive time, shifted by the median receive-minus-stamp offset. ``truth``: a
     Series whose ground truth is copied (the same bag)."""
     from .bag_io import read_bag
-    from .report_figures import Series
+    from .report_figures import Series, as_float
 
     t0 = next(iter(read_bag(bag, ["/camera/color/image_raw"]))).decode().header.stamp
     t0_ns = t0.sec * 1_000_000_000 + t0.nanosec
@@ -241,12 +241,6 @@ def live_series(outputs: Path, bag: Path, truth: Any | None = None) -> Any:
         rows.append((m.t_ns, int(rs) if rs else None, kv))
     offs = [recv - rs for recv, rs, _ in rows if rs is not None]
     off = int(np.median(offs)) if offs else 0
-
-    def f(kv: dict[str, str], k: str) -> float:
-        try:
-            return float(kv.get(k, "nan"))
-        except ValueError:
-            return math.nan
 
     t = np.array([((rs if rs is not None else recv - off) - t0_ns) * 1e-9 for recv, rs, _ in rows])
     # before the replay the monitor has no robot state: that wait is the set-up's, not the run's; it is shown
@@ -261,9 +255,9 @@ def live_series(outputs: Path, bag: Path, truth: Any | None = None) -> Any:
     s = Series(
         "live graph over DDS (recorded /ssm/status)",
         t[order],
-        np.array([f(kv, "min_distance_m") for kv in kvs]),
-        np.array([f(kv, "S_p_m") for kv in kvs]),
-        np.array([f(kv, "speed_scale") for kv in kvs]),
+        np.array([as_float(kv.get("min_distance_m")) for kv in kvs]),
+        np.array([as_float(kv.get("S_p_m")) for kv in kvs]),
+        np.array([as_float(kv.get("speed_scale")) for kv in kvs]),
         [kv.get("state", "") for kv in kvs],
         [kv.get("reason", "") for kv in kvs],
     )

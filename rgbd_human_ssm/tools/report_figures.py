@@ -21,7 +21,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["STOP_CAUSES", "Series", "stop_cause", "stop_episodes", "timeline_figure", "series_from_timeline"]
+__all__ = [
+    "STOP_CAUSES", "Series", "as_float", "cause_fractions", "series_from_timeline", "stop_cause", "stop_episodes",
+    "timeline_figure",
+]  # fmt: skip
 
 #: stop causes, judged in this order from the reason text, with the band's colour
 STOP_CAUSES: dict[str, str] = {
@@ -69,7 +72,9 @@ class Series:
     truth_safe_scale: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def _f(v: Any) -> float:
+def as_float(v: Any) -> float:
+    """A number from a timeline cell or a ``/ssm/status`` value (a float, an int or its text); nan when it is
+    none (an empty cell, a missing key, a word)."""
     try:
         return float(v)
     except (TypeError, ValueError):
@@ -82,15 +87,15 @@ def series_from_timeline(timeline: list[dict[str, Any]], name: str = "offline ev
     frames = [r for r in timeline if r.get("kind") == "frame" and "true_safe_scale" in r]
     return Series(
         name,
-        np.array([_f(r["t_s"]) for r in timeline]),
-        np.array([_f(r.get("est_distance_m")) for r in timeline]),
-        np.array([_f(r.get("S_p_m")) for r in timeline]),
-        np.array([_f(r.get("scale")) for r in timeline]),
+        np.array([as_float(r["t_s"]) for r in timeline]),
+        np.array([as_float(r.get("est_distance_m")) for r in timeline]),
+        np.array([as_float(r.get("S_p_m")) for r in timeline]),
+        np.array([as_float(r.get("scale")) for r in timeline]),
         [str(r.get("state", "")) for r in timeline],
         [str(r.get("reason", "")) for r in timeline],
-        np.array([_f(r["t_s"]) for r in frames]),
-        np.array([_f(r.get("true_distance_m")) for r in frames]),
-        np.array([_f(r.get("true_safe_scale")) for r in frames]),
+        np.array([as_float(r["t_s"]) for r in frames]),
+        np.array([as_float(r.get("true_distance_m")) for r in frames]),
+        np.array([as_float(r.get("true_safe_scale")) for r in frames]),
     )
 
 

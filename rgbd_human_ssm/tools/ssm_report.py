@@ -22,9 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from ..core.robot_model import load_robot_model
+from ..core.robot_model import RobotModel, load_robot_model
 from .evaluate import RunResult, safety_metrics, write_timeline
 from .mesh_report import mesh_metrics, write_mesh_report
+from .report_figures import as_float
 
 __all__ = ["run_metrics", "write_report", "format_run_summary", "compare_metrics", "verdict"]
 
@@ -259,9 +260,10 @@ def verdict(m: dict[str, Any]) -> dict[str, Any]:
             if e is not None:
                 lines.append(
                     f"{name} unsafe moment: t = {e['t_s']:.2f} s, scale {e['scale']:.2f} where the true distance "
-                    f"{_cm(_num(e['true_distance_m']))} allows {e['true_safe_scale']:.2f}; closest "
+                    f"{_cm(as_float(e['true_distance_m']))} allows {e['true_safe_scale']:.2f}; closest "
                     f"{html.escape(str(e['true_part'] or '?'))} to {html.escape(str(e['true_link'] or '?'))} (the "
-                    f"monitor estimated {_cm(_num(e['est_distance_m']))}, {html.escape(str(e['layer'] or '?'))} layer)."
+                    f"monitor estimated {_cm(as_float(e['est_distance_m']))}, "
+                    f"{html.escape(str(e['layer'] or '?'))} layer)."
                 )
     w = s.get("closest_true_approach")
     if w:
@@ -277,13 +279,6 @@ def verdict(m: dict[str, Any]) -> dict[str, Any]:
         "headline": "The person was kept safe" if ok else "The person was NOT kept safe",
         "lines": lines,
     }
-
-
-def _num(v: Any) -> float:
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return math.nan
 
 
 def _pct(v: float | None) -> str:
@@ -418,7 +413,7 @@ def _episodes_html(series: Any) -> str:
     )
 
 
-def _views_png(r: RunResult, urdf: str, path: Path) -> bool:
+def _views_png(r: RunResult, model: RobotModel | None, path: Path) -> bool:
     """Top and front views (axes in m) of the sampled frames, with the closest-point line."""
     import matplotlib
 
@@ -427,9 +422,8 @@ def _views_png(r: RunResult, urdf: str, path: Path) -> bool:
     from matplotlib.collections import PolyCollection
 
     views = [v for v in r.views if v.get("why", "sampled") == "sampled"]
-    if not views:
+    if not views or model is None:
         return False
-    model = load_robot_model(urdf)
     from .scene_export import robot_triangles
 
     fig, axes = plt.subplots(2, len(views), figsize=(3.6 * len(views), 7), squeeze=False)
@@ -462,14 +456,13 @@ def _views_png(r: RunResult, urdf: str, path: Path) -> bool:
     return True
 
 
-def _scenes(r: RunResult, urdf: str, out: Path) -> tuple[str, list[str]]:
+def _scenes(r: RunResult, model: RobotModel | None, out: Path) -> tuple[str, list[str]]:
     """The interactive 3D view (a plotly div, the library inline: it works offline) of the kept views, and
     one ``scene_<k>.glb`` each. Returns (html, glb file names)."""
-    if not r.views:
+    if not r.views or model is None:
         return "", []
     from .scene_export import Scene, robot_triangles, scene_glb, scenes_figure
 
-    model = load_robot_model(urdf)
     scenes, files = [], []
     for k, v in enumerate(sorted(r.views, key=lambda v: v["t"])):
         label = (
@@ -549,7 +542,8 @@ def write_report(
                 else _episodes_html(offline)
             )  # fmt: skip
         )
-    scene_div, glbs = _scenes(r, urdf, out)
+    model = load_robot_model(urdf) if r.views else None  # (the views' robot: parsed once for both figures)
+    scene_div, glbs = _scenes(r, model, out)
     if scene_div:
         links = ", ".join(f"<a href='{f}'>{f}</a>" for f in glbs)
         sections.append(
@@ -557,7 +551,7 @@ def write_report(
             "frame). The same scenes as glTF for any 3D viewer: " + links + ". Any frame of a recorded run: "
             "<code>rgbd-ssm scene OUTPUTS_BAG --at T -o scene.glb</code>.</p>" + scene_div
         )
-    if _views_png(r, urdf, out / "views.png"):
+    if _views_png(r, model, out / "views.png"):
         figs.append(
             ("views.png", "Top and front views (m) of the human mesh and the robot with the closest-point line")
         )
