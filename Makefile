@@ -10,7 +10,7 @@ STAMP := $(VENV)/.deps-installed
 CHROMIUM_STAMP := $(VENV)/.chromium-installed
 PIP := $(BIN)/python -m pip --disable-pip-version-check -q
 
-.PHONY: setup demo test test-fast lint bench demo-bag clean
+.PHONY: setup demo test test-fast lint bench figures measure demo-bag clean
 
 WHEELHOUSE := $(VENV)/wheelhouse
 REQUIREMENTS := requirements.txt requirements-nodeps.txt requirements-optional.txt requirements-test.txt \
@@ -83,6 +83,33 @@ bench: setup
 	$(BIN)/python benchmarks/bench_foxglove_bridge.py --runs 3 --results foxglove_bridge
 	$(BIN)/python benchmarks/fuzz_decoders.py --seconds 60
 	$(BIN)/python benchmarks/soak.py --minutes 2 --fps 30 --record-images none
+
+# the README's figure tables, rendered from benchmarks/results/*.json (no benchmark runs; `make measure` does)
+figures: setup
+	$(BIN)/python benchmarks/readme_tables.py
+
+# every benchmark that feeds a README table, each writing its results file (machine, date, commit), then the
+# tables; about two hours on this 2-core machine: run it with nothing else on the cores, from a clean commit
+measure: setup
+	$(BIN)/python benchmarks/bench_demo.py --runs 3 --results demo
+	$(BIN)/python benchmarks/bench_mesh_accuracy.py --results mesh_accuracy
+	$(BIN)/python benchmarks/mesh_sweep.py -o out/mesh_sweep --results mesh_sweep
+	$(BIN)/python benchmarks/bench_faults.py --results faults
+	$(BIN)/python benchmarks/bench_separation_monitor.py --iters 300 --dds-seconds 20 --results separation_monitor
+	$(BIN)/python benchmarks/bench_robot_twin.py --iters 2000 --dds-seconds 10 --results robot_twin
+	$(BIN)/python benchmarks/bench_camera_ingest.py --iters 50 --results camera_ingest
+	$(BIN)/python benchmarks/bench_monitor_startup.py --runs 10 --results monitor_startup
+	$(BIN)/python benchmarks/bench_urdf_parse.py --iters 300 --results urdf_parse
+	$(BIN)/python benchmarks/fuzz_decoders.py --seconds 150 --results fuzz_decoders
+	$(BIN)/python benchmarks/soak.py --minutes 10 --joint-rate 500 --record-images none --results soak_500
+	$(BIN)/python benchmarks/soak.py --minutes 10 --joint-rate 1000 --record-images none --results soak_1000
+	$(BIN)/python benchmarks/soak.py --minutes 5 --fps 60 --joint-rate 1000 --record-images none --results soak_60fps
+	$(BIN)/python benchmarks/bench_graph.py
+	$(BIN)/python benchmarks/bench_scenarios.py --seeds 0 1
+	$(BIN)/python benchmarks/bench_scenarios.py --seeds 0 1 --no-mesh-only --name scenarios_tuned \
+	  --set mesh.velocity_trust_std=0.4 --set mesh.max_fit_residual=0.2
+	$(BIN)/python benchmarks/bench_foxglove_bridge.py --runs 3 --results foxglove_bridge
+	$(BIN)/python benchmarks/readme_tables.py
 
 # regenerate the shipped demo bag (case study 2: a person walks past the moving UR5e, with occlusion)
 demo-bag: setup

@@ -41,7 +41,6 @@
   <exec_depend>python3-lxml</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-trimesh-pip</exec_depend>
-  <exec_depend>python3-yourdfpy-pip</exec_depend>
   <!-- torch: the distribution's CPU build; tested with torch 2.13.0 from pip (`pip install torch==2.13.0`) -->
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-numba</exec_depend>

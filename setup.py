@@ -30,7 +30,6 @@ INSTALL_REQUIRES = [
     "PyYAML>=6.0,<7",
     "trimesh>=5.2,<6",
     "embreex>=4.4,<5",  # trimesh.ray.ray_pyembree (render, the robot's depth pixels)
-    "yourdfpy>=0.0.60,<0.1",
     "pytorch-kinematics>=0.10,<0.11",
     "python-fcl>=0.7.0.11,<0.8",
     "numba>=0.68,<0.69",  # the separation monitor's broad phase

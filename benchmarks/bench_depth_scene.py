@@ -20,12 +20,13 @@ from timing import measure
 
 from rgbd_human_ssm.core.depth_noise import StereoDepthNoise
 from rgbd_human_ssm.core.depth_scene import BackgroundModel, DepthScene, SceneConfig, compile_kernels
+from rgbd_human_ssm.core.geometry import primitive_mesh
 from rgbd_human_ssm.core.kinematics import RobotKinematics
-from rgbd_human_ssm.core.render import MeshObject, Plane, Renderer, primitive_mesh
 from rgbd_human_ssm.core.robot_model import load_robot_model
 from rgbd_human_ssm.core.transforms import pose_to_matrix, transform_points
+from rgbd_human_ssm.simulation.render import MeshObject, Plane, Renderer
+from rgbd_human_ssm.simulation.synth import D455_640x480
 from rgbd_human_ssm.tools.bag_io import read_calibration
-from rgbd_human_ssm.tools.synth import D455_640x480
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -7,12 +7,12 @@ offline evaluation's throughput; the figures of issue 13's targets, written to a
                                      [--evaluate-runs 3] [--name graph]
 
 For each joint-state rate it generates a walk past the robot (640x480 at ``--fps``, 8 s, looped) and runs
-the four nodes as processes over DDS under it for ``--seconds`` with ``soak.py``'s harness (the player in its
-own process, the recorder here, both on the same two cores as the nodes). Per rate: latency camera frame ->
-``/ssm/status`` and joint state -> ``/ssm/status`` (median / p95 / p99), meshes a second, frames mesh_recovery
-dropped, each node's CPU and the four together, the stage latencies and mesh_recovery's own two stages
-(network, fit: its /diagnostics, the baseline of the same run), and with ``--profile`` py-spy's flame
-summaries. Then ``rgbd-ssm evaluate`` runs ``--evaluate-runs`` times on the 30 FPS bag (frames a second,
+the four nodes as processes over DDS under it for ``--seconds`` with the soak harness (``ssm_testkit/soak.py``:
+the player in its own process, the recorder here, both on the same two cores as the nodes). Per rate: latency
+camera frame -> ``/ssm/status`` and joint state -> ``/ssm/status`` (median / p95 / p99), meshes a second,
+frames mesh_recovery dropped, each node's CPU and the four together, the stage latencies and mesh_recovery's
+own two stages (network, fit: its /diagnostics, the baseline of the same run), and with ``--profile`` py-spy's
+flame summaries. Then ``rgbd-ssm evaluate`` runs ``--evaluate-runs`` times on the 30 FPS bag (frames a second,
 median and p95, against the network alone on the same frames: the pipeline's bound).
 
 Written to ``benchmarks/results/<name>.json`` with the machine, date and commit; ``readme_tables.py`` renders
@@ -30,10 +30,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import soak  # (benchmarks/)
+import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
 from results import write_results
+
+from ssm_testkit import soak
 
 #: issue 13's targets (the README's table shows each beside its figure)
 TARGETS = {

@@ -29,7 +29,7 @@ def main() -> None:
     args = ap.parse_args()
     bag = Path(args.bag) if args.bag else None
     if bag is None:
-        from rgbd_human_ssm.tools.synth import SynthConfig, generate, legacy_motion
+        from rgbd_human_ssm.simulation.synth import SynthConfig, generate, legacy_motion
 
         bag = Path(tempfile.mkdtemp()) / "walk"
         print(f"generating {bag} (walk_past, 640x480, 30 FPS, {args.frames / 30:.1f} s)")

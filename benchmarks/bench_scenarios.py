@@ -60,7 +60,7 @@ KEYS = (
 
 
 def scenario_config(name: str, seed: int, fps: float, resolution: str) -> Any:
-    from rgbd_human_ssm.tools.synth import RESOLUTIONS, SynthConfig, camera_from_height_tilt
+    from rgbd_human_ssm.simulation.synth import RESOLUTIONS, SynthConfig, camera_from_height_tilt
 
     cfg = SynthConfig(scenario=name, seed=seed, fps=fps, camera=RESOLUTIONS[resolution])
     if name == "reach":  # from above, with the Indy RP2 (the README's reach scenario)
@@ -71,8 +71,8 @@ def scenario_config(name: str, seed: int, fps: float, resolution: str) -> Any:
 
 def prepare(name: str, seed: int, fps: float, resolution: str, work: Path, body: Any) -> Path:
     """The scenario's bag with the empty cell's background.npz beside it (generated once)."""
+    from rgbd_human_ssm.simulation.synth import generate
     from rgbd_human_ssm.tools.background import learn_from_bag
-    from rgbd_human_ssm.tools.synth import generate
 
     bag = work / f"{name}_s{seed}"
     if (bag / "metadata.yaml").is_file() and (bag / "background.npz").is_file():

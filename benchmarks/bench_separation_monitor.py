@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Cost of one separation evaluation with the full human mesh, and the graph's latency.
 
-    python benchmarks/bench_separation_monitor.py [--iters 300] [--dds-seconds 10]
+    python benchmarks/bench_separation_monitor.py [--iters 300] [--dds-seconds 10] [--results separation_monitor]
 
 1. The exact distance between the full Anny mesh (13,718 vertices, 27,420 triangles) in a walking pose and
    each shipped robot (UR5e, Indy RP2), with the person 0.05 m (contact), 0.2, 0.5, 1 and 2 m from the
@@ -14,9 +14,14 @@
    3000 and 6000 points of the person's surface that face a camera 2.5 m away behind and beside the person
    (its rays reach toward the robot), each with a 0.3 m segment along its ray, 0.2, 0.5 and 1 m from each
    robot; median / p95 in ms, the distance with and without the hidden body, and the error bound.
-4. With --dds-seconds > 0: robot_twin and separation_monitor as processes; joint states at 100 Hz stamped
-   with the wall clock, a person mesh at 30 Hz; latency from a joint state's stamp to the ``ssm/status``
+4. The broad phase's numba compile (``compile_kernels()``, what the node runs at its start) in fresh
+   processes: with an empty numba cache (the first start on a machine) and from the cache, s.
+5. With --dds-seconds > 0: robot_twin and separation_monitor as processes; joint states at 100 Hz stamped
+   with the wall clock, a person mesh at 33 Hz; latency from a joint state's stamp to the ``ssm/status``
    carrying that stamp (published right after ``ssm/speed_scale`` by the same call), median / p95 / p99.
+
+With --results NAME the figures go to ``benchmarks/results/NAME.json`` (with the machine, date and commit;
+``readme_tables.py`` renders the README's table from it); --results-out PATH writes them to PATH instead.
 """
 
 from __future__ import annotations
@@ -25,54 +30,84 @@ import argparse
 import os
 import signal
 import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import fcl
 import numpy as np
-from timing import measure
+from timing import figure, measure, summary
 
-from rgbd_human_ssm.core.body_model import AnnyBody, Phenotype
-from rgbd_human_ssm.core.distance import RobotGeometry, point_shape_distance
-from rgbd_human_ssm.core.kinematics import RobotKinematics
-from rgbd_human_ssm.core.robot_model import load_robot_model
-from rgbd_human_ssm.core.ssm import SSMMonitor
-from rgbd_human_ssm.tools.synth import gait_targets
+if TYPE_CHECKING:  # (imported where used: readme_tables imports this module for format_table)
+    from rgbd_human_ssm.core.body_model import AnnyBody
+    from rgbd_human_ssm.core.distance import RobotGeometry
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = {"UR5e": REPO / "urdf" / "ur5e.urdf", "Indy RP2": REPO / "urdf" / "indy_rp2.urdf"}
+GAPS_M = (0.05, 0.2, 0.5, 1.0, 2.0)
+POINTS_GAPS_M = (0.2, 0.5, 1.0)
+POINTS_COUNTS = (1000, 3000, 6000)
+DDS_JOINT_RATE_HZ = 100.0
+DDS_MESH_EVERY = 3  # a mesh with every third joint state: 33 Hz
 
 
-def fmt(samples_s: np.ndarray, base_s: float | None = None) -> str:
-    med, p95 = np.median(samples_s) * 1e3, np.percentile(samples_s, 95) * 1e3
-    ratio = f"{np.median(samples_s) / base_s:8.3f}x" if base_s else " " * 9
-    return f"{med:9.2f} {p95:9.2f} {ratio}"
+def _fmt(s: dict[str, float], ratio: float | None = None) -> str:
+    r = f"{ratio:8.3f}x" if ratio is not None else " " * 9
+    return f"{s['median_ms']:9.2f} {s['p95_ms']:9.2f} {r}"
 
 
-def bench_distance(iters: int) -> None:
+def _walking_body() -> tuple[AnnyBody, dict[str, Any]]:
+    """The Anny body and its mesh in a walking pose."""
+    from rgbd_human_ssm.core.body_model import AnnyBody, Phenotype
+    from rgbd_human_ssm.simulation.synth import gait_targets
+
     body = AnnyBody()
     ph = Phenotype()
-    posed = body.forward(body.aim_pose(gait_targets(0.7), ph), ph)
+    return body, body.forward(body.aim_pose(gait_targets(0.7), ph), ph)
+
+
+def _robot(urdf: Path) -> tuple[RobotGeometry, np.ndarray]:
+    """A robot's collision geometry and its shapes' poses with every joint at 0."""
+    from rgbd_human_ssm.core.distance import RobotGeometry
+    from rgbd_human_ssm.core.kinematics import RobotKinematics
+    from rgbd_human_ssm.core.robot_model import load_robot_model
+
+    model = load_robot_model(urdf)
+    kin = RobotKinematics(model)
+    T = np.asarray(kin.shape_transforms(np.zeros(len(model.actuated_joint_names)))).reshape(-1, 4, 4)
+    return RobotGeometry(model.collision_shapes), T
+
+
+def bench_distance(iters: int) -> dict[str, Any]:
+    """Per robot and separation: our distance (median / p95 ms), the naive broad phase of the same run and
+    the ratio of the medians; at 0.5 m the fcl BVH of the whole mesh; and the SSM rule alone."""
+    from rgbd_human_ssm.core.ssm import SSMMonitor
+
+    body, posed = _walking_body()
     F = body.faces
-    print(f"exact distance, full Anny mesh ({len(posed['vertices'])} vertices, {len(F)} triangles), ms")
-    print(f"  {'robot / person from the base':<34} {'median':>9} {'p95':>9} {'vs naive':>9}")
+    naive_iters, fcl_iters = max(20, iters // 5), 5
+    out: dict[str, Any] = {
+        "iters": iters, "naive_iters": naive_iters, "fcl_iters": fcl_iters,
+        "mesh": {"vertices": len(posed["vertices"]), "triangles": len(F)}, "robots": {},
+    }  # fmt: skip
     for name, urdf in ROBOTS.items():
-        model = load_robot_model(urdf)
-        kin = RobotKinematics(model)
-        q = np.zeros(len(model.actuated_joint_names))
-        T = np.asarray(kin.shape_transforms(q)).reshape(-1, 4, 4)
-        geo = RobotGeometry(model.collision_shapes)
+        geo, T = _robot(urdf)
+        robot: dict[str, Any] = {"shapes": len(geo.shapes), "gaps": {}}
         # the nearest point of the robot to the body's axis decides the offsets below
-        for gap in (0.05, 0.2, 0.5, 1.0, 2.0):
+        for gap in GAPS_M:
             V = _placed(body, posed, geo, T, gap)
-            naive = measure(lambda V=V, geo=geo, T=T: _naive_broad_phase(geo, V, T), max(20, iters // 5), warmup=3)
+            naive = measure(lambda V=V, geo=geo, T=T: _naive_broad_phase(geo, V, T), naive_iters, warmup=3)
             ours = measure(lambda V=V, geo=geo, T=T: geo.distance(V, F, T), iters, warmup=5)
-            d = geo.distance(V, F, T).distance
-            print(f"  {name + f', {gap:g} m (d = {d:.3f} m)':<34} {fmt(ours, float(np.median(naive)))}")
+            robot["gaps"][f"{gap:g}"] = {
+                "gap_m": gap, "distance_m": float(geo.distance(V, F, T).distance), **summary(ours),
+                "naive": summary(naive), "vs_naive": float(np.median(ours) / np.median(naive)),
+            }  # fmt: skip
             if gap == 0.5:
-                print(f"  {'  naive broad phase alone':<34} {fmt(naive)}")
-                bvh = measure(lambda V=V, geo=geo, T=T: _fcl_whole_mesh(geo, V, F, T), 5, warmup=1)
-                print(f"  {'  fcl BVH of the whole mesh + query':<34} {fmt(bvh)}")
+                robot["fcl_whole_mesh_0.5_m"] = summary(
+                    measure(lambda V=V, geo=geo, T=T: _fcl_whole_mesh(geo, V, F, T), fcl_iters, warmup=1)
+                )
+        out["robots"][name] = robot
     mon = SSMMonitor()
     t = [0.0]
 
@@ -80,41 +115,101 @@ def bench_distance(iters: int) -> None:
         t[0] += 0.01
         mon.step(t[0], distance=1.2, v_h_toward=0.8, v_r_toward=0.3, age=0.02)
 
-    print(f"  {'SSM rule alone (S_p, solve, states)':<34} {fmt(measure(ssm_step, iters))}")
+    out["ssm_rule"] = summary(measure(ssm_step, iters))
+    return out
 
 
-def bench_points(iters: int, extent: float = 0.3) -> None:
+def print_distance(res: dict[str, Any]) -> None:
+    m = res["mesh"]
+    print(f"exact distance, full Anny mesh ({m['vertices']} vertices, {m['triangles']} triangles), ms")
+    print(f"  {'robot / person from the base':<34} {'median':>9} {'p95':>9} {'vs naive':>9}")
+    for name, robot in res["robots"].items():
+        for g in robot["gaps"].values():
+            label = f"{name}, {g['gap_m']:g} m (d = {g['distance_m']:.3f} m)"
+            print(f"  {label:<34} {_fmt(g, g['vs_naive'])}")
+            if g["gap_m"] == 0.5:
+                print(f"  {'  naive broad phase alone':<34} {_fmt(g['naive'])}")
+                print(f"  {'  fcl BVH of the whole mesh + query':<34} {_fmt(robot['fcl_whole_mesh_0.5_m'])}")
+    print(f"  {'SSM rule alone (S_p, solve, states)':<34} {_fmt(res['ssm_rule'])}")
+
+
+def bench_points(iters: int, extent: float = 0.3) -> dict[str, Any]:
     """Measured points (the person's camera-facing vertices) with a segment of ``extent`` behind each."""
     import trimesh
 
     from rgbd_human_ssm.core.distance import compile_kernels
 
     compile_kernels()
-    body = AnnyBody()
-    ph = Phenotype()
-    posed = body.forward(body.aim_pose(gait_targets(0.7), ph), ph)
+    body, posed = _walking_body()
     rng = np.random.default_rng(0)
-    print(f"exact distance, points + the hidden body ({extent:g} m along each camera ray), ms")
-    print(f"  {'robot / person from the base / points':<40} {'median':>9} {'p95':>9}   d points / + body / bound")
+    runs = []
     for name, urdf in ROBOTS.items():
-        model = load_robot_model(urdf)
-        kin = RobotKinematics(model)
-        T = np.asarray(kin.shape_transforms(np.zeros(len(model.actuated_joint_names)))).reshape(-1, 4, 4)
-        geo = RobotGeometry(model.collision_shapes)
-        for gap in (0.2, 0.5, 1.0):
+        geo, T = _robot(urdf)
+        for gap in POINTS_GAPS_M:
             V = _placed(body, posed, geo, T, gap)
             centre = V.mean(axis=0)
             cam = np.array([centre[0] + 1.8, centre[1] - 1.7, 1.6])  # behind and beside the person
             normals = trimesh.Trimesh(V, body.faces, process=False).vertex_normals
             visible = np.flatnonzero(np.einsum("ij,ij->i", normals, cam - V) > 0)
-            for n in (1000, 3000, 6000):
+            for n in POINTS_COUNTS:
                 P = V[rng.choice(visible, n, replace=n > len(visible))]
                 rays = P - cam
                 call = lambda P=P, rays=rays, geo=geo, T=T: geo.points_distance(P, T, rays=rays, extent=extent)  # noqa: E731
                 ours = measure(call, iters, warmup=5)
                 r, r0 = call(), geo.points_distance(P, T)
-                label = f"{name}, {gap:g} m, {n} points"
-                print(f"  {label:<40} {fmt(ours)}  {r0.distance:.3f} / {r.distance:.3f} / {r.bound:.0e}")
+                runs.append({
+                    "robot": name, "gap_m": gap, "points": n, **summary(ours),
+                    "distance_points_m": float(r0.distance), "distance_with_body_m": float(r.distance),
+                    "bound_m": float(r.bound),
+                })  # fmt: skip
+    return {"iters": iters, "extent_m": extent, "runs": runs}
+
+
+def print_points(res: dict[str, Any]) -> None:
+    print(f"exact distance, points + the hidden body ({res['extent_m']:g} m along each camera ray), ms")
+    print(f"  {'robot / person from the base / points':<40} {'median':>9} {'p95':>9}   d points / + body / bound")
+    for r in res["runs"]:
+        label = f"{r['robot']}, {r['gap_m']:g} m, {r['points']} points"
+        print(
+            f"  {label:<40} {_fmt(r)}  {r['distance_points_m']:.3f} / {r['distance_with_body_m']:.3f} / "
+            f"{r['bound_m']:.0e}"
+        )
+
+
+_COMPILE = (
+    "import time\nfrom rgbd_human_ssm.core.distance import compile_kernels\n"
+    "t = time.perf_counter()\ncompile_kernels()\nprint(time.perf_counter() - t)"
+)
+
+
+def bench_compile(runs: int = 3) -> dict[str, Any]:
+    """``compile_kernels()`` in a fresh process: with an empty numba cache (a new one each run: the first
+    start on a machine) and from a cache it filled; s, the median and the slowest of ``runs``."""
+    import numba
+
+    def once(cache: str) -> float:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        p = subprocess.run([sys.executable, "-c", _COMPILE], env=env, capture_output=True, text=True, check=True)
+        return float(p.stdout.split()[-1])
+
+    first, cached = [], []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
+            first.append(once(cache))
+            cached.append(once(cache))
+    return {
+        "numba": numba.__version__, "runs": runs,
+        "first_median_s": float(np.median(first)), "first_max_s": max(first), "first_s": first,
+        "cached_median_s": float(np.median(cached)), "cached_max_s": max(cached), "cached_s": cached,
+    }  # fmt: skip
+
+
+def print_compile(res: dict[str, Any]) -> None:
+    print(
+        f"compile_kernels() in a fresh process (numba {res['numba']}, {res['runs']} runs): empty cache median "
+        f"{res['first_median_s']:.2f} s (max {res['first_max_s']:.2f}), from the cache median "
+        f"{res['cached_median_s']:.2f} s (max {res['cached_max_s']:.2f})"
+    )
 
 
 def _placed(body: AnnyBody, posed: dict, geo: RobotGeometry, T: np.ndarray, gap: float) -> np.ndarray:
@@ -130,6 +225,8 @@ def _placed(body: AnnyBody, posed: dict, geo: RobotGeometry, T: np.ndarray, gap:
 
 
 def _naive_broad_phase(geo: RobotGeometry, V: np.ndarray, T: np.ndarray) -> float:
+    from rgbd_human_ssm.core.distance import point_shape_distance
+
     best = np.inf
     for k, s in enumerate(geo.shapes):
         best = min(best, float(point_shape_distance(s, (V - T[k, :3, 3]) @ T[k, :3, :3]).min()))
@@ -137,6 +234,8 @@ def _naive_broad_phase(geo: RobotGeometry, V: np.ndarray, T: np.ndarray) -> floa
 
 
 def _fcl_whole_mesh(geo: RobotGeometry, V: np.ndarray, F: np.ndarray, T: np.ndarray) -> float:
+    import fcl
+
     m = fcl.BVHModel()
     m.beginModel(len(V), len(F))
     m.addSubModel(V, F)
@@ -150,10 +249,12 @@ def _fcl_whole_mesh(geo: RobotGeometry, V: np.ndarray, F: np.ndarray, T: np.ndar
     return best
 
 
-def bench_dds(seconds: float) -> None:
+def bench_dds(seconds: float, domain_id: int | None = None) -> dict[str, Any]:
+    """robot_twin and separation_monitor as processes: joint states sent, answered by a status carrying
+    their stamp, and the latency of those (ms)."""
     from rgbd_human_ssm.tools.graph_env import isolated_ros_env
 
-    isolated_ros_env()
+    isolated_ros_env(domain_id)
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.executors import SingleThreadedExecutor
@@ -161,13 +262,13 @@ def bench_dds(seconds: float) -> None:
     from shape_msgs.msg import Mesh, MeshTriangle
     from std_msgs.msg import Header
 
+    from rgbd_human_ssm.core.robot_model import load_robot_model
     from rgbd_human_ssm.ros.conversions import ns_to_stamp, point_cloud, stamp_to_ns
     from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS, LATCHED_QOS, ROBOT_STATE_QOS
-
-    body = AnnyBody()
-    ph = Phenotype()
-    V = body.place(body.forward(body.aim_pose(gait_targets(0.7), ph), ph), (1.2, 0.0), np.pi)["vertices"]
     from rgbd_human_ssm.tools.graph_run import console_script
+
+    body, posed = _walking_body()
+    V = body.place(posed, (1.2, 0.0), np.pi)["vertices"]
 
     procs = [
         subprocess.Popen(
@@ -203,6 +304,7 @@ def bench_dds(seconds: float) -> None:
     pub_faces = node.create_publisher(Mesh, "human/faces", LATCHED_QOS)
     pub_faces.publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in body.faces]))
     names = list(load_robot_model(ROBOTS["UR5e"]).actuated_joint_names)
+    period = 1.0 / DDS_JOINT_RATE_HZ
     try:
         deadline = time.monotonic() + 60
         while pub_js.get_subscription_count() == 0 or pub_mesh.get_subscription_count() == 0:
@@ -219,10 +321,10 @@ def bench_dds(seconds: float) -> None:
             if time.monotonic() - t0 > warm:
                 sent.add(now)
             pub_js.publish(js)
-            if i % 3 == 0:
+            if i % DDS_MESH_EVERY == 0:
                 pub_mesh.publish(point_cloud(V, Header(stamp=ns_to_stamp(now), frame_id="world")))
             i += 1
-            end = time.monotonic() + 0.01
+            end = time.monotonic() + period
             while time.monotonic() < end:
                 ex.spin_once(timeout_sec=max(0.0, end - time.monotonic()))
         end = time.monotonic() + 1.0
@@ -236,30 +338,145 @@ def bench_dds(seconds: float) -> None:
         node.destroy_node()
         rclpy.shutdown()
     a = np.asarray(lat)
-    n_sent = len(a) + len(sent)
-    print(f"over DDS, {seconds:g} s, joint states at 100 Hz, full mesh at 33 Hz: {len(a)} of {n_sent} joint states")
-    print("  answered by a status carrying their stamp (others were merged into a newer one by robot_twin)")
+    out: dict[str, Any] = {
+        "seconds": seconds, "joint_rate_hz": DDS_JOINT_RATE_HZ, "mesh_rate_hz": DDS_JOINT_RATE_HZ / DDS_MESH_EVERY,
+        "joint_states_sent": len(a) + len(sent), "answered": len(a),
+    }  # fmt: skip
     if len(a):
+        pct = (("median", 50), ("p95", 95), ("p99", 99))
+        out["latency_ms"] = {f"{k}_ms": float(np.percentile(a, p)) for k, p in pct}
+    return out
+
+
+def print_dds(res: dict[str, Any]) -> None:
+    print(
+        f"over DDS, {res['seconds']:g} s, joint states at {res['joint_rate_hz']:g} Hz, full mesh at "
+        f"{res['mesh_rate_hz']:.0f} Hz: {res['answered']} of {res['joint_states_sent']} joint states"
+    )
+    print("  answered by a status carrying their stamp (others were merged into a newer one by robot_twin)")
+    if "latency_ms" in res:
+        lat = res["latency_ms"]
         print(
-            f"  latency joint_states -> ssm/status (= ssm/speed_scale): median {np.median(a):.2f} ms, "
-            f"p95 {np.percentile(a, 95):.2f} ms, p99 {np.percentile(a, 99):.2f} ms"
+            f"  latency joint_states -> ssm/status (= ssm/speed_scale): median {lat['median_ms']:.2f} ms, "
+            f"p95 {lat['p95_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms"
         )
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
+def _mp(s: dict[str, float], unit: str = "ms") -> str:
+    """``median / p95`` of a ``timing.summary``."""
+    return f"{figure(s[f'median_{unit}'])} / {figure(s[f'p95_{unit}'])}"
+
+
+def format_table(doc: dict[str, Any], provenance_line: str) -> str:
+    """The README's tables from ``results/separation_monitor.json`` (``--results separation_monitor``): the
+    mesh distance per robot and separation beside the naive broad phase of the same run, the points layer, and
+    the fcl baseline, the SSM rule, the numba compile and the DDS latency."""
+    res = doc["results"]
+    dist, pts = res["distance"], res["points"]
+    robots = dist["robots"]
+    gaps = [g["gap_m"] for g in next(iter(robots.values()))["gaps"].values()]
+    head = ["0 (contact)" if g <= 0.05 else f"{g:g} m" for g in gaps]
+    lines = [
+        "| robot, separation: ms median / p95 | " + " | ".join(head) + " |",
+        "|---|" + "---|" * len(gaps),
+    ]
+
+    def cell(g: dict[str, Any]) -> str:
+        nominal = 0.0 if g["gap_m"] <= 0.05 else g["gap_m"]  # (the contact case is placed at d = 0 if it can be)
+        off = f" ({g['distance_m']:.2f} m)" if abs(g["distance_m"] - nominal) > 0.01 else ""
+        return _mp(g) + off
+
+    for name, r in robots.items():
+        lines.append(f"| {name} ({r['shapes']} shapes) | " + " | ".join(cell(g) for g in r["gaps"].values()) + " |")
+    for name, r in robots.items():
+        lines.append(
+            f"| {name}: the naive broad phase, every vertex against every shape in numpy (ours ÷ it) | "
+            + " | ".join(f"{_mp(g['naive'])} ({g['vs_naive']:.2f}×)" for g in r["gaps"].values())
+            + " |"
+        )
+    counts = sorted({r["points"] for r in pts["runs"]})
+    lines += [
+        "",
+        f"| measured points, {pts['extent_m']:g} m hidden behind each: robot, separation | "
+        + " | ".join(f"{n:,} points" for n in counts)
+        + " |",
+        "|---|" + "---|" * len(counts),
+    ]
+    by: dict[tuple[str, float], dict[int, dict[str, Any]]] = {}
+    for r in pts["runs"]:
+        by.setdefault((r["robot"], r["gap_m"]), {})[r["points"]] = r
+    for (robot, gap), row in by.items():
+        lines.append(f"| {robot}, {gap:g} m | " + " | ".join(_mp(row[n]) if n in row else "–" for n in counts) + " |")
+    lines += ["", "| figure | value |", "|---|---|"]
+    fcl_rows = [(n, r["fcl_whole_mesh_0.5_m"]) for n, r in robots.items() if "fcl_whole_mesh_0.5_m" in r]
+    if fcl_rows:
+        lines.append(
+            "| a python-fcl BVH of the whole mesh built per frame, plus its query, at 0.5 m, median / p95: "
+            + " / ".join(n for n, _ in fcl_rows)
+            + " | "
+            + "; ".join(f"{_mp(s)} ms" for _, s in fcl_rows)
+            + " |"
+        )
+    lines.append(f"| the SSM rule alone (S_p, solve, states), median / p95 | {_mp(dist['ssm_rule'])} ms |")
+    c = res.get("compile")
+    if c:
+        lines.append(
+            f"| `compile_kernels()` (numba {c['numba']}) in a fresh process: an empty cache (a node's first start on "
+            f"a machine) / from the cache, median (slowest) of {c['runs']} | {c['first_median_s']:.1f} "
+            f"({c['first_max_s']:.1f}) / {c['cached_median_s']:.2f} ({c['cached_max_s']:.2f}) s |"
+        )
+    d = res.get("dds")
+    if d:
+        lat = d.get("latency_ms")
+        lines.append(
+            f"| over DDS, `robot_twin` and `separation_monitor` as processes (joint states at {d['joint_rate_hz']:g} "
+            f"Hz, the full mesh at {d['mesh_rate_hz']:.0f} Hz, {d['seconds']:g} s): joint state → `ssm/status` "
+            f"carrying its stamp, median / p95 / p99 | "
+            + (f"{figure(lat['median_ms'])} / {figure(lat['p95_ms'])} / {figure(lat['p99_ms'])} ms" if lat else "–")
+            + f"; {d['answered']:,} of {d['joint_states_sent']:,} joint states answered |"
+        )
+    m = dist["mesh"]
+    lines += [
+        "",
+        f"Measured {provenance_line}: the full Anny mesh ({m['vertices']:,} vertices, {m['triangles']:,} "
+        f"triangles) in a walking pose, every robot joint at 0; {dist['iters']} calls per figure (the naive broad "
+        f"phase {dist['naive_iters']}, fcl {dist['fcl_iters']}) (`{doc['command']}`).",
+    ]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--iters", type=int, default=300)
     ap.add_argument("--dds-seconds", type=float, default=10.0)
+    ap.add_argument("--compile-runs", type=int, default=3, help="fresh processes per numba compile figure (0: skip)")
+    ap.add_argument("--domain-id", type=int, default=None, help="ROS domain of the DDS run (default: a random one)")
     ap.add_argument("--points-only", action="store_true", help="only the points + hidden body case")
+    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
+    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file to PATH instead")
     args = ap.parse_args()
     if args.points_only:
-        bench_points(args.iters)
-        return
-    bench_distance(args.iters)
-    bench_points(args.iters)
+        if args.results or args.results_out:
+            ap.error("--points-only measures a part of the figures: no results file")
+        print_points(bench_points(args.iters))
+        return 0
+    res: dict[str, Any] = {}
+    res["distance"] = bench_distance(args.iters)
+    print_distance(res["distance"])
+    res["points"] = bench_points(args.iters)
+    print_points(res["points"])
+    if args.compile_runs > 0:
+        res["compile"] = bench_compile(args.compile_runs)
+        print_compile(res["compile"])
     if args.dds_seconds > 0:
-        bench_dds(args.dds_seconds)
+        res["dds"] = bench_dds(args.dds_seconds, args.domain_id)
+        print_dds(res["dds"])
+    if args.results or args.results_out:
+        from results import write_results
+
+        print(f"results: {write_results(args.results or 'separation_monitor', res, args.results_out or None)}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """Fuzz the message decoders and validators: the properties of ``test/test_decoders_property.py``, much longer.
 
+The contracts and the strategies are ``ssm_testkit/decoder_properties.py``'s, which the property tests use too.
+
 Two kinds of input, per decoder:
 
 * ``hypothesis``: the property tests' strategies (arbitrary Image, CameraInfo, PointCloud2, JointState,
@@ -36,13 +38,12 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "test"))
+import numpy as np
+import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
 
-import numpy as np  # noqa: E402
-import test_decoders_property as P  # noqa: E402
-from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+from ssm_testkit import decoder_properties as P
 
 
 @contextlib.contextmanager
@@ -98,7 +99,7 @@ def _cal_yaml(text: str) -> str:
 
 def _bag(data: st.DataObject) -> str:
     bag = Path(tempfile.mkdtemp(dir=TMP)) / "b"
-    P.mutate_bag(data, bag, P._seed_bag(bag), edits=4, chunk=32)
+    P.mutate_bag(data, bag, P.seed_bag(bag), edits=4, chunk=32)
     return P.check_bag(bag)
 
 
@@ -118,7 +119,7 @@ HYPOTHESIS: dict[str, tuple[Any, Callable[..., str]]] = {
         lambda a: P.check_pose(*a),
     ),
     "calibration_from_dict": (P.calib_dicts, P.check_calibration_dict),
-    "read_calibration (yaml text)": (P.mutated_text(P._calibration_text(), 6), _cal_yaml),
+    "read_calibration (yaml text)": (P.mutated_text(P.calibration_text(), 6), _cal_yaml),
     "load_robot_model (URDF text)": (P.mutated_text(P.UR5E_XML, 4), P.check_urdf),
     "read_bag (mutated mcap)": (st.data(), _bag),
 }
@@ -270,6 +271,8 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--examples", type=int, help="inputs per decoder and mode")
     ap.add_argument("--mode", choices=("both", "hypothesis", "cdr"), default="both")
     ap.add_argument("--seed", type=int, default=None, help="seed of the cdr mutations (default: random)")
+    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
+    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file here instead")
     args = ap.parse_args(argv)
     seconds = args.seconds if args.seconds is not None else (None if args.examples else 150.0)
     seeds = _seeds() if args.mode in ("both", "cdr") else {}
@@ -287,6 +290,7 @@ def main(argv: list[str] | None = None) -> int:
     print("-" * len(head))
     total_unexpected = 0
     t0 = time.monotonic()
+    rows: list[dict[str, object]] = []
     for mode, name in jobs:
         if mode == "hypothesis":
             tally = fuzz_hypothesis(name, share, args.examples)
@@ -297,11 +301,22 @@ def main(argv: list[str] | None = None) -> int:
         tried = sum(c.values())
         total_unexpected += c["unexpected"]
         cdr = str(c["cdr-rejected"]) if mode == "cdr" else "-"
+        rows.append({"decoder": name, "mode": mode, "tried": tried, **{k: int(v) for k, v in c.items()}})
         print(f"{name:32s} {mode:10s} {tried:8d} {c['accepted']:9d} {c['rejected']:9d} {cdr:>9s} {c['unexpected']:7d}",
               flush=True)  # fmt: skip
         for u in tally.unexpected:
             print("    UNEXPECTED " + u.replace("\n", "\n    "))
     print(f"{time.monotonic() - t0:.0f} s; unexpected exceptions: {total_unexpected}")
+    if args.results or args.results_out:
+        from results import write_results
+
+        path = write_results(
+            args.results or "fuzz_decoders",
+            {"seconds": seconds, "examples": args.examples, "mode": args.mode, "cdr_seed": seed, "runs": rows,
+             "wall_s": time.monotonic() - t0},
+            out=args.results_out or None,
+        )  # fmt: skip
+        print(f"results: {path}")
     return 1 if total_unexpected else 0
 
 

@@ -6,6 +6,8 @@
 from __future__ import annotations
 
 import json
+import shlex
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -14,11 +16,21 @@ from rgbd_human_ssm.tools.provenance import provenance
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 
+def command() -> str:
+    """The command line that is writing the results, relative to the repository (``python benchmarks/x.py ...``)."""
+    script = Path(sys.argv[0]).resolve()
+    try:
+        script_s = str(script.relative_to(RESULTS_DIR.parents[1]))
+    except ValueError:
+        script_s = script.name
+    return " ".join(["python", script_s, *(shlex.quote(a) for a in sys.argv[1:])])
+
+
 def write_results(name: str, results: Any, out: str | Path | None = None) -> Path:
-    """Write ``{"benchmark": name, "provenance": ..., "results": results}`` as JSON (default:
+    """Write ``{"benchmark": name, "command": ..., "provenance": ..., "results": results}`` as JSON (default:
     ``benchmarks/results/<name>.json``); returns the path."""
     path = Path(out) if out else RESULTS_DIR / f"{name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"benchmark": name, "provenance": provenance(), "results": results}
+    doc = {"benchmark": name, "command": command(), "provenance": provenance(), "results": results}
     path.write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
     return path

@@ -3,7 +3,6 @@
 """``rgbd-ssm``: the package's command-line tools.
 
 rgbd-ssm describe [URDF]       joints, limits and collision shapes (in the published order)
-rgbd-ssm twin-demo             run robot_twin on a scripted trajectory over DDS and report
 """
 
 from __future__ import annotations
@@ -43,18 +42,6 @@ def _describe(args: argparse.Namespace) -> int:
         else:
             dims = f"r {s.radius:.4f} length {s.length:.4f}"
         print(f"  {s.index:>3}  {s.link:<20} {s.name:<22} {s.kind:<9} {dims}")
-    return 0
-
-
-def _twin_demo(args: argparse.Namespace) -> int:
-    from .tools.twin_demo import print_twin_demo, run_twin_demo
-
-    print(f"robot_twin demo: {args.urdf}, {args.duration:g} s of joint states at {args.rate:g} Hz over DDS")
-    res = run_twin_demo(args.urdf, args.duration, args.rate, args.domain_id)
-    print_twin_demo(res, Path(args.out) if args.out else None)
-    if res.twin_exit_code not in (0, None) or res.received == 0:
-        print(f"\nerror: the twin failed (exit {res.twin_exit_code}):\n{res.twin_log_tail}", file=sys.stderr)
-        return 1
     return 0
 
 
@@ -132,11 +119,11 @@ def _info(args: argparse.Namespace) -> int:
 
 
 class _SynthScenarios:
-    """``tools.synth.SCENARIOS`` as ``--scenario``'s choices, imported only when argparse checks or lists them
+    """``simulation.synth.SCENARIOS`` as ``--scenario``'s choices, imported only when argparse checks or lists them
     (the synth module imports torch: every other command would pay seconds for it)."""
 
     def _names(self) -> tuple[str, ...]:
-        from .tools.synth import SCENARIOS
+        from .simulation.synth import SCENARIOS
 
         return SCENARIOS
 
@@ -153,8 +140,8 @@ class _SynthScenarios:
 def _synth(args: argparse.Namespace) -> int:
 
     from .core.body_model import Phenotype
+    from .simulation.synth import RESOLUTIONS, SynthConfig, camera_from_height_tilt, demo_config, generate
     from .tools.bag_io import BagError
-    from .tools.synth import RESOLUTIONS, SynthConfig, camera_from_height_tilt, demo_config, generate
 
     if args.preset == "demo":
         cfg = demo_config()
@@ -208,30 +195,6 @@ def _synth(args: argparse.Namespace) -> int:
     return 0
 
 
-def _detect_check(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from .tools.bag_io import BagError
-    from .tools.detection_check import check_bag
-    from .tools.progress import ProgressBar
-
-    progress = ProgressBar("detect-check")
-    try:
-        rep = check_bag(args.bag, args.min_visible, args.min_in_view, progress)
-    except BagError as exc:
-        progress.close()
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    err = np.asarray(rep.errors_px) if rep.errors_px else np.array([np.nan])
-    print(f"{args.bag}: {rep.frames} frames, {rep.eligible} with the person in view and at least half visible")
-    print(f"  found in {rep.found} of them: {100 * rep.rate:.1f} %  (any detection in {rep.detected_any} frames)")
-    print(
-        f"  2D limb error median {np.median(err):.1f} px, p95 {np.percentile(err, 95):.1f} px; "
-        f"BlazePose {np.median(rep.ms):.1f} ms a frame (median)"
-    )
-    return 0
-
-
 def _evaluate_mesh(args: argparse.Namespace) -> int:
     from .tools.bag_io import BagError
     from .tools.evaluate_mesh import evaluate_bag
@@ -254,19 +217,6 @@ def _evaluate_mesh(args: argparse.Namespace) -> int:
         f"report: {Path(args.out).resolve()} "
         "(metrics.json, pelvis_trajectory.png, right_hand_depth.png, joint_errors.png)"
     )
-    return 0
-
-
-def _mesh_sweep(args: argparse.Namespace) -> int:
-    from .tools.mesh_sweep import HEADER, run_sweep
-
-    print(HEADER)
-    try:
-        run_sweep(args.out, args.only, args.fps, args.duration)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    print(f"results: {Path(args.out).resolve() / 'sweep.json'}")
     return 0
 
 
@@ -446,13 +396,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--prefix", default="", help="prefix for link and joint names")
     p.add_argument("--xacro-arg", action="append", default=[], metavar="NAME:=VALUE")
     p.set_defaults(func=_describe)
-    p = sub.add_parser("twin-demo", help="run robot_twin on a scripted joint trajectory and report")
-    p.add_argument("--urdf", default=DEFAULT_URDF)
-    p.add_argument("--duration", type=float, default=10.0, help="seconds of joint states")
-    p.add_argument("--rate", type=float, default=500.0, help="joint-state rate, Hz")
-    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a random one)")
-    p.add_argument("--out", default="out/twin_demo/summary.json", help="summary JSON ('' for none)")
-    p.set_defaults(func=_twin_demo)
     p = sub.add_parser("play", help="publish a bag with its original timing")
     p.add_argument("bag")
     p.add_argument("--rate", type=float, default=1.0, help="speed factor")
@@ -496,22 +439,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--storage", choices=["mcap", "sqlite3"], default="mcap")
     p.add_argument("--no-compress", action="store_true", help="no zstd message compression")
     p.set_defaults(func=_synth)
-    p = sub.add_parser("detect-check", help="pose-network detection rate on a bag with ground truth")
-    p.add_argument("bag")
-    p.add_argument("--min-visible", type=float, default=0.5, help="least visible fraction of the body counted")
-    p.add_argument("--min-in-view", type=float, default=0.5, help="least fraction of the body inside the image")
-    p.set_defaults(func=_detect_check)
     p = sub.add_parser("evaluate-mesh", help="mesh recovery vs skeleton baseline on a bag with ground truth")
     p.add_argument("bag")
     p.add_argument("-o", "--out", default="mesh_report", help="folder for metrics.json and the figures")
     p.add_argument("--max-frames", type=int, default=None)
     p.set_defaults(func=_evaluate_mesh)
-    p = sub.add_parser("mesh-sweep", help="mesh-recovery accuracy over distance, height, tilt and depth quality")
-    p.add_argument("-o", "--out", default="mesh_sweep", help="folder for sweep.json")
-    p.add_argument("--only", choices=["distance", "height", "tilt", "depth"], default=None)
-    p.add_argument("--fps", type=float, default=15.0)
-    p.add_argument("--duration", type=float, default=5.0, help="s per clip")
-    p.set_defaults(func=_mesh_sweep)
     p = sub.add_parser("evaluate", help="the whole pipeline offline on a bag, with the report")
     p.add_argument("bag")
     p.add_argument("-o", "--out", default="out/evaluate", help="report folder (index.html, metrics.json, figures)")

@@ -376,6 +376,9 @@ def test_monitor_bad_meshes(graph):  # noqa: F811
         (point_cloud(inf, hdr), "NaN/inf vertices"),
         (PointCloud2(header=hdr), "no float32 field"),  # bare: no fields, no points -- not "nobody"
         (narrow, "human/mesh"),
+        # a part field with a value that is no BodyPart (14 parts: 0..13; a fraction): the mesh is not trusted
+        (point_cloud(V, hdr, {"part": np.full(len(V), 14.0)}), "part: "),
+        (point_cloud(V, hdr, {"part": np.full(len(V), 2.5)}), "part: "),
     ]
     for msg, text in cases:
         n = len(got["status"])
@@ -388,8 +391,8 @@ def test_monitor_bad_meshes(graph):  # noqa: F811
     be.is_bigendian = True
     be.data = np.frombuffer(bytes(be.data), "<f4").astype(">f4").tobytes()
     pubs["mesh"].publish(be)
-    assert spin_until(ex, lambda: mon.mesh is not None and mon.mesh[0] == t + 2 * 10**9)
-    assert mon.mesh[1] == pytest.approx(V.astype(np.float32), abs=1e-6)
+    assert spin_until(ex, lambda: mon.mesh is not None and mon.mesh.stamp_ns == t + 2 * 10**9)
+    assert mon.mesh.vertices == pytest.approx(V.astype(np.float32), abs=1e-6)
 
 
 @pytest.mark.node
@@ -648,7 +651,7 @@ def test_evaluate_reports_and_skips_a_corrupt_chunk(tmp_path, capsys):
     """``rgbd-ssm evaluate`` on an mcap bag with a corrupt chunk in the middle: the chunk is reported (which
     one, its time span and lost messages per topic), the run goes on with the rest, exit 0; with every chunk
     corrupt: one clear error, exit 1, no traceback."""
-    from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate, legacy_motion
+    from rgbd_human_ssm.simulation.synth import D455_424x240, SynthConfig, generate, legacy_motion
 
     bag = tmp_path / "walk"
     generate(

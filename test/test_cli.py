@@ -1,11 +1,10 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""The rgbd-ssm command line: describe, and the twin demo (the README's main job) on a short run."""
+"""The rgbd-ssm command line: describe, evaluate-mesh, evaluate on camera-only bags, and their errors."""
 
 from __future__ import annotations
 
 import json
-import os
 
 import pytest
 
@@ -32,24 +31,8 @@ def test_describe_broken_urdf_exits_1(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_twin_demo_short_run(tmp_path, capsys):
-    out = tmp_path / "summary.json"
-    domain = os.environ["ROS_DOMAIN_ID"]  # stay in this test process's domain
-    code = main(["twin-demo", "--duration", "2", "--rate", "200", "--out", str(out), "--domain-id", domain])
-    text = capsys.readouterr().out
-    assert code == 0, text
-    data = json.loads(out.read_text())
-    assert data["sent"] >= 350  # 2 s at 200 Hz, paced by the demo's own loop
-    assert data["twin_accepted"] == data["sent"] + data["warmup_sent"]
-    assert data["received"] + data["twin_coalesced"] >= 0.95 * data["sent"]
-    assert data["twin_exit_code"] == 0
-    assert data["latency_ms"]["p50"] < 1000.0  # sanity: stamps and clocks agree (both ends read one clock)
-    assert "latency joint_states -> poses" in text
-
-
-@pytest.mark.slow
 def test_evaluate_mesh_writes_the_report(tmp_path, capsys):
-    from rgbd_human_ssm.tools.synth import SynthConfig, generate
+    from rgbd_human_ssm.simulation.synth import SynthConfig, generate
 
     bag = tmp_path / "bag"
     generate(SynthConfig(scenario="walk_poses", duration=0.6, fps=5, seed=1), bag)

@@ -48,6 +48,13 @@ def test_colcon_build_installs_ament_layout(tmp_path):
     exe = prefix / "lib" / "rgbd_human_ssm" / "robot_twin"  # where `ros2 run rgbd_human_ssm robot_twin` looks
     assert exe.is_file() and os.access(exe, os.X_OK)
     assert (prefix / "lib" / "rgbd_human_ssm" / "rgbd-ssm").is_file()
+    # only the product is installed: the simulation subpackage (rgbd-ssm synth), not the test and benchmark
+    # support (ssm_testkit/, test/, benchmarks/), and colcon finds one package in the tree
+    (site,) = (prefix / "lib").glob("python3*/site-packages")
+    assert (site / "rgbd_human_ssm" / "simulation" / "synth.py").is_file()
+    assert not {p.name for p in site.iterdir()} & {"ssm_testkit", "test", "benchmarks"}, sorted(site.iterdir())
+    listed = subprocess.run([str(colcon), "list", "--names-only"], cwd=ws, capture_output=True, text=True, timeout=60)
+    assert listed.stdout.split() == ["rgbd_human_ssm"], listed.stdout + listed.stderr
     # the installed node runs from the install space and finds its share files through the ament index
     env = dict(os.environ, AMENT_PREFIX_PATH=str(prefix))
     env["PYTHONPATH"] = os.pathsep.join(str(p) for p in (prefix / "lib").glob("python3*/site-packages"))

@@ -27,9 +27,9 @@ from rgbd_human_ssm.core.depth_scene import (
     SceneConfig,
 )
 from rgbd_human_ssm.core.distance import point_shape_distance
-from rgbd_human_ssm.core.render import look_at
 from rgbd_human_ssm.core.robot_model import CollisionShape
 from rgbd_human_ssm.core.transforms import rpy_to_matrix
+from rgbd_human_ssm.simulation.render import look_at
 
 pytestmark = pytest.mark.unit
 

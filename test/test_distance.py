@@ -210,3 +210,22 @@ def test_translation_and_the_per_mesh_caches_against_a_fresh_geometry():
         V[: len(V) // 2] *= 1.0 + 0.2 * rng.uniform()
         pad_f[rng.uniform(size=len(F)) < 0.2] = 0.1 * step
         mask[:] = rng.uniform(size=len(F)) < 0.8
+
+
+def test_the_topology_cache_follows_the_faces_content_not_the_array():
+    """The mesh topology is kept between calls keyed on the faces' content: faces changed in place (the
+    triangles reordered, the same array object) or a new array of equal faces give what a fresh
+    RobotGeometry gives, the closest triangle's index in the new order included."""
+    rng = np.random.default_rng(11)
+    V, F = _human(np.array([0.7, 0.1, 0.0]), subdivisions=2)
+    shapes = [shape("sphere", radius=0.15), shape("box", size=np.array([0.3, 0.2, 0.2]))]
+    poses = np.stack([pose_to_matrix(rng.uniform(-0.2, 0.2, 3), _unit(rng)) for _ in shapes])
+    geo = RobotGeometry(shapes)
+    for _ in range(3):
+        got = geo.distance(V, F, poses)
+        ref = RobotGeometry(shapes).distance(V, F.copy(), poses)
+        assert got.distance == pytest.approx(ref.distance, abs=1e-12) and got.face_index == ref.face_index
+        np.testing.assert_allclose(got.point_human, ref.point_human, atol=1e-12)
+        F[:] = F[rng.permutation(len(F))]  # in place: the same object, other triangles at each index
+    same = geo.distance(V, F.copy(), poses)  # equal content in a new array: the kept topology, the same answer
+    assert same.face_index == geo.distance(V, F, poses).face_index

@@ -14,8 +14,8 @@ import pytest
 
 from rgbd_human_ssm.cli import main
 from rgbd_human_ssm.core.body_model import AnnyBody
+from rgbd_human_ssm.simulation.synth import D455_424x240, SynthConfig, generate, legacy_motion
 from rgbd_human_ssm.tools.evaluate import RunConfig, run_bag, safety_metrics
-from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate, legacy_motion
 
 pytestmark = pytest.mark.unit
 

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Faults injected into the live graph: the four nodes as processes over DDS, this process as the camera
 driver (rendered views of a person far from the UR5e, near it, hidden, walking out of view), the joint-state
-publisher and a controller (``rgbd_human_ssm/tools/faults.py``).
+publisher and a controller (``ssm_testkit/faults.py``).
 
 Each fault must give its defined behaviour: a protective stop within the timeout that covers it (plus
 ``DETECTION_MARGIN``, the detection period on this loaded 2-core machine), no false SAFE (protective_stop
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import pytest
 
-from rgbd_human_ssm.tools import faults as F
+from ssm_testkit import faults as F
 
 pytestmark = pytest.mark.graph
 

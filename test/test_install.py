@@ -22,6 +22,7 @@ import subprocess
 import sys
 import threading
 import time
+import zipfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,6 +42,7 @@ class FreshVenv:
     root: Path
     env: dict[str, str]
     times: dict[str, float] = field(default_factory=dict)
+    wheel: Path | None = None
 
     @property
     def bin(self) -> Path:
@@ -159,7 +161,7 @@ def venv(tmp_path_factory) -> Iterator[FreshVenv]:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
     env.pop("AMENT_PREFIX_PATH", None)
     env["PATH"] = f"{root / 'bin'}{os.pathsep}{env.get('PATH', '')}"
-    fresh = FreshVenv(root, env, times)
+    fresh = FreshVenv(root, env, times, wheel)
     _timed(times, "pip install the wheel", fresh.pip_install, "--find-links", str(WHEELHOUSE), str(wheel))
     env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(fresh.share / "config" / "fastdds.xml")
     times["total (fixture)"] = time.monotonic() - t_all
@@ -170,12 +172,13 @@ def venv(tmp_path_factory) -> Iterator[FreshVenv]:
 
 def test_installed_package_is_the_wheel_and_every_module_imports(venv, tmp_path):
     code = (
-        "import importlib, pkgutil\n"
+        "import importlib, importlib.util, pkgutil\n"
         "import anny, fcl, pytorch_kinematics, rclpy, torch\n"  # imported inside functions by the package
         "import rgbd_human_ssm\n"
         "mods = [m.name for m in pkgutil.walk_packages(rgbd_human_ssm.__path__, 'rgbd_human_ssm.')]\n"
         "for name in mods:\n"
         "    importlib.import_module(name)\n"
+        "assert importlib.util.find_spec('ssm_testkit') is None  # the test and benchmark support: not shipped\n"
         "print(rgbd_human_ssm.__file__, rgbd_human_ssm.share_dir(), len(mods), torch.__version__)\n"
     )
     out = _timed(
@@ -186,6 +189,11 @@ def test_installed_package_is_the_wheel_and_every_module_imports(venv, tmp_path)
     assert Path(share) == venv.share
     assert int(n_modules) > 40
     assert torch_version.startswith("2.13.0")  # the wheelhouse's torch, not a CUDA build
+    assert venv.wheel is not None
+    with zipfile.ZipFile(venv.wheel) as whl:  # the product only: rgbd_human_ssm (with simulation/), its data
+        tops = {n.split("/")[0] for n in whl.namelist()}
+        assert "rgbd_human_ssm/simulation/synth.py" in whl.namelist()
+    assert not tops & {"ssm_testkit", "test", "benchmarks"}, sorted(tops)
     for rel in ("package.xml", "urdf/ur5e.urdf", "config/robot_twin.yaml", "launch/ssm.launch.py"):
         assert (venv.share / rel).is_file(), rel
     assert (venv.root / "share" / "ament_index" / "resource_index" / "packages" / "rgbd_human_ssm").is_file()

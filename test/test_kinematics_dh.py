@@ -9,9 +9,9 @@ import pytest
 
 from rgbd_human_ssm.core.kinematics import RobotKinematics
 from rgbd_human_ssm.core.robot_model import load_robot_model
+from ssm_testkit.dh_oracle import INDY_RP2, UR5E, modified_dh, standard_dh
 
 from conftest import URDF_DIR
-from dh_oracle import INDY_RP2, UR5E, modified_dh, standard_dh
 
 pytestmark = pytest.mark.unit
 

@@ -128,7 +128,7 @@ def test_analytic_ik_reproduces_a_known_pose():
     from rgbd_human_ssm.core.body_model import COCO_KEYPOINTS, AnnyBody, Phenotype
     from rgbd_human_ssm.core.mesh_recovery import MeshRecovery
     from rgbd_human_ssm.core.pose_network import BLAZEPOSE_LANDMARKS, PoseDetection
-    from rgbd_human_ssm.tools.synth import gait_targets
+    from rgbd_human_ssm.simulation.synth import gait_targets
 
     body = AnnyBody()
     ph = Phenotype()
@@ -184,7 +184,7 @@ def test_body_forward_with_the_cached_rest_shape_equals_annys_own():
     import torch
 
     from rgbd_human_ssm.core.body_model import AnnyBody, Phenotype
-    from rgbd_human_ssm.tools.synth import gait_targets
+    from rgbd_human_ssm.simulation.synth import gait_targets
 
     body = AnnyBody()
     for ph in (Phenotype(), Phenotype(height_m=1.6, build=0.7), Phenotype()):
@@ -254,7 +254,7 @@ def test_aim_pose_matches_a_torch_reference():
     import torch
 
     from rgbd_human_ssm.core.body_model import AnnyBody, Phenotype
-    from rgbd_human_ssm.tools.synth import STILL_POSES, gait_targets
+    from rgbd_human_ssm.simulation.synth import STILL_POSES, gait_targets
 
     body = AnnyBody()
     ph = Phenotype()

@@ -18,8 +18,8 @@ from rgbd_human_ssm.nodes.mesh_recovery_node import MeshRecoveryNode
 from rgbd_human_ssm.ros.conversions import points_from_cloud, stamp_to_ns
 from rgbd_human_ssm.ros.params import ParameterError
 from rgbd_human_ssm.ros.qos import LATCHED_QOS, ROBOT_STATE_QOS, SENSOR_QOS
+from rgbd_human_ssm.simulation.synth import SynthConfig, generate, legacy_motion
 from rgbd_human_ssm.tools.bag_io import read_bag, read_calibration
-from rgbd_human_ssm.tools.synth import SynthConfig, generate, legacy_motion
 
 from conftest import spin_until
 

@@ -12,7 +12,7 @@ import pytest
 
 from rgbd_human_ssm.tools.evaluate_mesh import Evaluation, MethodErrors
 from rgbd_human_ssm.tools.mesh_report import format_summary, mesh_metrics, write_mesh_report
-from rgbd_human_ssm.tools.mesh_sweep import PATH_CENTRE, PELVIS_HEIGHT, Condition, conditions
+from ssm_testkit.mesh_sweep import PATH_CENTRE, PELVIS_HEIGHT, Condition, conditions
 
 pytestmark = pytest.mark.unit
 

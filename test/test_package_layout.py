@@ -1,6 +1,7 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""The ament_python layout a colcon build and `ros2 run` rely on, and config files that match the nodes."""
+"""The ament_python layout a colcon build and `ros2 run` rely on, config files that match the nodes, and the
+shipped package apart from the test and benchmark code (imports checked with ``ast``)."""
 
 from __future__ import annotations
 
@@ -196,7 +197,7 @@ def test_setup_installs_share_files_and_console_scripts():
     for node in NODES:
         assert scripts.get(node) == f"rgbd_human_ssm.nodes.{node}_node:main", scripts
     assert scripts.get("rgbd-ssm") == "rgbd_human_ssm.cli:main"
-    for folder in ("config", "urdf", "launch", "test", "bags"):
+    for folder in ("config", "urdf", "launch", "test", "bags", "benchmarks", "ssm_testkit"):
         assert (REPO / folder).is_dir(), folder
 
 
@@ -238,3 +239,118 @@ def test_rviz_config_shows_the_graphs_topics():
     for node in NODES:
         assert f'"{node}"' in launch
     assert "use_sim_time" in launch and "namespace" in launch and "config_dir" in launch
+
+
+# ------------------------------------------------------------------------- product and scaffolding apart
+SHIPPED, SUPPORT = "rgbd_human_ssm", "ssm_testkit"
+#: the one file that loads a benchmarks/ module (by file, not by an import statement), and why: listed so that
+#: a new one is not added unnoticed
+LOADS_A_BENCHMARK = {
+    "test/test_readme_tables.py": "checks that the README holds what benchmarks/readme_tables.py renders",
+}
+
+
+def _imports(source: str, rel_path: str) -> list[tuple[int, str]]:
+    """(line, absolute module name) of every import in ``source`` (the file ``rel_path`` of the repository):
+    ``from a.b import c`` gives ``a.b`` and ``a.b.c`` (c may be a module); a relative import is resolved
+    against the file's package."""
+    package = rel_path.split("/")[:-1]
+    out = []
+    for node in ast.walk(ast.parse(source, rel_path)):
+        if isinstance(node, ast.Import):
+            out += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = package[: len(package) - node.level + 1] if node.level else []
+            module = ".".join([*base, *([node.module] if node.module else [])])
+            out.append((node.lineno, module))
+            out += [(node.lineno, f"{module}.{a.name}") for a in node.names if a.name != "*"]
+    return out
+
+
+def _path_changes(source: str) -> list[tuple[int, str]]:
+    """(line, folder) of each ``sys.path.insert/append`` or ``spec_from_file_location`` that names ``test`` or
+    ``benchmarks`` (the other way to reach a module of the other tree)."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)):
+            continue
+        f = node.func
+        on_sys_path = f.attr in ("insert", "append") and isinstance(f.value, ast.Attribute) and f.value.attr == "path"
+        if on_sys_path or f.attr == "spec_from_file_location":
+            out += [
+                (node.lineno, c.value)
+                for c in ast.walk(node)
+                if isinstance(c, ast.Constant) and c.value in ("test", "benchmarks")
+            ]
+    return out
+
+
+def _layout_violations(root) -> list[str]:
+    """What breaks the split in the tree at ``root``: the shipped package imports neither the support package
+    nor a test or benchmark module; its core (what the nodes run) imports no simulation, tool, ROS glue, node
+    or CLI; tests and benchmarks never import each other (what both need is in ssm_testkit), nor does
+    ssm_testkit import either. A test or benchmark module counts by its file name too (a script's folder
+    is on sys.path: ``import soak``)."""
+    test_mods = {"test", *(p.stem for p in (root / "test").glob("*.py"))}
+    bench_mods = {"benchmarks", *(p.stem for p in (root / "benchmarks").glob("*.py"))}
+    layers = {f"{SHIPPED}.{m}" for m in ("simulation", "tools", "nodes", "ros", "cli")}
+    rules = [  # (files, forbidden modules)
+        (f"{SHIPPED}/**/*.py", {SUPPORT, *test_mods, *bench_mods}),
+        (f"{SHIPPED}/core/**/*.py", layers),
+        ("test/**/*.py", bench_mods),
+        ("benchmarks/**/*.py", test_mods),
+        (f"{SUPPORT}/**/*.py", test_mods | bench_mods),
+    ]
+    bad = []
+    for pattern, forbidden in rules:
+        files = sorted(root.glob(pattern))
+        assert files, f"no file matches {pattern}"
+        for path in files:
+            rel = path.relative_to(root).as_posix()
+            source = path.read_text()
+            bad += [
+                f"{rel}:{line} imports {name}"
+                for line, name in _imports(source, rel)
+                if any(name == f or name.startswith(f + ".") for f in forbidden)
+            ]
+            own = rel.split("/")[0]
+            bad += [
+                f"{rel}:{line} puts {folder}/ on the path"
+                for line, folder in _path_changes(source)
+                if folder != own and rel not in LOADS_A_BENCHMARK and pattern != f"{SHIPPED}/core/**/*.py"
+            ]
+    return bad
+
+
+def test_product_test_and_benchmark_code_stay_apart():
+    bad = _layout_violations(REPO)
+    assert not bad, "product, test and benchmark code must stay apart (ssm_testkit/ holds what both use):\n" + (
+        "\n".join(bad)
+    )
+
+
+def test_the_layout_check_finds_each_kind_of_violation(tmp_path):
+    """The check above on a made-up tree with one violation of each rule (so that it can fail)."""
+    files = {
+        "rgbd_human_ssm/tools/a.py": "from ssm_testkit import faults\n",
+        "rgbd_human_ssm/core/b.py": "from ..simulation import render\nfrom . import geometry\n",
+        "rgbd_human_ssm/core/c.py": "from .. import tools\n",
+        "test/test_x.py": "import soak\n",
+        "benchmarks/soak.py": "from test_x import helper\nimport sys\nsys.path.insert(0, str(R / 'test'))\n",
+        "ssm_testkit/d.py": "import benchmarks.soak\n",
+    }
+    for rel, text in files.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    assert sorted(_layout_violations(tmp_path)) == [
+        "benchmarks/soak.py:1 imports test_x",
+        "benchmarks/soak.py:1 imports test_x.helper",
+        "benchmarks/soak.py:3 puts test/ on the path",
+        "rgbd_human_ssm/core/b.py:1 imports rgbd_human_ssm.simulation",
+        "rgbd_human_ssm/core/b.py:1 imports rgbd_human_ssm.simulation.render",
+        "rgbd_human_ssm/core/c.py:1 imports rgbd_human_ssm.tools",
+        "rgbd_human_ssm/tools/a.py:1 imports ssm_testkit",
+        "rgbd_human_ssm/tools/a.py:1 imports ssm_testkit.faults",
+        "ssm_testkit/d.py:1 imports benchmarks.soak",
+        "test/test_x.py:1 imports soak",
+    ]

@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 import threading
-import time
+from collections.abc import Callable
 
 import pytest
 
@@ -14,18 +14,28 @@ from rgbd_human_ssm.core.pipeline import LatestFramePipeline
 pytestmark = pytest.mark.unit
 
 
-def _wait(cond, timeout: float = 10.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.002)
-    return cond()
+#: notified by every append of a :class:`Watched` list (the pipeline's threads append, the test waits)
+_CHANGED = threading.Condition()
+
+
+class Watched(list):
+    """A list whose appends wake :func:`_wait` (the stages append from the pipeline's threads)."""
+
+    def append(self, item: object) -> None:
+        with _CHANGED:
+            super().append(item)
+            _CHANGED.notify_all()
+
+
+def _wait(cond: Callable[[], bool], timeout: float = 10.0) -> bool:
+    """Wait until ``cond()`` holds, woken by each append to a Watched list (no polling), at most ``timeout``."""
+    with _CHANGED:
+        return _CHANGED.wait_for(cond, timeout)
 
 
 def test_every_frame_goes_through_both_stages_in_order_when_the_stages_keep_up() -> None:
-    out: list[tuple[int, int]] = []
-    errors: list[object] = []
+    out: list[tuple[int, int]] = Watched()
+    errors: list[object] = Watched()
     p = LatestFramePipeline(lambda f: f * 10, lambda f, r: out.append((f, r)), lambda *e: errors.append(e))
     try:
         for i in range(20):
@@ -42,7 +52,7 @@ def test_the_network_of_the_next_frame_overlaps_the_fit_of_this_one() -> None:
     in_fit = threading.Event()
     overlapped = threading.Event()
     release = threading.Event()
-    done: list[int] = []
+    done: list[int] = Watched()
 
     def stage1(f: int) -> int:
         if f == 1 and in_fit.is_set():
@@ -71,7 +81,7 @@ def test_the_network_of_the_next_frame_overlaps_the_fit_of_this_one() -> None:
 def test_a_busy_stage_keeps_only_the_newest_frame_and_counts_the_others() -> None:
     release = threading.Event()
     started = threading.Event()
-    out: list[int] = []
+    out: list[int] = Watched()
 
     def stage1(f: int) -> int:
         if f == 0:
@@ -99,8 +109,8 @@ def test_stage_one_waits_for_stage_two_to_take_its_result_before_the_next_frame(
     release = threading.Event()
     in_fit = threading.Event()
     ran_more = threading.Event()  # stage 1 took a third frame
-    ran: list[int] = []
-    out: list[int] = []
+    ran: list[int] = Watched()
+    out: list[int] = Watched()
 
     def stage1(f: int) -> int:
         ran.append(f)
@@ -133,8 +143,8 @@ def test_stage_one_waits_for_stage_two_to_take_its_result_before_the_next_frame(
 
 
 def test_a_failing_stage_drops_its_frame_reports_it_and_goes_on() -> None:
-    errors: list[tuple[int, int, str]] = []
-    out: list[int] = []
+    errors: list[tuple[int, int, str]] = Watched()
+    out: list[int] = Watched()
 
     def stage1(f: int) -> int:
         if f == 1:

@@ -10,7 +10,7 @@ import trimesh
 
 from rgbd_human_ssm.core.camera import CameraIntrinsics
 from rgbd_human_ssm.core.depth_noise import StereoDepthNoise
-from rgbd_human_ssm.core.render import MeshObject, Plane, Renderer, look_at
+from rgbd_human_ssm.simulation.render import MeshObject, Plane, Renderer, look_at
 
 pytestmark = pytest.mark.unit
 

@@ -159,10 +159,10 @@ def test_the_3d_figure_shows_one_scene_at_a_time():
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
     """The report of a short generated run (a reach toward the robot, with ground truth)."""
+    from rgbd_human_ssm.simulation.synth import D455_424x240, SynthConfig, generate, legacy_motion
     from rgbd_human_ssm.tools.bag_io import read_calibration
     from rgbd_human_ssm.tools.evaluate import RunConfig, run_bag
     from rgbd_human_ssm.tools.ssm_report import write_report
-    from rgbd_human_ssm.tools.synth import D455_424x240, SynthConfig, generate, legacy_motion
 
     root = tmp_path_factory.mktemp("report")
     bag = root / "reach"

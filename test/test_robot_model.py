@@ -9,9 +9,12 @@ import textwrap
 
 import numpy as np
 import pytest
+import pytorch_kinematics as pk
+import torch
 import trimesh
+from lxml import etree
 
-from rgbd_human_ssm.core.kinematics import RobotKinematics
+from rgbd_human_ssm.core.kinematics import RobotKinematics, build_chain
 from rgbd_human_ssm.core.robot_model import URDFError, load_robot_model
 from rgbd_human_ssm.core.transforms import transform_points
 
@@ -322,3 +325,36 @@ def test_broken_xacro(tmp_path):
 def test_package_uri_for_this_package():
     m = load_robot_model("package://rgbd_human_ssm/urdf/indy_rp2.urdf")
     assert m.name == "indy_rp2"
+
+
+@pytest.mark.parametrize("urdf", ["ur5e.urdf", "indy_rp2.urdf"])
+def test_the_chain_from_the_model_agrees_with_pytorch_kinematics_reading_the_text(urdf):
+    """The kinematics build their chain from the parsed model (the URDF is read once); pytorch-kinematics'
+    own URDF reader, given the same text without geometry, gives the same frames, joints and poses (to its
+    float32 origins: ~1e-7 m)."""
+    text = (URDF_DIR / urdf).read_text()
+    model = load_robot_model(robot_description=text)
+    root = etree.fromstring(text.encode())
+    for link in root.findall("link"):
+        for el in link.findall("visual") + link.findall("collision"):
+            link.remove(el)
+    theirs = pk.build_chain_from_urdf(etree.tostring(root, encoding="unicode")).to(dtype=torch.float64)
+    ours = build_chain(model)
+    assert ours.get_joint_parameter_names() == theirs.get_joint_parameter_names() == list(model.actuated_joint_names)
+    assert ours.get_frame_names(exclude_fixed=False) == theirs.get_frame_names(exclude_fixed=False)
+    lo, hi = model.limits()
+    q = torch.as_tensor(np.random.default_rng(5).uniform(lo, hi, size=(50, len(lo))))
+    a, b = ours.forward_kinematics_tensor(q), theirs.forward_kinematics_tensor(q)
+    assert a.dtype == torch.float64 and float((a - b).abs().max()) < 1e-6
+
+
+def test_a_robot_of_one_link_has_kinematics():
+    """No joints (a fixed fixture as the robot): no joint positions, the shapes where the URDF puts them."""
+    m = load_robot_model(
+        robot_description='<robot name="post"><link name="base"><collision><origin xyz="0 0 0.5"/>'
+        '<geometry><cylinder radius="0.1" length="1"/></geometry></collision></link></robot>'
+    )
+    kin = RobotKinematics(m)
+    assert kin.n_joints == 0 and m.actuated_joint_names == ()
+    T = kin.shape_transforms(np.zeros(0))
+    assert T.shape == (1, 4, 4) and T[0] == pytest.approx(m.collision_shapes[0].origin)

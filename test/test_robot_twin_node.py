@@ -14,6 +14,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
@@ -66,6 +67,12 @@ class Harness:
         self.twin.destroy_node()
         self.node.destroy_node()
 
+    def conserved(self) -> bool:
+        """Every accepted joint state is the newest of one published pose, merged into a newer one's pose
+        (coalesced), or waiting merged for the next pose (pending): the twin loses none it took."""
+        t = self.twin
+        return t.accepted == t.published + t.coalesced + t.pending
+
 
 @pytest.fixture
 def harness(rclpy_context):
@@ -110,10 +117,13 @@ def test_subset_messages_update_and_keep_the_rest(harness):
 
 def test_nothing_published_until_every_joint_known(harness):
     harness.send(NAMES[:3], [0.0] * 3, 1)
-    harness.ex.spin_once(timeout_sec=0.1)
-    assert harness.poses == [] and harness.twin.accepted == 1
+    # the twin publishes in the callback that accepted the message: its own count says "nothing" at once
+    assert harness.twin.accepted == 1 and harness.twin.published == 0 and harness.twin.pending == 1
     harness.send(NAMES[3:], [0.0] * 3, 2)
     assert spin_until(harness.ex, lambda: len(harness.poses) == 1)
+    # the first message is in that pose (merged into it), the second is its newest
+    assert harness.twin.published == 1 and harness.twin.coalesced == 1 and harness.conserved()
+    assert harness.poses[0].header.stamp.sec == 2
 
 
 def test_bad_messages_dropped_with_a_log_and_node_keeps_going(harness, capfd):
@@ -130,30 +140,45 @@ def test_bad_messages_dropped_with_a_log_and_node_keeps_going(harness, capfd):
         harness.send(names, pos, sec)
     harness.send(NAMES, [0.1] * 6, 20)
     assert spin_until(harness.ex, lambda: len(harness.poses) == 2)
-    harness.ex.spin_once(timeout_sec=0.1)
-    assert len(harness.poses) == 2, "a rejected message was published"
-    assert harness.twin.rejected == len(bad)
+    # the node's own counts (no wait for a message that should not come): the two good ones, nothing else
+    assert harness.twin.accepted == 2 and harness.twin.published == 2, "a rejected message was published"
+    assert harness.twin.rejected == len(bad) and harness.conserved()
     assert harness.poses[-1].header.stamp.sec == 20
     err = capfd.readouterr().err
     for *_, reason in bad:
         assert f"dropped a joint_states message: {reason}" in err, err
 
 
-def test_waiting_messages_are_coalesced_into_one_pass(harness):
-    """Messages already queued when one is handled are merged: one pose, the newest stamp, none lost."""
-    harness.send(NAMES, [0.0] * 6, 1)
-    assert spin_until(harness.ex, lambda: len(harness.poses) == 1)
-    for i in range(8):  # fewer than the subscription's depth of 10, so DDS keeps all of them
-        msg = JointState(name=["elbow_joint"], position=[0.1 * i])
-        msg.header.stamp.sec = 10 + i
-        harness.pub.publish(msg)
-    time.sleep(0.3)  # bounded: let DDS deliver all eight before the twin takes the first
-    assert spin_until(harness.ex, lambda: harness.twin.accepted == 9)
-    assert spin_until(harness.ex, lambda: len(harness.poses) >= 2)
-    harness.ex.spin_once(timeout_sec=0.1)
-    assert len(harness.poses) == 2 and harness.twin.coalesced == 7
-    assert harness.poses[-1].header.stamp.sec == 17
-    assert harness.twin.twin.tracker.positions[2] == pytest.approx(0.7)
+@pytest.mark.parametrize("max_coalesce", [100, 3])
+def test_states_within_the_period_are_merged_into_one_pose(rclpy_context, max_coalesce):
+    """Joint states that come within 0.9/max_rate of the last pose wait in the queue (the subscription is
+    gated) and are then taken together and merged: the newest goes out, none is lost (each accepted one is
+    the newest of a pose or coalesced into one), and no two poses are closer than 0.9 periods, however slowly
+    this machine handles them. At most ``max_coalesce`` waiting ones are taken with the one handled."""
+    rate = 2.0  # a 0.45 s gate: the burst below is queued well within it, even on a loaded machine
+    h = Harness(rclpy_context, max_rate=rate, max_coalesce=max_coalesce)
+    try:
+        t_first = time.monotonic()  # before the first pose: the bound below may only be looser
+        h.send(NAMES, [0.0] * 6, 1)
+        assert spin_until(h.ex, lambda: len(h.poses) == 1)
+        for i in range(8):  # published at once: they wait in the queue while the gate is closed
+            msg = JointState(name=["elbow_joint"], position=[0.1 * i])
+            msg.header.stamp.sec = 10 + i
+            h.pub.publish(msg)
+        assert spin_until(h.ex, lambda: h.twin.accepted == 9 and h.twin.pending == 0)
+        t_last = time.monotonic()  # after the last pose
+        assert spin_until(h.ex, lambda: h.poses[-1].header.stamp.sec == 17)
+        assert h.twin.twin.tracker.positions[2] == pytest.approx(0.7)
+        assert h.conserved() and h.twin.coalesced == 9 - h.twin.published and h.twin.gaps.missed == 0
+        # a pose merges at most max_coalesce + 1 states, and no two poses are within 0.9 periods (on an idle
+        # machine both bounds are equal: 2 poses for max_coalesce 100, 3 for 3)
+        fewest = 1 + -(-8 // (max_coalesce + 1))
+        most = 1 + int((t_last - t_first) / (0.9 / rate))
+        assert fewest <= h.twin.published <= most
+        assert h.twin.coalesced <= max_coalesce * h.twin.published
+        assert len(h.poses) == h.twin.published
+    finally:
+        h.close()
 
 
 def test_markers_follow_the_shapes(harness):
@@ -279,21 +304,36 @@ def test_robot_description_string_and_prefix(rclpy_context):
         node.destroy_node()
 
 
-def test_joint_states_lost_in_the_queue_are_counted(harness):
+def test_joint_states_lost_in_the_queue_are_counted(harness, rclpy_context):
     # 130 messages published while the twin does not spin: its keep-last queue (JOINT_STATES_DEPTH, 100) keeps
     # the newest 100 (the publisher's own keep-last-10 history is not what limits it: each is delivered at once)
     harness.send(NAMES, [0.0] * 6, 1)
     depth = robot_twin_node.JOINT_STATES_DEPTH
-    for k in range(depth + 30):
-        msg = JointState(name=list(NAMES), position=[0.001 * k] * 6)
-        msg.header.stamp.sec = 2 + k
-        harness.pub.publish(msg)
-    time.sleep(0.5)  # bounded: let DDS deliver them all before the twin takes any
-    assert spin_until(harness.ex, lambda: harness.twin.accepted >= depth + 1)
-    harness.ex.spin_once(timeout_sec=0.05)
-    assert harness.twin.accepted == depth + 1 and harness.twin.gaps.missed == 30
+    n = depth + 30
+    # a witness with a deeper queue, spun on its own: once it has all of them, DDS has delivered them to the
+    # twin's queue too (the same writer, the same process), and the twin starts taking only then
+    witness = rclpy.create_node("twin_test_witness", context=rclpy_context)
+    seen: list[JointState] = []
+    witness.create_subscription(JointState, "joint_states", seen.append, QoSProfile(depth=2 * n))
+    wex = SingleThreadedExecutor(context=rclpy_context)
+    wex.add_node(witness)
+    try:
+        assert spin_until(wex, lambda: harness.pub.get_subscription_count() == 2)
+        for k in range(n):
+            msg = JointState(name=list(NAMES), position=[0.001 * k] * 6)
+            msg.header.stamp.sec = 2 + k
+            harness.pub.publish(msg)
+        assert spin_until(wex, lambda: len(seen) == n)
+    finally:
+        wex.shutdown()
+        witness.destroy_node()
+    # every message sent is either taken or counted lost (sequence gaps), and the newest one is taken
+    assert spin_until(harness.ex, lambda: harness.twin.accepted + harness.twin.gaps.missed == n + 1)
+    assert spin_until(harness.ex, lambda: harness.twin.twin.tracker.last_stamp_ns == (2 + n - 1) * 10**9)
+    missed = harness.twin.gaps.missed
+    assert 1 <= missed <= 30 and harness.twin.accepted == n + 1 - missed  # 30 when it had them all first
     assert spin_until(
-        harness.ex, lambda: any(kv.key == "joint_states_missed" and kv.value == "30" for d in harness.diag
+        harness.ex, lambda: any(kv.key == "joint_states_missed" and kv.value == str(missed) for d in harness.diag
                                 for kv in d.status[0].values), timeout=5.0,
     )  # fmt: skip
 
@@ -312,17 +352,21 @@ def test_max_rate_merges_a_fast_controller_into_fewer_poses_and_the_newest_goes_
     """At most max_rate poses a second: a 1 kHz burst gives fewer poses than messages (the states that came
     while the gate was closed are taken together and merged), every state is accepted (none lost in the
     queue), and the newest goes out with its stamp and positions."""
-    h = Harness(rclpy_context, max_rate=20.0)  # 45 ms gate: many states per period even on a loaded machine
+    rate = 20.0
+    h = Harness(rclpy_context, max_rate=rate)  # 45 ms period: many states per period even on a loaded machine
     try:
         t0 = time.monotonic()
         _burst(h, 60, 1)
-        elapsed = time.monotonic() - t0
         last = 59 * 1_000_000
         assert spin_until(h.ex, lambda: h.poses and h.poses[-1].header.stamp.nanosec == last)
-        assert h.twin.accepted == 60 and h.twin.gaps.missed == 0
-        assert h.twin.coalesced + h.twin.held > 0
-        # at most one pose per 0.9 period, over the burst and the wait after it
-        assert len(h.poses) <= (elapsed + 0.2) * 20.0 / 0.9 + 2 < 60
+        elapsed = time.monotonic() - t0
+        assert h.twin.accepted == 60 and h.twin.gaps.missed == 0  # the 100-deep queue holds all 60
+        # every state accepted is in a pose: the newest of one, or merged into a newer one's
+        assert h.twin.pending == 0 and h.conserved() and len(h.poses) == h.twin.published
+        # merged (60 states came within a few periods), and at most one pose per 0.9 period however slowly
+        # this machine took them
+        assert h.twin.coalesced > 0
+        assert h.twin.published <= 1 + elapsed / (0.9 / rate)
         assert h.twin.twin.tracker.positions == pytest.approx([0.059] * 6)
     finally:
         h.close()
@@ -338,6 +382,7 @@ def test_max_rate_zero_poses_every_message(rclpy_context):
             h.pub.publish(msg)
             assert spin_until(h.ex, lambda k=k: h.twin.accepted > k)
         assert spin_until(h.ex, lambda: len(h.poses) == 30)
-        assert h.twin.held == 0
+        assert h.twin.held == 0 and h.twin.coalesced == 0 and h.twin.published == 30
+        assert [p.header.stamp.nanosec for p in h.poses] == [i * 1_000_000 for i in range(30)]
     finally:
         h.close()

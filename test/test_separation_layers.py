@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 import trimesh
 
+from rgbd_human_ssm.core.contracts import Support
 from rgbd_human_ssm.core.robot_model import CollisionShape
-from rgbd_human_ssm.core.separation import SeparationEvaluator
-from rgbd_human_ssm.core.ssm import SSMParams, protective_separation
+from rgbd_human_ssm.core.separation import HumanMesh, MeshFaces, PointLayer, SeparationEvaluator
+from rgbd_human_ssm.core.ssm import SSMMonitor, SSMParams, protective_separation
 
 pytestmark = pytest.mark.unit
 
@@ -21,14 +22,18 @@ S = 1_000_000_000
 @pytest.fixture()
 def ev():
     sphere = CollisionShape(index=0, link="tool", name="tool/0", kind="sphere", origin=np.eye(4), radius=0.1)
-    e = SeparationEvaluator([sphere], SSMParams(restart_clear_time=0.0), part_padding={})
-    e.monitor.latched = False  # judged from the first evaluation on
-    return e
+    # not latched: judged from the first evaluation on
+    return SeparationEvaluator([sphere], SSMMonitor(SSMParams(restart_clear_time=0.0), latched=False), part_padding={})
 
 
-def _mesh_at(x: float):
+def _mesh_at(x: float) -> tuple[np.ndarray, MeshFaces]:
+    """An icosphere of radius 0.1 m at (x, 0, 0): its (V, 3) vertices and faces."""
     m = trimesh.creation.icosphere(subdivisions=1, radius=0.1)
-    return np.asarray(m.vertices) + [x, 0.0, 0.0], np.asarray(m.faces, dtype=np.int64)
+    return np.asarray(m.vertices) + [x, 0.0, 0.0], MeshFaces(np.asarray(m.faces, dtype=np.int64))
+
+
+def _layer(st: int, P: np.ndarray, rays: np.ndarray) -> PointLayer:
+    return PointLayer(st, P, rays)
 
 
 def test_unknown_points_nearer_than_the_mesh_win_with_the_unknown_speed(ev):
@@ -36,7 +41,9 @@ def test_unknown_points_nearer_than_the_mesh_win_with_the_unknown_speed(ev):
     robot = (10 * S, np.eye(4)[None])
     pts = np.array([[0.0, 1.0, 0.0], [0.0, 2.0, 0.0]])  # 0.9 m from the sphere's surface
     rays = np.tile([0.0, 1.0, 0.0], (2, 1))  # viewed along +y: the occupied space behind goes away from it
-    e = ev.evaluate(10.0, robot, None, (10 * S, V, None), F, None, points={"unknown_points": (10 * S, pts, rays)})
+    e = ev.evaluate(
+        10.0, robot, None, HumanMesh(10 * S, V), F, None, points={"unknown_points": _layer(10 * S, pts, rays)}
+    )
     assert e.layer == "unknown_points" and e.out.distance == pytest.approx(0.9, abs=1e-9)
     t = e.out.terms
     p = ev.monitor.p
@@ -44,7 +51,9 @@ def test_unknown_points_nearer_than_the_mesh_win_with_the_unknown_speed(ev):
     assert t.S_p == pytest.approx(protective_separation(p.v_h_unknown, 0.0, p, 0.0, p.Z_d_unknown).S_p)
     assert e.closest_body_part == "unknown"
     # the same points seen from the other side: the body behind them (body_thickness) reaches toward the robot
-    e = ev.evaluate(10.0, robot, None, (10 * S, V, None), F, None, points={"unknown_points": (10 * S, pts, -rays)})
+    e = ev.evaluate(
+        10.0, robot, None, HumanMesh(10 * S, V), F, None, points={"unknown_points": _layer(10 * S, pts, -rays)}
+    )
     assert e.out.distance == pytest.approx(0.9 - p.body_thickness, abs=1e-9)
 
 
@@ -52,13 +61,15 @@ def test_the_mesh_wins_when_it_is_nearer_and_nobody_means_safe(ev):
     V, F = _mesh_at(0.5)  # 0.3 m from the sphere's surface
     robot = (10 * S, np.eye(4)[None])
     far = np.array([[0.0, 3.0, 0.0]])
-    e = ev.evaluate(10.0, robot, None, (10 * S, V, None), F, None, points={"unknown_points": (10 * S, far, far)})
+    e = ev.evaluate(
+        10.0, robot, None, HumanMesh(10 * S, V), F, None, points={"unknown_points": _layer(10 * S, far, far)}
+    )
     assert e.layer == "mesh" and e.out.distance == pytest.approx(0.3, abs=2e-3)
     # no mesh and no points: nobody in view
-    e = ev.evaluate(10.0, robot, None, (10 * S, np.zeros((0, 3)), None), F, None, points={})
+    e = ev.evaluate(10.0, robot, None, HumanMesh.nobody(10 * S), F, None, points={})
     assert e.result is None and e.out.reason == "no person in view"
     # no mesh but unknown points: not "nobody"
-    e = ev.evaluate(10.0, robot, None, None, F, None, points={"unknown_points": (10 * S, far, far)})
+    e = ev.evaluate(10.0, robot, None, None, F, None, points={"unknown_points": _layer(10 * S, far, far)})
     assert e.layer == "unknown_points" and e.out.distance == pytest.approx(2.9, abs=1e-9)
 
 
@@ -66,7 +77,7 @@ def test_an_old_layer_without_velocity_grows_by_the_unknown_speed(ev):
     """Points 0.2 s old with no velocity to predict them: the margin grows by v_h * age."""
     robot = (10 * S, np.eye(4)[None])
     pts = np.array([[0.0, 2.0, 0.0]])
-    e = ev.evaluate(10.0, robot, None, None, None, None, points={"unknown_points": (10 * S - S // 5, pts, pts)})
+    e = ev.evaluate(10.0, robot, None, None, None, None, points={"unknown_points": _layer(10 * S - S // 5, pts, pts)})
     p = ev.monitor.p
     assert e.out.terms.Z_d == pytest.approx(p.Z_d_unknown + p.v_h_unknown * 0.2 + 0.5 * p.a_h * 0.2**2)
 
@@ -79,54 +90,54 @@ def test_a_body_part_faster_than_the_body_sets_the_human_speed(ev):
     for k in range(5):  # 10 FPS, 0.12 m a frame toward the sphere along -x
         st = 10 * S + k * S // 10
         V, F = _mesh_at(2.0 - 0.12 * k)
-        e = ev.evaluate(st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, still))
+        e = ev.evaluate(st * 1e-9, (st, np.eye(4)[None]), None, HumanMesh(st, V), F, (st, still))
     assert e.out.terms.v_h == pytest.approx(1.2, rel=1e-6)
     assert e.out.terms.S_h == pytest.approx(1.2 * (p.T_r + p.T_s))
     # the same still mesh at the same place: the floor
     for k in range(5, 10):
         st = 10 * S + k * S // 10
         V, F = _mesh_at(2.0 - 0.12 * 4)
-        e = ev.evaluate(st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, still))
+        e = ev.evaluate(st * 1e-9, (st, np.eye(4)[None]), None, HumanMesh(st, V), F, (st, still))
     assert e.out.terms.v_h == pytest.approx(p.v_h_floor)
 
 
 def test_the_mesh_triangles_the_depth_judged(ev):
-    """Per-vertex support (depth_scene.SUPPORT_*): triangles the camera saw through are left out, measured
+    """Per-vertex support (contracts.Support): triangles the camera saw through are left out, measured
     ones have Z_d_seen, hidden ones the mesh's Z_d; the layer acts on the smallest d - margin."""
-    from rgbd_human_ssm.core.depth_scene import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN
-
     p = ev.monitor.p
     assert p.Z_d_seen < p.Z_d
     near_V, near_F = _mesh_at(0.5)  # 0.3 m from the sphere's surface
     far_V, far_F = _mesh_at(0.9)  # 0.7 m
     V = np.concatenate([near_V, far_V])
-    F = np.concatenate([near_F, far_F + len(near_V)])
+    F = MeshFaces(np.concatenate([near_F.faces, far_F.faces + len(near_V)]))
     robot = (10 * S, np.eye(4)[None])
     n = len(near_V)
 
     def run(near: int, far: int):
         sup = np.concatenate([np.full(n, near, np.int8), np.full(len(far_V), far, np.int8)])
-        return ev.evaluate(10.0, robot, None, (10 * S, V, None), F, None, support=sup)
+        return ev.evaluate(10.0, robot, None, HumanMesh(10 * S, V, support=sup), F, None)
 
-    e = run(SUPPORT_HIDDEN, SUPPORT_HIDDEN)  # nothing measured: as without support
+    e = run(Support.HIDDEN, Support.HIDDEN)  # nothing measured: as without support
     assert e.out.distance == pytest.approx(0.3, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d)
-    e = run(SUPPORT_SEEN, SUPPORT_HIDDEN)  # the near part measured: its distance, the measured margin
+    e = run(Support.SEEN, Support.HIDDEN)  # the near part measured: its distance, the measured margin
     assert e.out.distance == pytest.approx(0.3, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d_seen)
-    e = run(SUPPORT_FREE, SUPPORT_HIDDEN)  # the camera saw through the near part: the far one counts
+    e = run(Support.FREE, Support.HIDDEN)  # the camera saw through the near part: the far one counts
     assert e.out.distance == pytest.approx(0.7, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d)
-    e = run(SUPPORT_FREE, SUPPORT_FREE)  # all of it seen through: the mesh is kept whole (not "nobody")
+    e = run(Support.FREE, Support.FREE)  # all of it seen through: the mesh is kept whole (not "nobody")
     assert e.out.distance == pytest.approx(0.3, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d)
     # a hidden part farther than a seen one by less than the margin difference is the one acted on, with its
     # own distance and margin (not the seen one's distance)
     shift = (p.Z_d - p.Z_d_seen) / 2
     V2 = np.concatenate([near_V, near_V + [shift, 0.0, 0.0]])
-    F2 = np.concatenate([near_F, near_F + n])
-    sup = np.concatenate([np.full(n, SUPPORT_SEEN, np.int8), np.full(n, SUPPORT_HIDDEN, np.int8)])
-    e = ev.evaluate(10.0, robot, None, (11 * S, V2, None), F2, None, support=sup)
+    F2 = MeshFaces(np.concatenate([near_F.faces, near_F.faces + n]))
+    sup = np.concatenate([np.full(n, Support.SEEN, np.int8), np.full(n, Support.HIDDEN, np.int8)])
+    e = ev.evaluate(10.0, robot, None, HumanMesh(11 * S, V2, support=sup), F2, None)
     assert e.out.distance == pytest.approx(0.3 + shift, abs=2e-3) and e.out.terms.Z_d == pytest.approx(p.Z_d)
-    # a support array of another mesh size is not used
-    e = ev.evaluate(10.0, robot, None, (12 * S, V, None), F, None, support=np.zeros(3, np.int8))
-    assert e.out.terms.Z_d == pytest.approx(p.Z_d)
+    # a support array of another mesh size, or with a value that is no Support, is no mesh
+    with pytest.raises(ValueError, match="support"):
+        HumanMesh(12 * S, V, support=np.zeros(3, np.int8))
+    with pytest.raises(ValueError, match="support"):
+        HumanMesh(12 * S, V, support=np.full(len(V), 3, np.int8))
 
 
 def test_a_reused_distance_is_never_above_the_exact_one():
@@ -138,14 +149,14 @@ def test_a_reused_distance_is_never_above_the_exact_one():
         index=0, link="tool", name="tool/0", kind="box", origin=np.eye(4), size=np.array([0.3, 0.1, 0.2])
     )
     params = SSMParams(restart_clear_time=0.0)
-    reuse = SeparationEvaluator([box], params, part_padding={}, reuse_tolerance=0.02)
-    exact = SeparationEvaluator([box], params, part_padding={})
+    reuse = SeparationEvaluator([box], SSMMonitor(params), part_padding={}, reuse_tolerance=0.02)
+    exact = SeparationEvaluator([box], SSMMonitor(params), part_padding={})
     V, F = _mesh_at(0.8)
     pts = np.array([[0.0, 0.6, 0.0], [0.1, 0.7, 0.1]])
     rays = np.tile([0.0, 1.0, 0.0], (2, 1))
     rng = np.random.default_rng(3)
     T = np.eye(4)[None].copy()
-    mesh = None
+    mesh = layers = None
     for i in range(200):
         step = np.eye(4)
         step[:3, 3] = rng.normal(0.0, 0.002, 3)  # 2 mm steps, and small turns
@@ -154,9 +165,9 @@ def test_a_reused_distance_is_never_above_the_exact_one():
         T = step @ T
         stamp = 10 * S + i * 2_000_000
         data_stamp = 10 * S + (i // 25) * 50_000_000  # new data every 25 robot states
-        if i % 25 == 0:
-            mesh = (data_stamp, V + (i // 25) * np.array([0.01, 0.0, 0.0]), None)
-        layers = {"person_points": (data_stamp, pts, rays)}
+        if i % 25 == 0:  # (one HumanMesh / PointLayer per message, as the node builds them)
+            mesh = HumanMesh(data_stamp, V + (i // 25) * np.array([0.01, 0.0, 0.0]))
+            layers = {"person_points": PointLayer(data_stamp, pts, rays)}
         a = reuse.evaluate(stamp * 1e-9, (stamp, T.copy()), None, mesh, F, None, points=layers)
         b = exact.evaluate(stamp * 1e-9, (stamp, T.copy()), None, mesh, F, None, points=layers)
         for name in ("mesh", "person_points"):
@@ -168,7 +179,7 @@ def test_a_reused_distance_is_never_above_the_exact_one():
             assert a.detail["layer_distance_m"] == pytest.approx(b.detail["layer_distance_m"], abs=1e-12)
     assert 100 < reuse.reused < 400  # most evaluations reused, some recomputed as the robot wandered
     with pytest.raises(ValueError, match="reuse_tolerance"):
-        SeparationEvaluator([box], params, reuse_tolerance=-1.0)
+        SeparationEvaluator([box], SSMMonitor(params), reuse_tolerance=-1.0)
 
 
 def test_a_measured_point_the_mesh_does_not_explain_moves_at_the_unknown_speed(ev):
@@ -182,10 +193,12 @@ def test_a_measured_point_the_mesh_does_not_explain_moves_at_the_unknown_speed(e
     near_mesh = np.array([[1.2, 0.0, 0.0]])  # 0.2 m from the mesh: inside the gate
     far_from_mesh = np.array([[0.6, 0.0, 0.0]])  # 0.8 m from the mesh
     rays = np.array([[-1.0, 0.0, 0.0]])  # seen from beyond the robot: the body behind reaches toward it
-    e = ev.evaluate(10.0, robot, None, (10 * S, V, None), F, vel, points={"person_points": (10 * S, near_mesh, rays)})
+    e = ev.evaluate(
+        10.0, robot, None, HumanMesh(10 * S, V), F, vel, points={"person_points": _layer(10 * S, near_mesh, rays)}
+    )
     assert e.layer == "person_points" and e.out.terms.v_h == pytest.approx(p.v_h_floor)
     e = ev.evaluate(
-        10.0, robot, None, (10 * S, V, None), F, vel, points={"person_points": (10 * S, far_from_mesh, rays)}
+        10.0, robot, None, HumanMesh(10 * S, V), F, vel, points={"person_points": _layer(10 * S, far_from_mesh, rays)}
     )
     assert e.layer == "person_points" and e.out.terms.v_h == pytest.approx(p.v_h_unknown)
 
@@ -203,8 +216,8 @@ def test_a_measured_point_the_mesh_does_not_explain_moves_at_its_measured_approa
             st = 10 * S + i * (S // 15)
             pts = np.array([[0.7 - 0.03 * i, 0.0, 0.0]])
             e = ev.evaluate(
-                st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, np.zeros(3)),
-                points={layer: (st, pts, rays)},
+                st * 1e-9, (st, np.eye(4)[None]), None, HumanMesh(st, V), F, (st, np.zeros(3)),
+                points={layer: _layer(st, pts, rays)},
             )  # fmt: skip
         assert e.layer == layer and e.out.terms.v_h == pytest.approx(want, abs=1e-3)
 
@@ -221,9 +234,35 @@ def test_the_measured_surface_approach_sets_the_speed_when_faster(ev):
         st = 10 * S + i * (S // 15)
         pts = np.array([[1.3 - 0.03 * i, 0.0, 0.0]])
         e = ev.evaluate(
-            st * 1e-9, (st, np.eye(4)[None]), None, (st, V, None), F, (st, still),
-            points={"person_points": (st, pts, rays)},
+            st * 1e-9, (st, np.eye(4)[None]), None, HumanMesh(st, V), F, (st, still),
+            points={"person_points": _layer(st, pts, rays)},
         )  # fmt: skip
     assert e.layer == "person_points"
     assert e.out.terms.v_h == pytest.approx(0.45, abs=1e-3)
     assert p.v_h_floor < 0.45 < p.v_h_unknown
+
+
+def test_the_kept_results_follow_the_inputs_versions():
+    """A layer's exact distance is reused for the same inputs (their versions) while the robot stays within
+    the tolerance, and never for another message: a new HumanMesh of the same stamp and the same faces, or a
+    new PointLayer, is computed again (its content is what counts, not where its array lives)."""
+    sphere = CollisionShape(index=0, link="tool", name="tool/0", kind="sphere", origin=np.eye(4), radius=0.1)
+    ev = SeparationEvaluator([sphere], SSMMonitor(SSMParams(), latched=False), part_padding={}, reuse_tolerance=0.02)
+    V, F = _mesh_at(1.0)  # 0.8 m from the sphere's surface
+    robot = (10 * S, np.eye(4)[None])
+    mesh = HumanMesh(10 * S, V)
+    a = ev.evaluate(10.0, robot, None, mesh, F)
+    b = ev.evaluate(10.01, robot, None, mesh, F)
+    assert ev.reused == 1 and b.out.distance == a.out.distance == pytest.approx(0.8, abs=2e-3)
+    V[:] -= [0.5, 0.0, 0.0]  # the caller's array changes in place: the mesh it built holds its own copy
+    assert ev.evaluate(10.02, robot, None, mesh, F).out.distance == a.out.distance and ev.reused == 2
+    c = ev.evaluate(10.03, robot, None, HumanMesh(10 * S, V), F)  # a new message, the same stamp: exact
+    assert ev.reused == 2 and c.out.distance == pytest.approx(0.3, abs=2e-3)
+    pts, rays = np.array([[0.0, 0.5, 0.0]]), np.array([[0.0, 1.0, 0.0]])
+    layer = {"unknown_points": PointLayer(10 * S, pts, rays)}
+    ev.evaluate(10.04, robot, None, None, None, points=layer)
+    ev.evaluate(10.05, robot, None, None, None, points=layer)
+    assert ev.reused == 3
+    near = {"unknown_points": PointLayer(10 * S, pts * 0.5, rays)}
+    assert ev.evaluate(10.06, robot, None, None, None, points=near).out.distance == pytest.approx(0.15, abs=1e-9)
+    assert ev.reused == 3

@@ -16,8 +16,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import PointCloud2
 from shape_msgs.msg import Mesh, MeshTriangle
 from std_msgs.msg import Bool, Float64, Header, String
+from test_distance import _surface_samples
 
-from rgbd_human_ssm.core.distance import RobotGeometry
 from rgbd_human_ssm.core.robot_model import load_robot_model
 from rgbd_human_ssm.core.robot_twin import RobotTwin
 from rgbd_human_ssm.nodes.separation_monitor_node import SeparationMonitorNode
@@ -99,20 +99,26 @@ def test_distance_scale_and_stop(graph, rclpy_context):
     pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(t), frame_id="world")))
     assert spin_until(ex, lambda: mon.mesh is not None and got["status"] and "S_p_m" in _status(got["status"][-1]))
     s = _status(got["status"][-1])
-    # the exact distance, independently: the same geometry without the node
+    # the distance against an oracle that shares no code with the node's geometry: the exact point-to-mesh
+    # distance (trimesh) of dense samples of each collision shape's surface, placed by the published poses
+    # (the same as test_distance's brute force); the sampled minimum is attained, so never below the truth,
+    # and at most the sampling spacing above it
     model = load_robot_model(robot_description=URDF)
-    T = np.stack([np.eye(4)] * len(model.collision_shapes))
-    pa = _robot_poses(t)
-    from rgbd_human_ssm.core.transforms import quat_xyzw_to_matrix
-
-    for k, p in enumerate(pa.poses):
-        T[k, :3, :3] = quat_xyzw_to_matrix([p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w])
-        T[k, :3, 3] = [p.position.x, p.position.y, p.position.z]
-    d_true = RobotGeometry(model.collision_shapes).distance(V, F, T).distance
-    assert float(s["min_distance_m"]) == pytest.approx(d_true, abs=1e-3)
-    assert got["dist"][-1] == pytest.approx(d_true, abs=1e-6)
+    person = trimesh.Trimesh(V, F, process=False)
+    h = 0.01
+    oracle, oracle_link = np.inf, ""
+    for sh, p in zip(model.collision_shapes, _robot_poses(t).poses, strict=True):
+        o = p.orientation
+        R = trimesh.transformations.quaternion_matrix([o.w, o.x, o.y, o.z])
+        pts = _surface_samples(sh, h) @ R[:3, :3].T + [p.position.x, p.position.y, p.position.z]
+        d = float(trimesh.proximity.closest_point(person, pts)[1].min())
+        if d < oracle:
+            oracle, oracle_link = d, sh.link
+    d_node = float(s["min_distance_m"])
+    assert oracle - h <= d_node <= oracle + 1e-4  # (the status prints 0.1 mm)
+    assert got["dist"][-1] == pytest.approx(d_node, abs=1e-4)
     assert s["human_speed_mps"] == "1.600"  # no velocity: the ISO 13855 value
-    assert s["closest_link"] in [sh.link for sh in model.collision_shapes]
+    assert s["closest_link"] == oracle_link
     # a person touching the robot: stop at once
     V2, _ = _person(0.25)
     pubs["poses"].publish(_robot_poses(t + 10_000_000))
@@ -125,6 +131,61 @@ def test_distance_scale_and_stop(graph, rclpy_context):
         pubs["mesh"].publish(point_cloud(V3, Header(stamp=ns_to_stamp(t + i * 10_000_000), frame_id="world")))
         ex.spin_once(timeout_sec=0.02)
     assert spin_until(ex, lambda: got["stop"][-1] is False and got["scale"][-1] > 0.0)
+
+
+#: two links of a probe robot: a ball (r 0.1 m) and a bar (0.1 x 0.1 x 0.6 m box, long along its z)
+PROBE_URDF = """<robot name="probe">
+  <link name="ball"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+  <link name="bar"><collision><geometry><box size="0.1 0.1 0.6"/></geometry></collision></link>
+  <joint name="fixed" type="fixed"><parent link="ball"/><child link="bar"/></joint>
+</robot>"""
+
+
+def _probe_poses(stamp_ns: int, ball: list[float], bar: list[float], bar_q: list[float]) -> PoseArray:
+    """The probe's shape poses T_world_shape (ball, bar), the bar's orientation a quaternion x, y, z, w."""
+    positions = np.array([ball, bar], dtype=float)
+    quaternions = np.array([[0.0, 0.0, 0.0, 1.0], bar_q], dtype=float)
+    return pose_array(positions, quaternions, Header(stamp=ns_to_stamp(stamp_ns), frame_id="world"))
+
+
+@pytest.mark.node
+def test_min_distance_is_the_closed_form_for_a_probe_robot(graph):
+    """The published distance against hand-computed geometry: a box-shaped person (an exact mesh, 12
+    triangles) and a robot of a ball and a bar posed at known transforms. Ball to box: the centre's distance
+    to the box minus the radius; bar (rotated) to box: two axis-aligned boxes, the norm of the per-axis gaps."""
+    mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
+    pubs["desc"].publish(String(data=PROBE_URDF))
+    box = trimesh.creation.box(extents=[0.4, 0.5, 1.7])  # x 1.3..1.7, y -0.25..0.25, z 0..1.7 once moved
+    box.apply_translation([1.5, 0.0, 0.85])
+    V, F = np.asarray(box.vertices), np.asarray(box.faces)
+    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+    assert spin_until(ex, lambda: mon.geometry is not None and len(mon.geometry.shapes) == 2 and mon.faces is not None)
+    half_turn_x = [np.sin(np.pi / 4), 0.0, 0.0, np.cos(np.pi / 4)]  # 90 deg about x: the bar's z along world y
+    cases = [
+        # the ball nearest, beside a vertical edge of the box: gaps x 1.3 - 0.5, y 0.9 - 0.25, z 0
+        (([0.5, 0.9, 0.85], [-3.0, 0.0, 0.5], [0.0, 0.0, 0.0, 1.0]), np.hypot(0.8, 0.65) - 0.1, "ball"),
+        # the bar nearest, off a corner: x 0.85..0.95, y 0.3..0.9 (turned), z 1.95..2.05; gaps 0.35, 0.05, 0.25
+        # (unturned, its z 1.7..2.3 would touch the box's top height and give hypot(0.35, 0.3) = 0.461)
+        (([-3.0, 0.0, 0.85], [0.9, 0.6, 2.0], half_turn_x), np.sqrt(0.35**2 + 0.05**2 + 0.25**2), "bar"),
+        # the bar upright beside the box's face: x 1.8..1.9 against 1.7 (y, z overlap): 0.1
+        (([-3.0, 0.0, 0.85], [1.85, 0.1, 1.0], [0.0, 0.0, 0.0, 1.0]), 0.1, "bar"),
+    ]
+    for i, ((ball, bar, bar_q), want, link) in enumerate(cases):
+        st = 1_000_000_000 + i * 10_000_000
+        pubs["poses"].publish(_probe_poses(st, ball, bar, bar_q))
+        pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(st), frame_id="world")))
+
+        def done(st=st):
+            if not got["status"]:
+                return False
+            s = _status(got["status"][-1])
+            return s.get("human_stamp_ns") == str(st) and s.get("robot_stamp_ns") == str(st) and "S_p_m" in s
+
+        assert spin_until(ex, done), _status(got["status"][-1]) if got["status"] else "no status"
+        s = _status(got["status"][-1])
+        assert float(s["min_distance_m"]) == pytest.approx(want, abs=1e-4), (i, s)  # (printed to 0.1 mm)
+        assert got["dist"][-1] == pytest.approx(want, abs=1e-6), i
+        assert s["closest_link"] == link, (i, s)
 
 
 @pytest.mark.node
@@ -292,7 +353,7 @@ def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
     assert spin_until(ex, lambda: last("human_stamp_ns") == str(t1) and "S_p_m" in _status(got["status"][-1]))
     # frame 2's mesh (the person left) before its unknown layer (something near the robot)
     pubs["mesh"].publish(point_cloud(np.zeros((0, 3)), Header(stamp=ns_to_stamp(t2), frame_id="world")))
-    assert spin_until(ex, lambda: mon.mesh is not None and mon.mesh[0] == t2)
+    assert spin_until(ex, lambda: mon.mesh is not None and mon.mesh.stamp_ns == t2)
     n = len(got["status"])
     assert spin_until(ex, lambda: len(got["status"]) > n)
     assert last("human_stamp_ns") == str(t1)  # the mesh is frame 2's, the layer still frame 1's
@@ -308,11 +369,11 @@ def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
     # frame 3's layer before its mesh: held (the previous frame's layers meanwhile), used with that mesh
     t3, t4 = t2 + 66_000_000, t2 + 132_000_000
     mon._on_points(unknown(1.2, t3), "unknown_points")
-    assert mon.evaluations == k + 1 and "unknown_points" in mon.pending and mon.points["unknown_points"][0] == t2
+    assert mon.evaluations == k + 1 and "unknown_points" in mon.pending and mon.points["unknown_points"].stamp_ns == t2
     mon.evaluate()
-    assert mon.points["unknown_points"][0] == t2  # not yet: held for its mesh
+    assert mon.points["unknown_points"].stamp_ns == t2  # not yet: held for its mesh
     mon._on_mesh(point_cloud(np.zeros((0, 3)), Header(stamp=ns_to_stamp(t3), frame_id="world")))
-    assert not mon.pending and mon.points["unknown_points"][0] == t3
+    assert not mon.pending and mon.points["unknown_points"].stamp_ns == t3
     assert spin_until(ex, lambda: last("human_stamp_ns") == str(t3))
     # frame 4's layer and no mesh (withheld): used once held for LAYER_HOLD_S (its arrival set back here)
     from rgbd_human_ssm.nodes.separation_monitor_node import LAYER_HOLD_S
@@ -320,10 +381,10 @@ def test_a_frame_is_reported_once_its_measured_layers_are_in(graph):
     mon._on_points(unknown(1.1, t4), "unknown_points")
     data, rx = mon.pending["unknown_points"]
     mon.evaluate()
-    assert mon.points["unknown_points"][0] == t3
+    assert mon.points["unknown_points"].stamp_ns == t3
     mon.pending["unknown_points"] = (data, rx - LAYER_HOLD_S)
     mon.evaluate()
-    assert not mon.pending and mon.points["unknown_points"][0] == t4
+    assert not mon.pending and mon.points["unknown_points"].stamp_ns == t4
 
 
 @pytest.mark.node

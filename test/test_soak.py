@@ -1,7 +1,8 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""Load and soak, the short CI run of ``benchmarks/soak.py``: 30 s of a 30 FPS camera (424x240, a 3 s walk past
-the robot looped and restamped) and joint states at 1 kHz through the four node processes, with the recorder.
+"""Load and soak, the short CI run of ``benchmarks/soak.py``'s harness (``ssm_testkit/soak.py``): 30 s of a
+30 FPS camera (424x240, a 3 s walk past the robot looped and restamped) and joint states at 1 kHz through the
+four node processes, with the recorder.
 
 What must hold whatever the machine's speed (speed itself is reported by the benchmark, not asserted here):
 every node stays up and exits 0; nothing reliable is lost between the player, the nodes and the recorder; no
@@ -13,7 +14,6 @@ restamped loop has increasing stamps, so no node sees a clock jump.
 from __future__ import annotations
 
 import struct
-import sys
 import threading
 
 import numpy as np
@@ -26,11 +26,9 @@ from rgbd_human_ssm.ros.conversions import ns_to_stamp
 from rgbd_human_ssm.tools.bag_io import BagWriter, read_bag
 from rgbd_human_ssm.tools.bag_play import play_bag
 from rgbd_human_ssm.tools.bag_record import BagRecorder
+from ssm_testkit import soak
 
 from conftest import REPO, spin_until
-
-sys.path.insert(0, str(REPO / "benchmarks"))
-import soak
 
 LOAD_S = 30.0
 WINDOW_S = 10.0

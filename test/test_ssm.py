@@ -12,12 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rgbd_human_ssm.core.ssm import (
-    CLEAR,
-    REDUCED,
-    STOP,
-    WARNING,
     SSMMonitor,
     SSMParams,
+    SsmState,
     allowed_speed,
     human_speed,
     protective_separation,
@@ -69,20 +66,20 @@ def _run(mon: SSMMonitor, seq, t0=0.0, dt=0.01):
 def test_zones_ramp_and_auto_restart():
     mon = SSMMonitor(SSMParams(**{**P.__dict__, "restart_clear_time": 0.5, "ramp_up": 1.0}))
     out, t = _run(mon, [3.0] * 10)
-    assert out[-1].state == STOP and out[-1].protective_stop  # starts latched until clear for 0.5 s
+    assert out[-1].state is SsmState.STOP and out[-1].protective_stop  # starts latched until clear for 0.5 s
     out, t = _run(mon, [3.0] * 45, t)
     assert not out[-1].protective_stop and out[-1].speed_scale > 0
     out, t = _run(mon, [3.0] * 200, t)
-    assert out[-1].state == CLEAR and out[-1].speed_scale == 1.0
+    assert out[-1].state is SsmState.CLEAR and out[-1].speed_scale == 1.0
     # the scale rose at most ramp_up = 1/s: step to step by at most 0.01
     scales = [x.speed_scale for x in out]
     assert max(b - a for a, b in zip(scales, scales[1:], strict=False)) <= 0.01 + 1e-12
     # approach: REDUCED with the scale from the solve, at once
     o = mon.step(t, distance=1.0, v_h_toward=1.6)
-    assert o.state == REDUCED and o.speed_scale == pytest.approx(allowed_speed(1.0, 1.6, mon.p) / mon.p.v_max)
+    assert o.state is SsmState.REDUCED and o.speed_scale == pytest.approx(allowed_speed(1.0, 1.6, mon.p) / mon.p.v_max)
     assert 0 < o.speed_scale < 1
     o = mon.step(t + 0.01, distance=0.5, v_h_toward=1.6)
-    assert o.state == STOP and o.protective_stop and o.speed_scale == 0.0
+    assert o.state is SsmState.STOP and o.protective_stop and o.speed_scale == 0.0
     # back out: stays stopped until clear for restart_clear_time
     out, t = _run(mon, [3.0] * 30, t + 0.02)
     assert all(x.protective_stop for x in out)
@@ -92,14 +89,14 @@ def test_zones_ramp_and_auto_restart():
 
 def test_warning_zone_and_hysteresis():
     p = SSMParams(**{**P.__dict__, "hysteresis": 0.05, "warning_margin": 0.3, "ramp_up": 1e6})
-    mon = SSMMonitor(p, scale=1.0, state=CLEAR, latched=False, _zone=CLEAR)
+    mon = SSMMonitor(p, scale=1.0, state=SsmState.CLEAR, latched=False, _zone=SsmState.CLEAR)
     full = protective_separation(1.6, p.v_max, p).S_p  # 0.86 + 0.1 + 0.15 = 1.11
-    assert mon.step(0.0, full + 0.5, 1.6).state == CLEAR
-    assert mon.step(0.01, full + 0.2, 1.6).state == WARNING
-    assert mon.step(0.02, full + 0.32, 1.6).state == WARNING  # within the hysteresis band: stays
-    assert mon.step(0.03, full + 0.36, 1.6).state == CLEAR
+    assert mon.step(0.0, full + 0.5, 1.6).state is SsmState.CLEAR
+    assert mon.step(0.01, full + 0.2, 1.6).state is SsmState.WARNING
+    assert mon.step(0.02, full + 0.32, 1.6).state is SsmState.WARNING  # within the hysteresis band: stays
+    assert mon.step(0.03, full + 0.36, 1.6).state is SsmState.CLEAR
     still = protective_separation(1.6, 0.0, p).S_p
-    assert mon.step(0.04, still - 0.01, 1.6).state == STOP
+    assert mon.step(0.04, still - 0.01, 1.6).state is SsmState.STOP
 
 
 def test_manual_restart():
@@ -153,5 +150,5 @@ def test_never_faster_than_safe(seq, v_h):
         assert 0.0 <= o.speed_scale <= 1.0
         assert o.speed_scale <= o.raw_scale + 1e-12
         if o.protective_stop:
-            assert o.speed_scale == 0.0 and o.state == STOP
+            assert o.speed_scale == 0.0 and o.state is SsmState.STOP
         t += 0.02

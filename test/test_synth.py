@@ -19,8 +19,7 @@ from rgbd_human_ssm.core.kinematics import RobotKinematics
 from rgbd_human_ssm.core.robot_model import load_robot_model
 from rgbd_human_ssm.core.transforms import pose_to_matrix
 from rgbd_human_ssm.ros.conversions import decode_color_msg, decode_depth_msg, points_from_cloud, stamp_to_ns
-from rgbd_human_ssm.tools.bag_io import bag_info, read_bag, read_calibration
-from rgbd_human_ssm.tools.synth import (
+from rgbd_human_ssm.simulation.synth import (
     BOX_SIZE,
     LABEL_OBJECT,
     LABEL_PERSON,
@@ -39,6 +38,7 @@ from rgbd_human_ssm.tools.synth import (
     legacy_motion,
     warmup_seconds,
 )
+from rgbd_human_ssm.tools.bag_io import bag_info, read_bag, read_calibration
 
 pytestmark = pytest.mark.unit
 
@@ -365,7 +365,7 @@ def test_phenotype_sets_the_height(body):
 def test_pose_network_finds_the_person(tmp_path, body):
     """BlazePose (full) on a generated scenario finds the person in > 95 % of the frames where the person is in
     view and not occluded beyond half of the body."""
-    from rgbd_human_ssm.tools.detection_check import check_bag
+    from ssm_testkit.detection_check import check_bag
 
     out = tmp_path / "walk"
     generate(SynthConfig(scenario="walk_past", duration=4.0, fps=5, seed=1), out, body=body)

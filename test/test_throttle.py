@@ -4,8 +4,6 @@
 
 from __future__ import annotations
 
-import time
-
 import pytest
 
 from rgbd_human_ssm.ros.throttle import PerReasonThrottle
@@ -14,11 +12,15 @@ pytestmark = pytest.mark.unit
 
 
 def test_one_line_per_reason_and_period():
-    th = PerReasonThrottle(0.05)
+    now = [10**12]  # ns, a clock the test moves
+    th = PerReasonThrottle(0.05, clock=lambda: now[0])
     assert th.ready("bad_image") and not th.ready("bad_image")
     assert th.ready("stamp_order")  # another reason is not hidden by the first
-    time.sleep(0.06)  # bounded: one period
+    now[0] += 49_999_999  # just within the period
+    assert not th.ready("bad_image") and not th.ready("stamp_order")
+    now[0] += 1  # one period after the first line
     assert th.ready("bad_image") and th.ready("stamp_order")
+    assert not th.ready("bad_image")  # the period starts again from there
 
 
 def test_stamp_step_rule():

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from rgbd_human_ssm.tools import faults as F
+from ssm_testkit import faults as F
 
 pytestmark = pytest.mark.graph
 

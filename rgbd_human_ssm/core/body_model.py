@@ -24,61 +24,20 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
-__all__ = ["BODY_PARTS", "COCO_KEYPOINTS", "AnnyBody", "Phenotype", "R_WORLD_BODY"]
+# the contracts (torch-free, in core/contracts.py), here for the body model's users
+from .contracts import BODY_PARTS, COCO_KEYPOINTS, SHAPE_PARAMETERS, BodyPart
 
-#: Anny's keypoint regressor output order: the 17 COCO keypoints, then six COCO-WholeBody foot points.
-COCO_KEYPOINTS = (
-    "nose",
-    "left_eye",
-    "right_eye",
-    "left_ear",
-    "right_ear",
-    "left_shoulder",
-    "right_shoulder",
-    "left_elbow",
-    "right_elbow",
-    "left_wrist",
-    "right_wrist",
-    "left_hip",
-    "right_hip",
-    "left_knee",
-    "right_knee",
-    "left_ankle",
-    "right_ankle",
-    "left_big_toe",
-    "right_big_toe",
-    "left_small_toe",
-    "right_small_toe",
-    "left_heel",
-    "right_heel",
-)
+__all__ = ["BODY_PARTS", "COCO_KEYPOINTS", "SHAPE_PARAMETERS", "AnnyBody", "BodyPart", "Phenotype", "R_WORLD_BODY"]
 
 #: Anny body frame (X left, Y back, Z up) -> REP 103 world (x forward, y left, z up) for a person facing +x.
 R_WORLD_BODY = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-
-#: Body parts of the vertex labels (index = label value).
-BODY_PARTS = (
-    "head",
-    "torso",
-    "upper_arm_left",
-    "upper_arm_right",
-    "forearm_left",
-    "forearm_right",
-    "hand_left",
-    "hand_right",
-    "thigh_left",
-    "thigh_right",
-    "shin_left",
-    "shin_right",
-    "foot_left",
-    "foot_right",
-)
 
 
 @dataclass(frozen=True)
 class Phenotype:
     """An adult body: height in metres, build in [0, 1] (0 slim, 0.5 average, 1 heavy), gender in [0, 1]
-    (0 male, 1 female), age in years (18-90), muscle in [0, 1]."""
+    (0 male, 1 female), age in years (18-90), muscle in [0, 1]. The fields are
+    :data:`~rgbd_human_ssm.core.contracts.SHAPE_PARAMETERS`, in that order."""
 
     height_m: float = 1.75
     build: float = 0.45
@@ -127,7 +86,7 @@ class AnnyBody:
     Attributes:
         faces: (27420, 3) int64 triangles.
         n_vertices: 13718.
-        part_of_vertex: (13718,) int8 index into :data:`BODY_PARTS`.
+        part_of_vertex: (13718,) int8 :class:`BodyPart` values (index into :data:`BODY_PARTS`).
         keypoint_names: the 23 COCO(+feet) keypoints of Anny's regressor.
     """
 
@@ -258,7 +217,7 @@ class AnnyBody:
 
         m = self.model
         dom = m.vertex_bone_indices.gather(1, m.vertex_bone_weights.argmax(1, keepdim=True))[:, 0].numpy()
-        idx = {p: i for i, p in enumerate(BODY_PARTS)}
+        idx = {p.label: int(p) for p in BodyPart}
 
         def part(label: str) -> int:
             side = "left" if label.endswith(".L") else "right"
@@ -293,8 +252,8 @@ class AnnyBody:
         return parts
 
     def part_of_face(self, face: int) -> str:
-        """Body part of a triangle (its first vertex's part)."""
-        return BODY_PARTS[int(self.part_of_vertex[self.faces[face, 0]])]
+        """Body part of a triangle (its first vertex's part), its label."""
+        return BodyPart(int(self.part_of_vertex[self.faces[face, 0]])).label
 
 
 #: Clothing colour groups of body parts (RGB in [0, 1]) for the renderer.

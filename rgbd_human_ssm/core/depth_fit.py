@@ -38,8 +38,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from .body_model import BODY_PARTS
 from .camera import CameraIntrinsics
+from .contracts import BODY_PARTS
 
 __all__ = ["CHAINS", "DepthFitConfig", "LimbFit", "SegmentSpec", "fit_rotation_about", "refine_limbs"]
 

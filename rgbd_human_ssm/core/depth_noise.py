@@ -1,8 +1,12 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""Depth error model of an active-stereo RGB-D camera (RealSense D455-like), for synthetic data.
+"""Depth error model of an active-stereo RGB-D camera (RealSense D455-like).
 
-The specification (what ``test/test_depth_noise.py`` checks):
+Product code, in ``core``: the separation monitor's depth scene (``core/depth_scene.py``) takes its noise
+tolerances from :meth:`StereoDepthNoise.sigma_z` (the sensor's sigma(z)), and ``rgbd-ssm synth``
+(``simulation/synth.py``) applies the whole model to its exact depth.
+
+The specification (what ``test/test_render.py`` checks):
 
 * Disparity ``d = f b / z`` (f focal length in px, b baseline in m) gets Gaussian noise of ``sigma_disparity``
   px and is quantised to ``disparity_step`` px; depth is ``f b / d``. So the depth spread grows with z²:

@@ -54,6 +54,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .camera import CameraIntrinsics
+from .contracts import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN
 from .depth_noise import StereoDepthNoise
 from .distance import _KIND, _primitive_distances
 from .robot_model import CollisionShape
@@ -91,10 +92,10 @@ PERSON = 3  # foreground inside the (dilated) person mask
 UNKNOWN = 4  # foreground outside the person mask: unknown occupancy, to be treated as a person
 OCCLUDER = 5  # unknown foreground in front of the rendered robot (its points are in the unknown cloud)
 NOISE = 6  # foreground rejected as noise: a flying pixel, or a component smaller than min_blob_pixels
-#: What the depth says of a model surface point (:meth:`DepthScene.surface_support`): nothing (hidden behind
-#: something nearer, no measurement, outside the view), measured there (on the person's or unknown foreground,
-#: within the tolerance along the ray), or seen through (the camera measured free space beyond it).
-SUPPORT_HIDDEN, SUPPORT_SEEN, SUPPORT_FREE = 0, 1, 2
+# What the depth says of a model surface point (:meth:`DepthScene.surface_support`), SUPPORT_* (imported
+# from core.contracts: human/mesh's support field): nothing (hidden behind something nearer, no measurement,
+# outside the view), measured there (on the person's or unknown foreground, within the tolerance along the
+# ray), or seen through (the camera measured free space beyond it).
 LABEL_NAMES = {
     NO_DEPTH: "no_depth",
     BACKGROUND: "background",
@@ -447,7 +448,7 @@ class RobotDepthRenderer:
     compiled kernel, only over the cells inside the shape's projected bounding sphere): the exact depth of
     the geometry the distance code uses, not of a tessellation (an icosphere or 32-gon lies inside the
     primitive by up to millimetres, i.e. on the non-conservative side). Mesh shapes are cast with Embree
-    (trimesh, as :class:`~rgbd_human_ssm.core.render.Renderer`); their intersectors are built once, in the
+    (trimesh, as :class:`~rgbd_human_ssm.simulation.render.Renderer`); their intersectors are built once, in the
     mesh's own frame, and the rays are moved into that frame per call (float32 inside Embree: ~1e-6
     relative). Everything that depends only on the shapes and the camera is built once.
 
@@ -473,7 +474,7 @@ class RobotDepthRenderer:
             import trimesh
             from trimesh.ray.ray_pyembree import RayMeshIntersector
 
-            from .render import primitive_mesh
+            from .geometry import primitive_mesh
 
             sh = self.shapes[k]
             V, F = primitive_mesh(sh.kind, sh.size, sh.radius, sh.length, sh.vertices, sh.faces)

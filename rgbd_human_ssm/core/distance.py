@@ -607,8 +607,13 @@ class PointsDistanceResult:
 
 @dataclass(frozen=True)
 class _Topology:
-    """A triangle mesh's connectivity: unique edges (E0, E1), vertex -> edge and vertex -> face CSR."""
+    """A triangle mesh's connectivity: unique edges (E0, E1), vertex -> edge and vertex -> face CSR, of the
+    triangles ``faces`` (F, 3) over ``n_vertices`` (a read-only copy: what the cache compares against) and
+    ``key``, a number unique to this topology in the geometry (what caches derived from it compare)."""
 
+    faces: NDArray[np.int64]
+    n_vertices: int
+    key: int
     E0: NDArray[np.int64]
     E1: NDArray[np.int64]
     ve_ptr: NDArray[np.int64]
@@ -647,6 +652,10 @@ class RobotGeometry:
             lo, hi = v.min(axis=0), v.max(axis=0)
             self._box_c[k], self._box_par[k] = (lo + hi) / 2.0, (hi - lo) / 2.0
         self._mesh_shapes = np.flatnonzero(self._kind < 0)
+        # caches keyed on content (see distance): the last topology, and (topology key, vertices, reach)
+        self._topo: _Topology | None = None
+        self._topo_count = 0
+        self._reach_of: tuple[int, NDArray[np.float64], NDArray[np.float64]] | None = None
 
     def distance(
         self,
@@ -665,9 +674,10 @@ class RobotGeometry:
         unpadded geometry. Pruning is lossless with paddings too (each padded distance is 1-Lipschitz).
         ``face_mask`` (F,) bool: only these triangles count (ValueError if none does); the topology stays the
         one of ``faces``, so a mask that changes per call costs no rebuild. ``translation`` (3,) m: the mesh
-        is ``vertices + translation`` (moved rigidly, e.g. predicted by the person's velocity); what depends
-        only on its shape (each vertex's longest edge) is kept between calls with equal ``vertices``, as
-        are the vertex paddings for equal paddings and mask (compared in full: a few tens of microseconds)."""
+        is ``vertices + translation`` (moved rigidly, e.g. predicted by the person's velocity). What depends
+        only on the mesh is kept between calls, keyed on content (compared in full with a kept copy: a few
+        tens of microseconds for the body model, against a distance of milliseconds): the topology for equal
+        ``faces``, each vertex's longest edge for equal faces and ``vertices`` (translated or not)."""
         V0 = np.asarray(vertices, dtype=np.float64)
         V = V0 if translation is None else V0 + np.asarray(translation, dtype=np.float64).reshape(1, 3)
         F = np.asarray(faces, dtype=np.int64)
@@ -705,13 +715,13 @@ class RobotGeometry:
         E0, E1 = topo.E0, topo.E1
         X, Y, Z = (np.ascontiguousarray(V[:, i]) for i in range(3))
         ve_ptr, ve_idx = topo.ve_ptr, topo.ve_idx
-        last_reach = getattr(self, "_reach_of", None)
-        if last_reach is not None and last_reach[0] is topo and np.array_equal(last_reach[1], V0):
+        last_reach = self._reach_of
+        if last_reach is not None and last_reach[0] == topo.key and np.array_equal(last_reach[1], V0):
             reach = last_reach[2]  # the same mesh (translated or not): its edge lengths are the same
         else:
             X0, Y0, Z0 = (np.ascontiguousarray(V0[:, i]) for i in range(3))
             reach = _vertex_reach(X0, Y0, Z0, E0, E1, ve_ptr, ve_idx) * (1 + 1e-9) + 1e-12
-            self._reach_of = (topo, V0.copy(), reach)
+            self._reach_of = (topo.key, V0.copy(), reach)
         vdT = np.empty((S, len(V)))  # shape-major: each shape's column is contiguous
         _primitive_distances(
             X, Y, Z, T[:, :3, :3].copy(), T[:, :3, 3].copy(), self._kind, self._par, pad_s,
@@ -973,24 +983,25 @@ class RobotGeometry:
 
     def _topology(self, F: NDArray[np.int64], n_vertices: int) -> _Topology:
         """The mesh's unique edges and its vertex -> edges / vertex -> faces adjacency (CSR), built once per
-        faces array (a body model's faces never change; callers pass the same array, hashed once per object)."""
-        last = getattr(self, "_topo", None)
-        if last is not None and last[0] is F and last[1] == (F.shape, n_vertices):
-            return last[2]
-        key = (F.shape, n_vertices, hash(F.tobytes()))
-        if last is None or last[3] != key:
-            e = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
-            E0, E1 = np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1])
-            ends = np.concatenate([E0, E1])
-            ve_ptr = np.concatenate([[0], np.cumsum(np.bincount(ends, minlength=n_vertices))])
-            flat = F.ravel()
-            vf_ptr = np.concatenate([[0], np.cumsum(np.bincount(flat, minlength=n_vertices))])
-            topo = _Topology(
-                E0, E1, ve_ptr, np.argsort(ends, kind="stable") % len(E0), vf_ptr, np.argsort(flat, kind="stable") // 3
-            )
-        else:
-            topo = last[2]
-        self._topo = (F, (F.shape, n_vertices), topo, key)
+        faces: the last one is kept, keyed on the faces' content (a body model's faces never change; the
+        comparison, ~40 us for the body model's 27,420 triangles, is what a hit costs: no identity is
+        trusted, so an array changed in place or a new array at a freed one's address cannot hit)."""
+        last = self._topo
+        if last is not None and last.n_vertices == n_vertices and np.array_equal(last.faces, F):
+            return last
+        e = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+        E0, E1 = np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1])
+        ends = np.concatenate([E0, E1])
+        ve_ptr = np.concatenate([[0], np.cumsum(np.bincount(ends, minlength=n_vertices))])
+        flat = F.ravel()
+        vf_ptr = np.concatenate([[0], np.cumsum(np.bincount(flat, minlength=n_vertices))])
+        kept = F.copy()
+        kept.flags.writeable = False
+        self._topo_count += 1
+        topo = self._topo = _Topology(
+            kept, n_vertices, self._topo_count,
+            E0, E1, ve_ptr, np.argsort(ends, kind="stable") % len(E0), vf_ptr, np.argsort(flat, kind="stable") // 3,
+        )  # fmt: skip
         return topo
 
     def _refine(

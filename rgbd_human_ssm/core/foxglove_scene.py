@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .contracts import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN, SsmState
 from .transforms import quat_xyzw_to_matrix
 
 if TYPE_CHECKING:  # (only its attributes are read: the bridge needs no URDF machinery to import this)
@@ -62,13 +63,8 @@ __all__ = [
 
 RGBA = tuple[float, float, float, float]
 
-#: ``human/mesh``'s ``support`` values: ``core.depth_scene.SUPPORT_*`` (hidden or unmeasured, measured there,
-#: seen through). Not imported from there: depth_scene loads numba, 70 MB the bridge does not need (the test
-#: checks that the two agree).
-SUPPORT_HIDDEN, SUPPORT_SEEN, SUPPORT_FREE = 0, 1, 2
-
-#: The monitor's states in order of severity (``state_level`` in :func:`state_message`).
-STATE_LEVELS = {"CLEAR": 0, "WARNING": 1, "REDUCED": 2, "STOP": 3}
+#: The monitor's states in order of severity (``state_level`` in :func:`state_message`): ``SsmState.level``.
+STATE_LEVELS = {s.value: s.level for s in SsmState}
 
 
 # ------------------------------------------------------------------------------------------ robot
@@ -345,7 +341,7 @@ def state_message(values: Mapping[str, str]) -> dict[str, Any]:
     state = values.get("state", "")
     out: dict[str, Any] = {
         "state": state,
-        "state_level": STATE_LEVELS.get(state, STATE_LEVELS["STOP"]),
+        "state_level": SsmState.parse(state).level,
         "protective_stop": values.get("protective_stop", "True").strip().lower() == "true",
     }
     for k in _NUMBERS:

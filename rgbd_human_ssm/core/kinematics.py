@@ -6,6 +6,9 @@ Inputs are positions of the model's *actuated* joints, shape (B, n_actuated) or 
 metres, in ``RobotModel.actuated_joint_names`` order. Mimic joints are filled in here
 (``multiplier * q_master + offset``) before the chain is evaluated. Outputs are 4x4 float64 transforms in
 the robot's root-link frame: ``T_root_link`` (B, n_links, 4, 4) and ``T_root_shape`` (B, n_shapes, 4, 4).
+
+The chain is built from the parsed :class:`RobotModel` (its joints' origins, axes and types, float64), not from
+the URDF text: the URDF is parsed once, by :func:`rgbd_human_ssm.core.robot_model.load_robot_model`.
 """
 
 from __future__ import annotations
@@ -17,7 +20,32 @@ from numpy.typing import ArrayLike, NDArray
 
 from .robot_model import RobotModel
 
-__all__ = ["RobotKinematics"]
+__all__ = ["RobotKinematics", "build_chain"]
+
+#: URDF joint type -> pytorch-kinematics joint type (a continuous joint is a revolute one without limits)
+_PK_JOINT_TYPES = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic", "fixed": "fixed"}
+
+
+def build_chain(model: RobotModel, dtype: torch.dtype = torch.float64) -> pk.Chain:
+    """The pytorch-kinematics chain of ``model``: one frame per link, named like the link, rooted at
+    ``model.root_link``; each joint's frame offset is its ``<origin>`` (``T_parent_joint``, m / rad) and its
+    axis the unit ``<axis>`` in the joint frame. Frames are in ``dtype`` (float64: no float32 rounding of the
+    origins, as pytorch-kinematics' own URDF reader does). Mimic joints appear as ordinary joints; the caller
+    maps them onto their masters (:class:`RobotKinematics`).
+    """
+    frames = {name: pk.Frame(name, link=pk.Link(name)) for name in model.links}
+    for j in model.joints:  # document order, so a link's children keep the URDF order (as pytorch-kinematics')
+        frames[j.child].joint = pk.Joint(
+            j.name,
+            offset=pk.Transform3d(matrix=torch.as_tensor(j.origin, dtype=dtype), dtype=dtype),
+            joint_type=_PK_JOINT_TYPES[j.type],
+            axis=None if j.type == "fixed" else torch.as_tensor(j.axis, dtype=dtype),
+            dtype=dtype,
+            limits=None if j.type in ("fixed", "continuous") else (j.lower, j.upper),
+            velocity_limits=None if j.type == "fixed" else (-j.velocity, j.velocity),
+        )
+        frames[j.parent].add_child(frames[j.child])
+    return pk.Chain(frames[model.root_link], dtype=dtype)
 
 
 class RobotKinematics:
@@ -26,12 +54,7 @@ class RobotKinematics:
     def __init__(self, model: RobotModel, dtype: torch.dtype = torch.float64) -> None:
         self.model = model
         self.dtype = dtype
-        try:
-            self.chain = pk.build_chain_from_urdf(model.kinematic_xml).to(dtype=dtype)
-        except Exception as exc:  # pragma: no cover - the model parser catches what pk would refuse
-            from .robot_model import URDFError
-
-            raise URDFError(f"{model.source}: pytorch-kinematics cannot build the chain: {exc}") from exc
+        self.chain = build_chain(model, dtype)
         pk_names = list(self.chain.get_joint_parameter_names())
         act_index = {n: i for i, n in enumerate(model.actuated_joint_names)}
         # pk joint vector = M @ q_actuated + b (mimic joints are linear in their master).

@@ -37,8 +37,9 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from .alignment import AlignmentError, align_scale_translation, translation_from_2d
-from .body_model import COCO_KEYPOINTS, AnnyBody, Phenotype
+from .body_model import AnnyBody, Phenotype
 from .camera import CameraIntrinsics
+from .contracts import COCO_KEYPOINTS
 from .depth_fit import CHAINS, DepthFitConfig, refine_limbs
 from .depth_scene import PERSON, DepthScene, SceneSegmentation
 from .kalman import ConstantVelocityKalman

@@ -12,6 +12,26 @@ the links in URDF document order and, within a link, its ``<collision>`` element
 ``robot_twin`` node publishes one pose per shape in exactly this order, and publishes the URDF it parsed on
 ``/robot_description``, so a consumer that parses that string with :func:`load_robot_model` gets the same
 list.
+
+One parser: this module is the package's only URDF reader. The kinematics build their chain from the parsed model
+(``kinematics.build_chain``); they no longer hand the text to pytorch-kinematics' own reader, which cost 6.2-6.6 ms
+a shipped robot against 1.3-1.4 ms for the chain from the model (median; the measurement below).
+
+Why not yourdfpy (measured with yourdfpy 0.0.60, ``python benchmarks/bench_urdf_parse.py``, 2026-12-18, on the
+2-core development machine; ``benchmarks/results/urdf_parse.json``): of 19 single edits that break the shipped
+UR5e, ``yourdfpy.URDF.load(build_scene_graph=False, load_meshes=False)`` followed by ``validate()`` accepts 14
+without a word: a description cut off after a joint (``load`` retries a failed XML parse with ``recover=True``; a
+robot_description can arrive truncated over DDS), a ``<model>`` root, a second root, a cycle, a duplicate link, a
+joint whose parent does not exist, a floating joint, inverted limits, a mimic of an unknown joint, an all-zero
+axis, a negative radius, a missing mesh file (loading meshes, it logs a warning), and an ``<origin xyz>`` of four
+numbers (it keeps three) or with a ``nan`` (a matrix of NaNs). It refuses 5, naming the joint or link in none: four
+with exceptions from its internals (``could not broadcast input array from shape (2,) into shape (3,)``,
+``'NoneType' object is not subscriptable``, ...), one with ``validate()``'s ``The <limit> of a (prismatic,
+revolute) joint is missing.`` It refuses a whole description for one ``<capsule>`` (``Unknown tag: capsule``) and
+reads no xacro. This parser refuses all 19, each with the element named where there is one. A layer over yourdfpy
+giving these messages would have to read the same attributes again (the origins it truncates, the capsules it
+refuses): a second parser beside it. yourdfpy reads faster (UR5e 1.3 against 2.1 ms median, without those checks):
+under a millisecond, once per robot description.
 """
 
 from __future__ import annotations
@@ -131,7 +151,6 @@ class RobotModel:
             and prismatic joints that do not mimic another joint, in URDF document order.
         collision_shapes: see the module's order contract.
         urdf_xml: the URDF as parsed (xacro expanded, prefix applied); published on ``/robot_description``.
-        kinematic_xml: the same URDF without visual and collision elements, for the kinematics.
         source: where it came from (file path or ``"<robot_description>"``), for messages.
     """
 
@@ -142,7 +161,6 @@ class RobotModel:
     actuated_joint_names: tuple[str, ...]
     collision_shapes: tuple[CollisionShape, ...]
     urdf_xml: str
-    kinematic_xml: str
     source: str = "<robot_description>"
     _joint_map: dict[str, Joint] = field(default_factory=dict, repr=False, compare=False)
 
@@ -603,13 +621,6 @@ def load_robot_model(
             cur = nxt
     actuated = tuple(j.name for j in joints if j.type != "fixed" and j.mimic is None)
 
-    urdf_xml = etree.tostring(root, encoding="unicode")
-    # The kinematic chain alone (no geometry): what pytorch-kinematics needs, without the capsules and
-    # collision names its parser does not know.
-    for lel in root.findall("link"):
-        for el in lel.findall("visual") + lel.findall("collision"):
-            lel.remove(el)
-    kinematic_xml = etree.tostring(root, encoding="unicode")
     return RobotModel(
         name=root.get("name", ""),
         root_link=root_link,
@@ -617,8 +628,7 @@ def load_robot_model(
         joints=tuple(joints),
         actuated_joint_names=actuated,
         collision_shapes=tuple(shapes),
-        urdf_xml=urdf_xml,
-        kinematic_xml=kinematic_xml,
+        urdf_xml=etree.tostring(root, encoding="unicode"),
         source=source,
         _joint_map=joint_map,
     )

@@ -5,25 +5,41 @@ speeds toward each other, and the SSM state machine. The ``separation_monitor`` 
 ``rgbd-ssm evaluate`` both run this code.
 
 Inputs are in ``world``: shape poses ``T`` (S, 4, 4) at the robot stamp, the previous poses (for the robot's
-speed), the last mesh (V, 3) with its stamp and per-vertex body part, the person's velocity (3,) m/s.
-Between camera frames the mesh is moved by the velocity to the robot stamp and its age enters Z_d.
+speed), the last mesh (:class:`HumanMesh`: (V, 3) vertices with its stamp, per-vertex body part and support),
+its triangles (:class:`MeshFaces`), the measured layers (:class:`PointLayer`), the person's velocity (3,)
+m/s. Between camera frames the mesh is moved by the velocity to the robot stamp and its age enters Z_d.
+
+**What is kept between evaluations, and why it is keyed on versions.** The monitor evaluates one camera
+frame's human data at every robot state (100 Hz against ~30 Hz), so the evaluator keeps what depends on the
+human data alone (the triangles' paddings and support masks, the closest vertex of a measured point, a
+layer's last exact distance for reuse, the measured layers' history). The human inputs are immutable value
+objects (:class:`HumanMesh`, :class:`MeshFaces`, :class:`PointLayer`): their arrays are private read-only
+copies, and each object has a ``version`` unique in the process (a counter, never reused, unlike ``id()``
+of a freed array), assigned when it is built, i.e. once per message. Those caches are keyed on the
+versions: a hit costs an integer comparison, and a cached result can neither outlive its data (the key
+names no memory address that a new array could take) nor go stale under it (the arrays cannot be written).
+Hashing the content instead would cost ~0.1-0.4 ms per evaluation for a 13,718-vertex mesh, more than a
+reused evaluation. The per-triangle part paddings also compare the parts' content (13,718 bytes), so that a
+new message with the same parts keeps them. The evaluator owns the state machine it steps
+(:class:`~rgbd_human_ssm.core.ssm.SSMMonitor`, given to its constructor): a caller that keeps one latch
+across robot models (the node) builds each evaluator with its own long-lived monitor.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from .body_model import BODY_PARTS
-from .depth_scene import SUPPORT_FREE, SUPPORT_SEEN
+from .contracts import BODY_PARTS, BodyPart, Support
 from .distance import DistanceResult, RobotGeometry
 from .robot_model import CollisionShape
-from .ssm import SSMMonitor, SSMOutput, SSMParams, allowed_speed, human_speed
+from .ssm import SSMMonitor, SSMOutput, allowed_speed, human_speed
 
-__all__ = ["Evaluation", "SeparationEvaluator"]
+__all__ = ["Evaluation", "HumanMesh", "MeshFaces", "PointLayer", "SeparationEvaluator"]
 
 #: A body part's velocity is its displacement over about this long (s): the oldest kept mesh at most this old
 #: (the T_r + T_s horizon over which S_h counts the person's travel; over one frame, the mesh's jitter of a few
@@ -45,18 +61,120 @@ class Evaluation:
     detail: dict[str, Any] = field(default_factory=dict)
 
 
+#: The versions of the human inputs: unique in the process, increasing (``next`` is atomic under the GIL).
+_VERSIONS = itertools.count(1)
+
+
+def _next_version() -> int:
+    return next(_VERSIONS)
+
+
+def _read_only(a: ArrayLike, dtype: Any, shape: tuple[int | None, ...], what: str) -> NDArray[Any]:
+    """A private read-only copy of ``a`` as ``dtype`` (C order); ValueError unless its shape is ``shape``
+    (None: any length on that axis)."""
+    out = np.array(a, dtype=dtype, order="C", copy=True)
+    if out.ndim != len(shape) or any(n is not None and n != m for n, m in zip(shape, out.shape, strict=True)):
+        raise ValueError(f"{what} must be {shape}, got {out.shape}")
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class HumanMesh:
+    """The person's mesh of one camera frame (``human/mesh``), immutable, with its own ``version``.
+
+    Attributes:
+        stamp_ns: the camera frame's stamp, ns.
+        vertices: (V, 3) float64, world, m (read-only copy); V = 0: nobody in view.
+        parts: (V,) int8 :class:`~rgbd_human_ssm.core.contracts.BodyPart` values
+            (``contracts.decode_body_parts``), or None: no body parts.
+        support: (V,) int8 :class:`~rgbd_human_ssm.core.contracts.Support` values (what the frame's depth
+            said of each vertex), or None: no support (every triangle has the mesh's margin ``Z_d``).
+        version: unique in the process, assigned at construction: what the evaluator's caches are keyed on.
+    """
+
+    stamp_ns: int
+    vertices: NDArray[np.float64]
+    parts: NDArray[np.int8] | None = None
+    support: NDArray[np.int8] | None = None
+    version: int = field(default_factory=_next_version, init=False)
+
+    def __post_init__(self) -> None:
+        V = _read_only(self.vertices, np.float64, (None, 3), "vertices")
+        object.__setattr__(self, "vertices", V)
+        for name, values in (("parts", self.parts), ("support", self.support)):
+            if values is not None:
+                a = _read_only(values, np.int8, (len(V),), name)
+                n = len(BodyPart) if name == "parts" else len(Support)
+                if len(a) and (a.min() < 0 or a.max() >= n):
+                    raise ValueError(f"{name} must be in 0..{n - 1}")
+                object.__setattr__(self, name, a)
+
+    @classmethod
+    def nobody(cls, stamp_ns: int) -> HumanMesh:
+        """An empty mesh: nobody in view at ``stamp_ns``."""
+        return cls(stamp_ns, np.zeros((0, 3)))
+
+
+@dataclass(frozen=True, eq=False)
+class MeshFaces:
+    """The body mesh's triangles (``human/faces``), immutable, with its own ``version``.
+
+    Attributes:
+        faces: (F, 3) int64 vertex indices (read-only copy), F >= 1, all >= 0.
+        n_vertices: the vertices they index (``faces.max() + 1``).
+        version: unique in the process, assigned at construction.
+    """
+
+    faces: NDArray[np.int64]
+    n_vertices: int = field(init=False)
+    version: int = field(default_factory=_next_version, init=False)
+
+    def __post_init__(self) -> None:
+        F = _read_only(self.faces, np.int64, (None, 3), "faces")
+        if len(F) == 0 or F.min() < 0:
+            raise ValueError("faces must be a non-empty (F, 3) array of vertex indices >= 0")
+        object.__setattr__(self, "faces", F)
+        object.__setattr__(self, "n_vertices", int(F.max()) + 1)
+
+
+@dataclass(frozen=True, eq=False)
+class PointLayer:
+    """One measured layer of one camera frame (``human/points``, ``scene/unknown_points``), immutable.
+
+    Attributes:
+        stamp_ns: the camera frame's stamp, ns.
+        points: (N, 3) float64, world, m (read-only copy).
+        rays: (N, 3) float64 unit viewing directions camera -> point (read-only copy).
+        version: unique in the process, assigned at construction.
+    """
+
+    stamp_ns: int
+    points: NDArray[np.float64]
+    rays: NDArray[np.float64]
+    version: int = field(default_factory=_next_version, init=False)
+
+    def __post_init__(self) -> None:
+        P = _read_only(self.points, np.float64, (None, 3), "points")
+        object.__setattr__(self, "points", P)
+        object.__setattr__(self, "rays", _read_only(self.rays, np.float64, (len(P), 3), "rays"))
+
+
 class SeparationEvaluator:
-    """Distance + SSM for one robot. ``link_padding`` / ``part_padding``: name -> m."""
+    """Distance + SSM for one robot: the robot's ``shapes``, the state machine ``monitor`` it steps (its
+    ``p`` are the SSM parameters; the evaluator owns it from here on), ``link_padding`` / ``part_padding``:
+    name -> m (body parts by :attr:`BodyPart.label`), ``reuse_tolerance`` m (see :meth:`_reusable`).
+    What it keeps between evaluations: the module docstring."""
 
     def __init__(
         self,
         shapes: list[CollisionShape],
-        params: SSMParams,
+        monitor: SSMMonitor,
         link_padding: dict[str, float] | None = None,
         part_padding: dict[str, float] | None = None,
         reuse_tolerance: float = 0.0,
     ) -> None:
-        params.validate()
+        monitor.p.validate()
         if not (np.isfinite(reuse_tolerance) and 0.0 <= reuse_tolerance <= 0.2):
             raise ValueError(f"reuse_tolerance must be within [0, 0.2] m, got {reuse_tolerance}")
         unknown = sorted(set(part_padding or {}) - set(BODY_PARTS))
@@ -65,8 +183,8 @@ class SeparationEvaluator:
         self.geometry = RobotGeometry(shapes)
         self.links = [s.link for s in shapes]
         self.shape_pad = np.array([(link_padding or {}).get(link, 0.0) for link in self.links])
-        self.part_pad = np.array([(part_padding or {}).get(n, 0.0) for n in BODY_PARTS])
-        self.monitor = SSMMonitor(params)
+        self.part_pad = np.array([(part_padding or {}).get(part.label, 0.0) for part in BodyPart])  # (14,) m
+        self.monitor = monitor
         self._zd: dict[str, float] = {}  # the last evaluation's margin per layer (m)
         self._meshes: list[tuple[int, NDArray[np.float64]]] = []  # (stamp ns, vertices) of the last 0.3 s
         self._mesh_seen: bool | None = None  # the last mesh distance's triangle was measured (None: no support)
@@ -74,48 +192,56 @@ class SeparationEvaluator:
         # have moved since, while that is at most reuse_tolerance (m; 0: every evaluation exact)
         self.reuse_tolerance = float(reuse_tolerance)
         self._radius = np.array([sh.bounding_radius() for sh in shapes], dtype=np.float64) * (1 + 1e-9) + 1e-12
-        self._exact: dict[str, tuple[Any, ...]] = {}  # layer -> (key, poses, shift, (result, extra), kept data)
+        self._exact: dict[str, tuple[Any, ...]] = {}  # layer -> (key, poses, shift, (result, extra))
         self.reused = 0  # evaluations (per layer) answered from a bound rather than an exact distance
-        self._clouds: dict[str, list[tuple[Any, ...]]] = {}  # layer -> (stamp, points, rays, poses, d, v) kept
+        self._clouds: dict[str, list[tuple[Any, ...]]] = {}  # layer -> [(PointLayer, poses, d, v)] kept
+        # (faces version, parts (V,) int8, (F,) m): the body parts' paddings per triangle
+        self._face_pad: tuple[int, NDArray[np.int8], NDArray[np.float64]] | None = None
+        # ((mesh, faces) versions, (mask or None, seen)): the triangles that count and those measured
+        self._support_of: tuple[tuple[int, int], tuple[NDArray[np.bool_] | None, NDArray[np.bool_]]] | None = None
+        self._nearest_of: tuple[int, NDArray[np.float64], int, float] | None = None  # (mesh version, q, k, d2)
 
     def evaluate(
         self,
         now_s: float,
         robot: tuple[int, NDArray[np.float64]],
         prev_robot: tuple[int, NDArray[np.float64]] | None,
-        mesh: tuple[int, NDArray[np.float64], NDArray[np.int64] | None] | None,
-        faces: NDArray[np.int64] | None,
+        mesh: HumanMesh | None,
+        faces: MeshFaces | None,
         velocity: tuple[int, NDArray[np.float64]] | None = None,
         fault: str | None = None,
-        points: dict[str, tuple[int, NDArray[np.float64], NDArray[np.float64]]] | None = None,
-        support: NDArray[np.int8] | None = None,
+        points: dict[str, PointLayer] | None = None,
     ) -> Evaluation:
-        """Evaluate at ``now_s`` (the caller's monotonic or bag clock, s). ``mesh`` None or with no vertices:
-        nobody in view (safe, unless a points layer has points). ``fault``: stop with that reason.
+        """Evaluate at ``now_s`` (the caller's monotonic or bag clock, s). ``robot`` / ``prev_robot``: (stamp
+        ns, shape poses (S, 4, 4) world). ``mesh`` None or with no vertices: nobody in view (safe, unless a
+        points layer has points); ``faces``: its triangles; ``velocity``: (stamp ns, (3,) m/s world), used
+        when it is the mesh's frame's. ``fault``: stop with that reason.
 
-        ``points``: the measured layers, name -> (stamp ns, points (N, 3) world m, rays (N, 3) unit viewing
-        directions): ``person_points`` (the person's foreground pixels; they move with the person's velocity)
-        and ``unknown_points`` (foreground no person explains: a person at the unknown speed). Each layer gives
-        its distance (the points with ``body_thickness`` of occupied space behind each along its ray) and its
-        own margin (``Z_d``, ``Z_d_points``, ``Z_d_unknown``, plus ``v_h age`` where the layer is not
-        predicted by a velocity); the layer that allows the least speed is the one the monitor acts on.
+        ``points``: the measured layers by name: ``person_points`` (the person's foreground pixels; they move
+        with the person's velocity) and ``unknown_points`` (foreground no person explains: a person at the
+        unknown speed). Each layer gives its distance (the points with ``body_thickness`` of occupied space
+        behind each along its ray) and its own margin (``Z_d``, ``Z_d_points``, ``Z_d_unknown``, plus ``v_h
+        age`` where the layer is not predicted by a velocity); the layer that allows the least speed is the
+        one the monitor acts on.
 
-        ``support``: (V,) int8 per vertex of ``mesh`` (the same frame's), what the depth said of it
-        (``depth_scene.SUPPORT_*``): a triangle the camera saw through at all three corners is not there and
-        is left out (unless that is all of them); one measured at all three corners has the measured surface's
-        margin ``Z_d_seen``; the rest (hidden, unmeasured) the mesh's ``Z_d``. None: every triangle ``Z_d``."""
+        The mesh's ``support`` (what the depth said of each vertex, :class:`~.contracts.Support`): a triangle
+        the camera saw through at all three corners is not there and is left out (unless that is all of them);
+        one measured at all three corners has the measured surface's margin ``Z_d_seen``; the rest (hidden,
+        unmeasured) the mesh's ``Z_d``. None: every triangle ``Z_d``."""
         if fault is not None:
             return Evaluation(self.monitor.step(now_s, fault=fault))
         st_robot, T = robot
         p = self.monitor.p
         cands: list[tuple[float, float, str, DistanceResult, float | None, float, float, str]] = []
-        has_mesh = mesh is not None and len(mesh[1]) > 0
+        has_mesh = mesh is not None and len(mesh.vertices) > 0
         vel = None
         if has_mesh:
             assert mesh is not None
             if faces is None:
                 return Evaluation(self.monitor.step(now_s, fault="human/mesh without human/faces"))
-            st_mesh, V, parts = mesh
+            if faces.n_vertices > len(mesh.vertices):
+                raise ValueError(f"the faces index {faces.n_vertices} vertices, the mesh has {len(mesh.vertices)}")
+            st_mesh, V, parts, support, F = mesh.stamp_ns, mesh.vertices, mesh.parts, mesh.support, faces.faces
             age = max(0.0, (st_robot - st_mesh) * 1e-9)
             shift = None
             if velocity is not None and velocity[0] == st_mesh:  # this frame's (a new track has none yet)
@@ -123,27 +249,21 @@ class SeparationEvaluator:
                 shift = vel * age  # the mesh predicted to the robot state's time
             part_face_pad = None  # (F,) the body parts' paddings per triangle (m)
             if parts is not None and self.part_pad.any():
-                # parts and faces stay fixed for a body model; the arrays themselves are kept, so that their
-                # identities cannot pass to new arrays while cached
-                last = getattr(self, "_pad_of", None)
-                if last is None or last[0] is not parts or last[1] is not faces:
-                    self._face_pad = self.part_pad[parts][faces].max(axis=1)
-                    self._pad_of = (parts, faces)
-                part_face_pad = self._face_pad
-            rkey = ("mesh", st_mesh, id(V), id(faces), id(support), id(parts))
+                part_face_pad = self._part_face_pad(parts, faces)
+            rkey = ("mesh", mesh.version, faces.version)
             shift_v = np.zeros(3) if shift is None else shift
             hit = self._reusable(rkey, T, shift_v)
             if hit is not None:
                 res, (z_d_mesh, part, self._mesh_seen) = hit
             else:
                 face_pad, face_mask, seen, z_d_mesh = part_face_pad, None, None, p.Z_d
-                if support is not None and len(support) == len(V):
-                    face_mask, seen_faces = self._support_faces(st_mesh, support, faces)
+                if support is not None:
+                    face_mask, seen_faces = self._support_faces(mesh, faces)
                     if p.Z_d_seen < p.Z_d:  # measured triangles: the smaller margin, the rest padded by the gap
                         seen, z_d_mesh = seen_faces, p.Z_d_seen
                         extra = np.where(seen, 0.0, p.Z_d - p.Z_d_seen)
                         face_pad = extra if face_pad is None else face_pad + extra
-                res = self.geometry.distance(V, faces, T, self.shape_pad, face_pad, face_mask, shift)
+                res = self.geometry.distance(V, F, T, self.shape_pad, face_pad, face_mask, shift)
                 self._mesh_seen = bool(seen[res.face_index]) if seen is not None and res.face_index >= 0 else None
                 if seen is not None and res.face_index >= 0 and not seen[res.face_index]:
                     # a hidden triangle: its distance without the margin difference, and the mesh's own margin
@@ -154,23 +274,25 @@ class SeparationEvaluator:
                     d = max(0.0, gap - pad) if res.distance > 0 else 0.0
                     res = replace(res, distance=d)
                     z_d_mesh = p.Z_d
+                # the closest triangle's body part (its first vertex's), decoded into a BodyPart
                 part = (
-                    BODY_PARTS[int(parts[faces[res.face_index, 0]])]
+                    BodyPart(int(parts[F[res.face_index, 0]])).label
                     if parts is not None and res.face_index >= 0
                     else "unknown"
                 )
-                self._store(rkey, T, shift_v, res, (z_d_mesh, part, self._mesh_seen), (V, faces, support, parts))
-            self._remember_mesh(st_mesh, mesh[1])
-            v_part = self._part_velocity(faces[res.face_index]) if res.face_index >= 0 else None
+                self._store(rkey, T, shift_v, res, (z_d_mesh, part, self._mesh_seen))
+            self._remember_mesh(st_mesh, V)
+            v_part = self._part_velocity(F[res.face_index]) if res.face_index >= 0 else None
             cands.append(self._candidate("mesh", res, vel, age, z_d_mesh, T, prev_robot, st_robot, part, v_part))
-        for name, (st_pts, P, rays) in (points or {}).items():
+        for name, layer in (points or {}).items():
+            st_pts, P, rays = layer.stamp_ns, layer.points, layer.rays
             if len(P) == 0:
                 continue
             age = max(0.0, (st_robot - st_pts) * 1e-9)
             # the person's points move with the person's velocity of the same frame
-            v = vel if name == "person_points" and mesh is not None and st_pts == mesh[0] else None
+            v = vel if name == "person_points" and mesh is not None and st_pts == mesh.stamp_ns else None
             shift_p = v * age if v is not None else np.zeros(3)
-            rkey = (name, st_pts, id(P), id(rays))
+            rkey = (name, layer.version)
             hit = self._reusable(rkey, T, shift_p)
             unshifted = None  # this cloud's exact distance to the robot as it stands, when computed here
             if hit is not None:
@@ -179,15 +301,15 @@ class SeparationEvaluator:
                 r = self.geometry.points_distance(P + shift_p, T, self.shape_pad, rays, p.body_thickness)
                 res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
                 measured = P[r.point_index]  # the measured point whose hidden segment was closest (frame time)
-                self._store(rkey, T, shift_p, res, measured, (P, rays))
+                self._store(rkey, T, shift_p, res, measured)
                 if not shift_p.any():
                     unshifted = r.distance
-            v_meas = self._approach(name, st_pts, P, rays, T, unshifted)
+            v_meas = self._approach(name, layer, T, unshifted)
             z_d = p.Z_d_points if name == "person_points" else p.Z_d_unknown
             part = "unknown" if name == "unknown_points" else "measured"
             v_part = None
             if v is not None and mesh is not None:  # the body part nearest the measured point, its velocity
-                k, d2k = self._nearest_vertex(mesh[1], measured)
+                k, d2k = self._nearest_vertex(mesh, measured)
                 if d2k > p.points_explained**2:  # the mesh does not explain it: neither its velocity nor parts
                     v = None
                 else:
@@ -206,23 +328,31 @@ class SeparationEvaluator:
             detail["mesh_seen"] = self._mesh_seen  # the mesh's closest triangle was measured (Z_d_seen)
         return Evaluation(out, res, self.links[res.shape_index], part, age, layer, detail)
 
-    def _nearest_vertex(self, V: NDArray[np.float64], q: NDArray[np.float64]) -> tuple[int, float]:
-        """The mesh vertex nearest point ``q`` and its squared distance (m²), kept while both stay the same
-        (the monitor evaluates one mesh and cloud at every robot state)."""
-        last = getattr(self, "_nearest_of", None)
-        if last is not None and last[0] is V and np.array_equal(last[1], q):
+    def _nearest_vertex(self, mesh: HumanMesh, q: NDArray[np.float64]) -> tuple[int, float]:
+        """The vertex of ``mesh`` nearest point ``q`` (3,) world m and its squared distance (m²), kept while
+        both stay the same (the mesh's version, ``q``'s value: the monitor evaluates one mesh and cloud at every
+        robot state)."""
+        last = self._nearest_of
+        if last is not None and last[0] == mesh.version and np.array_equal(last[1], q):
             return last[2], last[3]
-        d2 = np.sum((V - q) ** 2, axis=1)
+        d2 = np.sum((mesh.vertices - q) ** 2, axis=1)
         k = int(np.argmin(d2))
-        self._nearest_of = (V, q.copy(), k, float(d2[k]))
+        self._nearest_of = (mesh.version, q.copy(), k, float(d2[k]))
         return k, float(d2[k])
+
+    def _part_face_pad(self, parts: NDArray[np.int8], faces: MeshFaces) -> NDArray[np.float64]:
+        """(F,) m: each triangle's body-part padding (the largest of its corners' parts'), kept while the
+        faces (their version) and the parts (their content: each message decodes its own, the same for one
+        body model) stay the same."""
+        last = self._face_pad
+        if last is None or last[0] != faces.version or not np.array_equal(last[1], parts):
+            last = self._face_pad = (faces.version, parts, self.part_pad[parts][faces.faces].max(axis=1))
+        return last[2]
 
     def _approach(
         self,
         name: str,
-        stamp_ns: int,
-        P: NDArray[np.float64],
-        rays: NDArray[np.float64],
+        layer: PointLayer,
         T: NDArray[np.float64],
         d_now: float | None = None,
     ) -> float | None:
@@ -231,23 +361,24 @@ class SeparationEvaluator:
         minus this cloud's distance to that same robot pose, over the time between them (the robot's own
         motion left out; measured, whatever the fitted mesh says). None without an older
         cloud in the window. Computed once per cloud (two more distances, one when ``d_now``, the cloud's exact
-        distance at ``T``, is given), kept for its evaluations."""
+        distance at ``T``, is given), kept for its evaluations (keyed on the layer's version)."""
         hist = self._clouds.setdefault(name, [])
-        if hist and hist[-1][0] == stamp_ns and hist[-1][1] is P:
-            return hist[-1][5]
+        if hist and hist[-1][0].version == layer.version:
+            return hist[-1][3]
         p = self.monitor.p
-        if hist and stamp_ns <= hist[-1][0]:
+        stamp_ns, P, rays = layer.stamp_ns, layer.points, layer.rays
+        if hist and stamp_ns <= hist[-1][0].stamp_ns:
             hist.clear()  # a clock reset
-        while hist and (stamp_ns - hist[0][0]) * 1e-9 > PART_VELOCITY_WINDOW:
+        while hist and (stamp_ns - hist[0][0].stamp_ns) * 1e-9 > PART_VELOCITY_WINDOW:
             hist.pop(0)
         if d_now is None:
             d_now = self.geometry.points_distance(P, T, self.shape_pad, rays, p.body_thickness).distance
         v = None
         if hist:
-            st0, _, _, T0, d0, _ = hist[0]
+            old, T0, d0, _ = hist[0]
             d1 = self.geometry.points_distance(P, T0, self.shape_pad, rays, p.body_thickness).distance
-            v = (d0 - d1) / ((stamp_ns - st0) * 1e-9)
-        hist.append((stamp_ns, P, rays, T.copy(), d_now, v))
+            v = (d0 - d1) / ((stamp_ns - old.stamp_ns) * 1e-9)
+        hist.append((layer, T.copy(), d_now, v))
         return v
 
     def _reusable(
@@ -258,13 +389,14 @@ class SeparationEvaluator:
         ``|t - t0| + ||R - R0||_F r``; the largest over the shapes plus ``|shift - shift0|``. Every distance
         of the layer then is at least the old minimum minus that, so the result never exceeds the exact one
         (its points follow: the robot point with its shape, the person point by the shift). None when the
-        data changed, the bound exceeds ``reuse_tolerance``, or reuse is off."""
+        data changed (``key``: the layer's name and its inputs' versions), the bound exceeds
+        ``reuse_tolerance``, or reuse is off."""
         if self.reuse_tolerance <= 0.0:
             return None
         last = self._exact.get(key[0])
         if last is None or last[0] != key:
             return None
-        _, T0, shift0, (res0, extra), _ = last
+        _, T0, shift0, (res0, extra) = last
         move = np.linalg.norm(T[:, :3, 3] - T0[:, :3, 3], axis=1)
         move += np.linalg.norm(T[:, :3, :3] - T0[:, :3, :3], axis=(1, 2)) * self._radius
         bound = float(move.max(initial=0.0)) + float(np.linalg.norm(shift - shift0))
@@ -289,26 +421,24 @@ class SeparationEvaluator:
         shift: NDArray[np.float64],
         res: DistanceResult,
         extra: Any,
-        keep: tuple[Any, ...],
     ) -> None:
-        """Remember a layer's exact result; ``keep`` holds the data arrays the key names by identity, so that
-        no other array can take their identity while the result is kept."""
+        """Remember a layer's exact result under ``key`` (the layer's name, then its inputs' versions)."""
         if self.reuse_tolerance > 0.0:
-            self._exact[key[0]] = (key, T.copy(), shift.copy(), (res, extra), keep)
+            self._exact[key[0]] = (key, T.copy(), shift.copy(), (res, extra))
 
-    def _support_faces(
-        self, stamp_ns: int, support: NDArray[np.int8], faces: NDArray[np.int64]
-    ) -> tuple[NDArray[np.bool_] | None, NDArray[np.bool_]]:
-        """The triangles that count (None: all; those seen through at all three corners do not, unless all
-        are) and those measured at all three corners, for this mesh (kept while the mesh is: the monitor
-        evaluates one mesh at every robot state)."""
-        last = getattr(self, "_support_of", None)  # (stamp, support, faces, result): the arrays kept, as above
-        if last is None or last[0] != stamp_ns or last[1] is not support or last[2] is not faces:
-            sf = support[faces]
-            free = (sf == SUPPORT_FREE).all(axis=1)
+    def _support_faces(self, mesh: HumanMesh, faces: MeshFaces) -> tuple[NDArray[np.bool_] | None, NDArray[np.bool_]]:
+        """The triangles that count ((F,) bool; None: all; those seen through at all three corners do not,
+        unless all are) and those measured at all three corners ((F,) bool), for this mesh (kept while its and
+        the faces' versions are: the monitor evaluates one mesh at every robot state)."""
+        key = (mesh.version, faces.version)
+        last = self._support_of
+        if last is None or last[0] != key:
+            assert mesh.support is not None
+            sf = mesh.support[faces.faces]
+            free = (sf == Support.FREE).all(axis=1)
             mask = None if free.all() or not free.any() else ~free
-            last = self._support_of = (stamp_ns, support, faces, (mask, (sf == SUPPORT_SEEN).all(axis=1)))
-        return last[3]
+            last = self._support_of = (key, (mask, (sf == Support.SEEN).all(axis=1)))
+        return last[1]
 
     def _remember_mesh(self, stamp_ns: int, V: NDArray[np.float64]) -> None:
         """Keep the meshes of the last ``PART_VELOCITY_WINDOW`` s, one per stamp (as published)."""

@@ -28,7 +28,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from .body_model import BODY_PARTS, AnnyBody, Phenotype
+from .body_model import AnnyBody, Phenotype
+from .contracts import BODY_PARTS
 
 __all__ = ["GIRTH_FAMILY", "GirthConfig", "GirthEstimator", "vertex_normals"]
 

@@ -23,13 +23,13 @@ robot at ``k v_max`` (``v_max``: the robot's top speed toward the person at scal
 root of ``v T_r + S_s(v) = d - (S_h + C + Z_d + Z_r)`` (linear and quadratic branches of S_s, the smaller
 root wins). Published SSM controllers solve the same inequality (Marvel & Norcross 2017; Byner et al. 2019).
 
-The **state machine** (:class:`SSMMonitor`): CLEAR (scale 1), WARNING (d within ``warning_margin`` of S_p at
-full speed; scale 1), REDUCED (scale < 1), STOP (protective stop: d at or below S_p at zero robot speed, a
-contact, or a fault). The scale leaves a zone only past ``hysteresis``; it falls to the safe value at once
-(there is no down ramp: a scale above the one the separation allows is never published) and rises at most
-``ramp_up`` /s. A stop latches: it clears after the separation has
-stayed clear of the stop zone for ``restart_clear_time`` s (``restart_mode="auto"``), or on a manual
-restart request while clear (``"manual"``). Faults stop the same way.
+The **state machine** (:class:`SSMMonitor`; its states are :class:`SsmState`, from ``core.contracts``):
+CLEAR (scale 1), WARNING (d within ``warning_margin`` of S_p at full speed; scale 1), REDUCED (scale < 1),
+STOP (protective stop: d at or below S_p at zero robot speed, a contact, or a fault). The scale leaves a
+zone only past ``hysteresis``; it falls to the safe value at once (there is no down ramp: a scale above the
+one the separation allows is never published) and rises at most ``ramp_up`` /s. A stop latches: it clears
+after the separation has stayed clear of the stop zone for ``restart_clear_time`` s
+(``restart_mode="auto"``), or on a manual restart request while clear (``"manual"``). Faults stop the same way.
 """
 
 from __future__ import annotations
@@ -37,7 +37,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from .contracts import SsmState
+
 __all__ = [
+    "SsmState",
     "SSMParams",
     "SeparationTerms",
     "protective_separation",
@@ -48,8 +51,6 @@ __all__ = [
 ]
 
 ISO13855_WALKING_SPEED = 1.6  # m/s, the speed of an approaching person when it is not measured
-
-CLEAR, WARNING, REDUCED, STOP = "CLEAR", "WARNING", "REDUCED", "STOP"
 
 
 @dataclass(frozen=True)
@@ -180,7 +181,7 @@ def safe_scale(d: float, v_h: float, p: SSMParams, age: float = 0.0, z_d: float 
 class SSMOutput:
     """One evaluation: the state, the published scale, whether the stop is asserted, and why."""
 
-    state: str
+    state: SsmState
     speed_scale: float
     protective_stop: bool
     reason: str
@@ -196,37 +197,37 @@ class SSMMonitor:
 
     p: SSMParams = field(default_factory=SSMParams)
     scale: float = 0.0  # starts stopped: nothing is known yet
-    state: str = STOP
+    state: SsmState = SsmState.STOP
     latched: bool = True
     reason: str = "starting: no inputs yet"
     _t: float | None = None
     _clear_since: float | None = None
     _restart_requested: bool = False
-    _zone: str = STOP
+    _zone: SsmState = SsmState.STOP
 
     def request_restart(self) -> tuple[bool, str]:
         """Manual restart (std_srvs/Trigger): accepted only when the stop zone is clear and no fault holds."""
         if not self.latched:
             return True, "not stopped"
-        if self._zone == STOP:
+        if self._zone is SsmState.STOP:
             return False, f"refused: still in the stop zone or faulted ({self.reason})"
         self._restart_requested = True
         return True, "restart accepted"
 
-    def _zone_of(self, d: float, terms_still: SeparationTerms, v_allowed: float) -> str:
+    def _zone_of(self, d: float, terms_still: SeparationTerms, v_allowed: float) -> SsmState:
         """The zone with hysteresis around the previous one."""
         h = self.p.hysteresis
         vm = self.p.v_max
         full = terms_still.S_p + vm * self.p.T_r + vm * stopping_time(vm, self.p) / 2.0  # S_p at full speed
         stop_edge = terms_still.S_p
         prev = self._zone
-        if d <= self.p.contact_distance or d <= stop_edge or (prev == STOP and d <= stop_edge + h):
-            return STOP
-        if v_allowed < self.p.v_max or (prev in (STOP, REDUCED) and d <= full + h):
-            return REDUCED
-        if d < full + self.p.warning_margin or (prev != CLEAR and d < full + self.p.warning_margin + h):
-            return WARNING
-        return CLEAR
+        if d <= self.p.contact_distance or d <= stop_edge or (prev is SsmState.STOP and d <= stop_edge + h):
+            return SsmState.STOP
+        if v_allowed < self.p.v_max or (prev in (SsmState.STOP, SsmState.REDUCED) and d <= full + h):
+            return SsmState.REDUCED
+        if d < full + self.p.warning_margin or (prev is not SsmState.CLEAR and d < full + self.p.warning_margin + h):
+            return SsmState.WARNING
+        return SsmState.CLEAR
 
     def step(
         self,
@@ -251,16 +252,16 @@ class SSMMonitor:
         if fault is None and not no_person and not math.isfinite(d):
             fault = f"invalid separation {d}"
         if fault is not None:
-            zone, raw, reason = STOP, 0.0, fault
+            zone, raw, reason = SsmState.STOP, 0.0, fault
         elif no_person:
-            zone, raw, reason = CLEAR, 1.0, "no person in view"
+            zone, raw, reason = SsmState.CLEAR, 1.0, "no person in view"
         else:
             v_h = human_speed(v_h_toward, p)
             still = protective_separation(v_h, 0.0, p, age, z_d)
             v_allowed = allowed_speed(d, v_h, p, age, z_d)
             terms = protective_separation(v_h, v_r_toward, p, age, z_d)
             zone = self._zone_of(d, still, v_allowed)
-            raw = 0.0 if zone == STOP else min(1.0, v_allowed / p.v_max)
+            raw = 0.0 if zone is SsmState.STOP else min(1.0, v_allowed / p.v_max)
             reason = (
                 f"contact: {d:.3f} m <= {p.contact_distance:.3f} m"
                 if d <= p.contact_distance
@@ -268,7 +269,7 @@ class SSMMonitor:
             )
         self._zone = zone
         # the stop latch and the restart rule
-        if zone == STOP:
+        if zone is SsmState.STOP:
             self.latched = True
             self._clear_since = None
             self._restart_requested = False
@@ -288,10 +289,10 @@ class SSMMonitor:
         else:
             self.scale = min(target, self.scale + p.ramp_up * dt)
         if self.latched:
-            state = STOP
-            out_reason = self.reason if zone == STOP else f"stopped, awaiting restart ({self.reason})"
+            state = SsmState.STOP
+            out_reason = self.reason if zone is SsmState.STOP else f"stopped, awaiting restart ({self.reason})"
         else:
-            state = zone if zone != CLEAR or self.scale >= 1.0 else REDUCED
+            state = zone if zone is not SsmState.CLEAR or self.scale >= 1.0 else SsmState.REDUCED
             out_reason = reason
         self.state = state
         return SSMOutput(state, self.scale, self.latched, out_reason, raw, terms, d)

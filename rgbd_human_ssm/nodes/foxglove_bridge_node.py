@@ -58,6 +58,7 @@ from std_msgs.msg import Header, String
 from visualization_msgs.msg import Marker
 
 from ..core import foxglove_scene as sx
+from ..core.contracts import JOINTS_FIELDS, SUPPORT_FIELD, XYZ
 from ..ros.conversions import cloud_fields, stamp_to_ns
 from ..ros.node_main import run_node
 from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite, in_range
@@ -447,8 +448,8 @@ class FoxgloveBridge(Node):
         if self.faces_idx is None:
             self._warn("faces", "human/mesh before human/faces: the mesh is shown once the faces arrive")
             return
-        support = "support" in names and self.p["mesh_color_mode"] == "support"
-        cols = cloud_fields(msg, ("x", "y", "z", "support") if support else ("x", "y", "z"))
+        support = SUPPORT_FIELD in names and self.p["mesh_color_mode"] == "support"
+        cols = cloud_fields(msg, (*XYZ, SUPPORT_FIELD) if support else XYZ)
         if len(cols) != self.n_vertices:
             raise ValueError(f"{len(cols)} vertices, human/faces index {self.n_vertices}")
         if not np.isfinite(cols[:, :3]).all():
@@ -470,7 +471,7 @@ class FoxgloveBridge(Node):
     def _on_cloud(self, msg: PointCloud2, topic: str) -> None:
         """A cloud's x, y, z (the finite points; of human/joints the valid ones: its ``valid`` field)."""
         joints = topic == "/human/joints"
-        cols = cloud_fields(msg, ("x", "y", "z", "valid") if joints else ("x", "y", "z"))
+        cols = cloud_fields(msg, JOINTS_FIELDS if joints else XYZ)
         keep = np.isfinite(cols[:, :3]).all(axis=1)
         if joints:
             keep &= cols[:, 3] > 0.5

@@ -6,9 +6,10 @@ Subscribes (sensor-data QoS): ``camera/color/image_raw``, ``camera/aligned_depth
 ``camera/color/camera_info``, and (latched) ``camera/pose`` unless ``camera_pose_topic`` is empty.
 Publishes, stamped with the image stamp, in ``world_frame``:
     ``human/mesh`` (sensor_msgs/PointCloud2): the 13,718 body vertices (x, y, z float32), Anny's vertex order,
-        and ``part`` (float32 index into ``core.body_model.BODY_PARTS``: head, torso, ..., hand_left, ...);
+        and ``part`` (float32, the vertex's ``core.contracts.BodyPart`` value: head, torso, ..., hand_left, ...);
         with the depth scene also ``support`` (float32, what the frame's depth says of the vertex:
-        0 hidden or unmeasured, 1 measured there, 2 seen through; ``core.depth_scene.SUPPORT_*``).
+        0 hidden or unmeasured, 1 measured there, 2 seen through; ``core.contracts.Support``). The field
+        layouts of all the clouds are ``core.contracts``' (MESH_FIELDS, JOINTS_FIELDS, RAY_FIELDS).
     ``human/faces`` (shape_msgs/Mesh, latched): the triangles over those vertices (published once).
     ``human/joints`` (sensor_msgs/PointCloud2): the 23 keypoints in COCO(+feet) order (README) with fields
         x, y, z and ``valid`` (1.0 / 0.0).
@@ -54,6 +55,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError, StampPairer
+from ..core.contracts import PART_FIELD, RAY_FIELDS, SUPPORT_FIELD, VALID_FIELD
 from ..core.depth_scene import BackgroundModel, DepthScene, SceneConfig
 from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
 from ..core.pipeline import LatestFramePipeline
@@ -521,16 +523,16 @@ class MeshRecoveryNode(Node):
         if not mesh:
             pass
         elif est.vertices is not None and self.body is not None:
-            fields = {"part": self._parts}
+            fields = {PART_FIELD: self._parts}
             if est.support is not None:
-                fields["support"] = est.support.astype(np.float64)
+                fields[SUPPORT_FIELD] = est.support.astype(np.float64)
             self.pub_mesh.publish(point_cloud(est.vertices, header, fields))
         else:
-            self.pub_mesh.publish(point_cloud(np.zeros((0, 3)), header, {"part": np.zeros(0)}))
+            self.pub_mesh.publish(point_cloud(np.zeros((0, 3)), header, {PART_FIELD: np.zeros(0)}))
         if est.keypoints is not None and est.keypoint_valid is not None:
             self.pub_joints.publish(
                 point_cloud(
-                    np.nan_to_num(est.keypoints, nan=0.0), header, {"valid": est.keypoint_valid.astype(np.float64)}
+                    np.nan_to_num(est.keypoints, nan=0.0), header, {VALID_FIELD: est.keypoint_valid.astype(np.float64)}
                 )
             )
         now = time.monotonic()
@@ -597,7 +599,7 @@ class MeshRecoveryNode(Node):
 def _ray_cloud(points: np.ndarray, rays: np.ndarray, header: Header) -> PointCloud2:
     """A measured layer: x, y, z (world, m) and vx, vy, vz (the unit viewing direction camera -> point)."""
     r = np.asarray(rays, dtype=np.float64).reshape(-1, 3)
-    return point_cloud(points, header, {"vx": r[:, 0], "vy": r[:, 1], "vz": r[:, 2]})
+    return point_cloud(points, header, dict(zip(RAY_FIELDS[3:], r.T, strict=True)))
 
 
 def main(args: list[str] | None = None) -> int:

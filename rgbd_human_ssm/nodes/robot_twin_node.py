@@ -61,6 +61,7 @@ from ..ros.params import (
 )
 from ..ros.qos import DIAGNOSTICS_QOS, JOINT_STATES_QOS, LATCHED_QOS, MARKERS_QOS, ROBOT_STATE_QOS
 from ..ros.sequence import SequenceGaps
+from ..ros.take import take_waiting
 from ..ros.throttle import PerReasonThrottle
 
 NODE_NAME = "robot_twin"
@@ -170,8 +171,8 @@ PARAMS = (
     ParamSpec(
         "max_coalesce",
         100,
-        "At most this many joint-state messages already waiting are merged into one kinematics pass "
-        "(the newest stamp is published); 0 poses every message on its own.",
+        "At most this many joint-state messages already waiting are taken with the one handled and merged "
+        "into one kinematics pass (the newest stamp is published); 0 takes one message a callback.",
         minimum=0,
         maximum=10000,
     ),
@@ -226,6 +227,7 @@ class RobotTwinNode(Node):
         self.min_period_s = 1.0 / p["max_rate"] if p["max_rate"] > 0 else 0.0
         self._last_pose_s = -math.inf  # time.monotonic() of the last published pose
         self._held = False  # an accepted joint state not yet in a published pose
+        self.pending = 0  # accepted joint states merged since the last published pose (not in a pose yet)
 
         self.pub_description = self.create_publisher(String, "robot_description", LATCHED_QOS)
         self.pub_poses = self.create_publisher(PoseArray, "robot/collision_poses", ROBOT_STATE_QOS)
@@ -250,7 +252,9 @@ class RobotTwinNode(Node):
         self._last_marker_ns = -(2**62)
         self.accepted = 0
         self.rejected = 0
-        self.coalesced = 0  # messages merged into a newer one's kinematics pass
+        # accepted == published + coalesced + pending: each accepted joint state is the newest of one
+        # published pose, merged into a newer one's pose (coalesced), or merged and waiting for the next pose
+        self.coalesced = 0
         self.published = 0
         self.last_rejection = ""
         self._log_throttle = PerReasonThrottle(1.0)
@@ -289,19 +293,14 @@ class RobotTwinNode(Node):
     def _take_pending(self) -> list[JointState]:
         """Take the messages already waiting in the subscription's queue (at most ``max_coalesce``).
 
-        rclpy hands a callback one message per wait; at 1 kHz the twin would then pose every message
-        even when newer ones are already queued, and fall behind. Taking the waiting ones here lets one
-        kinematics pass serve them all, so the queue cannot build up.
+        rclpy hands a callback one message per wait of the node, and each wait costs more than the message's
+        merge (ros/take.py has the figures: a callback per message at 1 kHz lost 26-41 k of 60 k joint states
+        in the soak); taking the waiting ones here lets one wake-up and one kinematics pass serve them all.
         """
         out: list[JointState] = []
-        handle = self.sub.handle
-        for _ in range(self.max_coalesce):
-            with handle:
-                taken = handle.take_message(self.sub.msg_type, self.sub.raw)
-            if taken is None:
-                break
-            out.append(taken[0])
-            self.gaps.update(taken[1])
+        for msg, info in take_waiting(self.sub, self.max_coalesce):
+            out.append(msg)
+            self.gaps.update(info)
         return out
 
     def _merge(self, msg: JointState, now_ns: int) -> bool:
@@ -333,11 +332,11 @@ class RobotTwinNode(Node):
         t0 = time.perf_counter()
         self.gaps.update(info)
         now_ns = self.get_clock().now().nanoseconds
-        pending = [msg, *self._take_pending()]
-        self.coalesced += len(pending) - 1
-        accepted = sum(self._merge(m, now_ns) for m in pending)
+        taken = [msg, *self._take_pending()]
+        accepted = sum(self._merge(m, now_ns) for m in taken)
         if not accepted:
             return
+        self.pending += accepted
         self._last_input_ns = now_ns
         self._accepted_window.extend([now_ns] * accepted)
         if self.min_period_s > 0 and time.monotonic() - self._last_pose_s < 0.9 * self.min_period_s:
@@ -369,6 +368,8 @@ class RobotTwinNode(Node):
             pose_array(state.positions, state.quaternions, Header(stamp=stamp, frame_id=self.world_frame))
         )
         self.published += 1
+        self.coalesced += self.pending - 1  # (a pose follows at least one accepted state)
+        self.pending = 0
         self._last_pose_s = time.monotonic()
         if self.min_period_s > 0:
             self._gate.open_at = self._last_pose_s + 0.9 * self.min_period_s
@@ -401,6 +402,7 @@ class RobotTwinNode(Node):
             "rejected": str(self.rejected),
             "published": str(self.published),
             "coalesced": str(self.coalesced),
+            "pending": str(self.pending),
             # joint-state arrivals that did not publish at once (max_rate): merged into a later pose
             "rate_limited": str(self.held),
             # joint states the subscription's queue lost before the twin took them (sequence gaps)

@@ -4,10 +4,12 @@
 
 Subscribes: ``robot_description`` (std_msgs/String, latched: the shapes' order), ``robot/collision_poses``
 (PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part] [, support], reliable; empty = no
-person; ``support``: what the depth said of each vertex, ``core.depth_scene.SUPPORT_*``),
-``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped), and the measured layers
+person; ``part``: the vertex's ``core.contracts.BodyPart``, a mesh with any other value is malformed;
+``support``: what the depth said of each vertex, ``core.contracts.Support``, ignored unless every value is
+one), ``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped), and the measured layers
 ``human/points`` and ``scene/unknown_points`` (PointCloud2 x, y, z, vx, vy, vz: the person's foreground
-points and foreground no person explains, each with its viewing direction; reliable). The monitor takes the
+points and foreground no person explains, each with its viewing direction; reliable). The field layouts are
+``core.contracts``' (the process imports no torch: test_contracts). The monitor takes the
 minimum over the layers (core/separation.py): each has its margin, unknown occupancy the unknown speed.
 Publishes (reliable, depth 10, offering the QoS deadline ``output_deadline``) on every new human data (mesh,
 layers), on a new robot state (at most ``max_rate`` Hz: a robot state within 1/max_rate of the last
@@ -48,13 +50,22 @@ from std_msgs.msg import Bool, ColorRGBA, Float64, String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker
 
-from ..core.body_model import BODY_PARTS
-from ..core.depth_scene import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN
+from ..core.contracts import (
+    BODY_PARTS,
+    MESH_OPTIONAL_FIELDS,
+    PART_FIELD,
+    RAY_FIELDS,
+    SUPPORT_FIELD,
+    XYZ,
+    SsmState,
+    decode_body_parts,
+    decode_support,
+)
 from ..core.distance import RobotGeometry, compile_kernels
 from ..core.freshness import FreshnessLimits, InputFreshness
 from ..core.robot_model import URDFError, load_robot_model
-from ..core.separation import SeparationEvaluator
-from ..core.ssm import SSMMonitor, SSMParams
+from ..core.separation import HumanMesh, MeshFaces, PointLayer, SeparationEvaluator
+from ..core.ssm import SSMMonitor, SSMOutput, SSMParams
 from ..ros.conversions import cloud_fields, stamp_to_ns, transforms_from_pose_array
 from ..ros.node_main import run_node
 from ..ros.params import ParameterError, ParamSpec, declare_parameters
@@ -236,15 +247,14 @@ class SeparationMonitorNode(Node):
         self.get_logger().info(f"distance kernels ready in {time.perf_counter() - t0:.2f} s")
         self.poses: tuple[int, np.ndarray] | None = None  # (stamp ns, (S, 4, 4))
         self.prev_poses: tuple[int, np.ndarray] | None = None
-        self.mesh: tuple[int, np.ndarray, np.ndarray | None] | None = None  # (stamp, (V, 3), parts (V,))
-        self.support: np.ndarray | None = None  # (V,) int8 of self.mesh: what the depth said of each vertex
-        self.faces: np.ndarray | None = None
+        self.mesh: HumanMesh | None = None  # the last human/mesh: (V, 3) world, its body parts and support
+        self.faces: MeshFaces | None = None
         self.velocity: tuple[int, np.ndarray] | None = None
-        # the measured layers: name -> (stamp ns, points (N, 3), unit rays (N, 3)), world
-        self.points: dict[str, tuple[int, np.ndarray, np.ndarray]] = {}
+        # the measured layers by name: stamp ns, points (N, 3), unit rays (N, 3), world
+        self.points: dict[str, PointLayer] = {}
         # layers newer than the mesh, with their arrival (monotonic s): taken with their frame's mesh, or after
         # LAYER_HOLD_S without it (a withheld mesh: the layers are then all that was measured)
-        self.pending: dict[str, tuple[tuple[int, np.ndarray, np.ndarray], float]] = {}
+        self.pending: dict[str, tuple[PointLayer, float]] = {}
         # input freshness by stamps and by arrival (monotonic), the rule shared with rgbd-ssm evaluate
         self.fresh = InputFreshness(FreshnessLimits(p["robot_timeout"], p["human_timeout"], p["camera_expected"]))
         self.input_faults: dict[str, str] = {}  # input kind -> why its last message was dropped
@@ -308,8 +318,9 @@ class SeparationMonitorNode(Node):
     def _on_description(self, msg: String) -> None:
         try:
             model = load_robot_model(robot_description=msg.data)
+            # the node's one state machine (and latch) goes on with the new robot model's evaluator
             ev = SeparationEvaluator(
-                model.collision_shapes, self.ssm, self.link_padding, self.part_padding,
+                model.collision_shapes, self.monitor, self.link_padding, self.part_padding,
                 reuse_tolerance=self.p["distance_reuse_tolerance"],
             )  # fmt: skip
         except (URDFError, ValueError) as exc:
@@ -319,7 +330,6 @@ class SeparationMonitorNode(Node):
         unknown = sorted(set(self.link_padding) - set(ev.links))
         if unknown:
             self.get_logger().warning(f"link_padding names links without collision shapes: {unknown}")
-        ev.monitor = self.monitor
         self.evaluator = ev
         self.poses = self.prev_poses = None
         self.fresh.reset_robot()
@@ -364,15 +374,14 @@ class SeparationMonitorNode(Node):
         st = stamp_to_ns(msg.header.stamp)
         try:  # (an empty cloud too must be a point cloud: x, y, z fields; a bare message is not "nobody")
             names = {f.name for f in msg.fields}
-            extra = tuple(n for n in ("part", "support") if n in names)
-            cols = cloud_fields(msg, ("x", "y", "z", *extra)).astype(np.float64)
+            extra = tuple(n for n in MESH_OPTIONAL_FIELDS if n in names)
+            cols = cloud_fields(msg, (*XYZ, *extra)).astype(np.float64)
         except Exception as exc:
             self._bad("mesh", f"human/mesh: {exc}")
             return
         if len(cols) == 0:  # nobody in view
             self.input_faults.pop("mesh", None)
-            self.mesh = (st, np.zeros((0, 3)), None)
-            self.support = None
+            self.mesh = HumanMesh.nobody(st)
             self.fresh.human(st, time.monotonic())
             self._take_pending(mesh_ns=st)
             self.evaluate()
@@ -382,20 +391,21 @@ class SeparationMonitorNode(Node):
             bad = int((~np.isfinite(V).all(axis=1)).sum())
             self._bad("mesh", f"human/mesh: NaN/inf vertices ({bad} of {len(V)})")
             return
-        if self.faces is not None and int(self.faces.max()) + 1 != len(V):
+        if self.faces is not None and self.faces.n_vertices != len(V):
             # fewer: the faces index beyond the mesh; more: points no face covers, left out of the distance
-            self._bad("mesh", f"human/mesh has {len(V)} points, the faces index {int(self.faces.max()) + 1}")
+            self._bad("mesh", f"human/mesh has {len(V)} points, the faces index {self.faces.n_vertices}")
             return
-        parts = cols[:, 3 + extra.index("part")].astype(np.int64) if "part" in extra else None
-        if parts is not None and ((parts < 0) | (parts >= len(BODY_PARTS))).any():
-            parts = None
-        # what the depth said of each vertex (depth_scene.SUPPORT_*); anything else: no support at all
-        support = cols[:, 3 + extra.index("support")] if "support" in extra else None
-        if support is not None and not np.isin(support, (SUPPORT_HIDDEN, SUPPORT_SEEN, SUPPORT_FREE)).all():
-            support = None
+        try:  # the body parts, decoded once: a value that is no BodyPart makes the whole mesh untrustworthy
+            parts = decode_body_parts(cols[:, 3 + extra.index(PART_FIELD)]) if PART_FIELD in extra else None
+        except ValueError as exc:
+            self._bad("mesh", f"human/mesh: {exc}")
+            return
+        try:  # what the depth said of each vertex (contracts.Support); anything else: no support at all
+            support = decode_support(cols[:, 3 + extra.index(SUPPORT_FIELD)]) if SUPPORT_FIELD in extra else None
+        except ValueError:
+            support = None  # (every triangle then has the mesh's own margin Z_d: the conservative one)
         self.input_faults.pop("mesh", None)
-        self.mesh = (st, V, parts)
-        self.support = support.astype(np.int8) if support is not None else None
+        self.mesh = HumanMesh(st, V, parts, support)
         self.fresh.human(st, time.monotonic())
         self._take_pending(mesh_ns=st)
         self.evaluate()  # a new person estimate is acted on at once, not at the next robot state or tick
@@ -405,19 +415,19 @@ class SeparationMonitorNode(Node):
         older, dropping those more than 1 s ahead of it (another clock: a bag loop started over); with ``now``
         (monotonic s) those held for LAYER_HOLD_S."""
         for layer, (data, rx) in list(self.pending.items()):
-            if (mesh_ns is not None and data[0] <= mesh_ns) or (now is not None and now - rx >= LAYER_HOLD_S):
+            if (mesh_ns is not None and data.stamp_ns <= mesh_ns) or (now is not None and now - rx >= LAYER_HOLD_S):
                 del self.pending[layer]
                 last = self.points.get(layer)
-                if last is None or data[0] > last[0]:
+                if last is None or data.stamp_ns > last.stamp_ns:
                     self.points[layer] = data
-            elif mesh_ns is not None and data[0] > mesh_ns + 1_000_000_000:
+            elif mesh_ns is not None and data.stamp_ns > mesh_ns + 1_000_000_000:
                 del self.pending[layer]
 
     def _on_points(self, msg: PointCloud2, layer: str) -> None:
         """A measured layer (x, y, z and the viewing direction vx, vy, vz): kept with its stamp; it ages with
         the robot clock (its margin grows by the unknown speed times its age), so a silent layer stops."""
         try:
-            cols = cloud_fields(msg, ("x", "y", "z", "vx", "vy", "vz")).astype(np.float64)
+            cols = cloud_fields(msg, RAY_FIELDS).astype(np.float64)
         except Exception as exc:
             self._bad(layer, f"{layer}: {exc}")
             return
@@ -427,8 +437,8 @@ class SeparationMonitorNode(Node):
         self.input_faults.pop(layer, None)
         st = stamp_to_ns(msg.header.stamp)
         last = self.points.get(layer)
-        data = (st, cols[:, :3], cols[:, 3:])
-        if self.mesh is not None and st > self.mesh[0]:
+        data = PointLayer(st, cols[:, :3], cols[:, 3:])
+        if self.mesh is not None and st > self.mesh.stamp_ns:
             # the camera frame's mesh is still to come (mesh_recovery publishes the layers first, and the topics
             # arrive in no fixed order): held until it does, so that each evaluation uses one frame's mesh and
             # layers (the person's points move with their own frame's velocity); the previous frame's layers
@@ -436,7 +446,7 @@ class SeparationMonitorNode(Node):
             self.pending[layer] = (data, time.monotonic())
             return
         self.points[layer] = data
-        if last is None or st > last[0]:
+        if last is None or st > last.stamp_ns:
             self.evaluate()  # it completes its frame: acted on at once
 
     def _on_faces(self, msg: Mesh) -> None:
@@ -448,13 +458,13 @@ class SeparationMonitorNode(Node):
             self._bad("faces", f"human/faces index vertex {int(F.max())}, over {MAX_MESH_VERTICES} (not a body mesh)")
             return
         self.input_faults.pop("faces", None)
-        self.faces = F
+        self.faces = MeshFaces(F)
         self._prepare_faces()
 
     def _prepare_faces(self) -> None:
         """The mesh topology, built when the faces (or the robot) arrive rather than at the first person."""
         if self.evaluator is not None and self.faces is not None:
-            self.evaluator.geometry.prepare(self.faces, int(self.faces.max()) + 1)
+            self.evaluator.geometry.prepare(self.faces.faces, self.faces.n_vertices)
 
     def _on_velocity(self, msg: TwistStamped) -> None:
         v = np.array([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])
@@ -504,14 +514,7 @@ class SeparationMonitorNode(Node):
             else:
                 assert self.evaluator is not None and self.poses is not None
                 ev = self.evaluator.evaluate(
-                    now,
-                    self.poses,
-                    self.prev_poses,
-                    self.mesh,
-                    self.faces,
-                    self.velocity,
-                    points=self.points,
-                    support=self.support,
+                    now, self.poses, self.prev_poses, self.mesh, self.faces, self.velocity, points=self.points
                 )
                 out = ev.out
         except Exception as exc:  # the safe state for anything unexpected
@@ -527,7 +530,7 @@ class SeparationMonitorNode(Node):
         """The stamp of the camera frame the evaluation used, ns: the oldest of the mesh's and the measured
         layers' (a status reports a frame only once all of that frame's human data was in it)."""
         assert self.mesh is not None
-        return min([self.mesh[0], *(p[0] for p in self.points.values())])
+        return min([self.mesh.stamp_ns, *(p.stamp_ns for p in self.points.values())])
 
     @property
     def geometry(self) -> RobotGeometry | None:
@@ -535,18 +538,18 @@ class SeparationMonitorNode(Node):
         return self.evaluator.geometry if self.evaluator is not None else None
 
     # ------------------------------------------------------------------ outputs
-    def _publish(self, out: Any, ev: Any) -> None:
+    def _publish(self, out: SSMOutput, ev: Any) -> None:
         res = ev.result if ev is not None else None
         self.pub_scale.publish(Float64(data=float(out.speed_scale)))
         self.pub_stop.publish(Bool(data=bool(out.protective_stop)))
         self.pub_dist.publish(
             Float64(data=float(out.distance) if res is not None or math.isinf(out.distance) else math.nan)
         )
-        stamps = [s for s in (self.poses[0] if self.poses else None, self.mesh[0] if self.mesh else None) if s]
+        stamps = [s for s in (self.poses[0] if self.poses else None, self.mesh.stamp_ns if self.mesh else None) if s]
         newest = max(stamps) if stamps else self.get_clock().now().nanoseconds
         now = time.monotonic()
         values = {
-            "state": out.state,
+            "state": out.state.value,
             "protective_stop": str(out.protective_stop),
             "speed_scale": f"{out.speed_scale:.4f}",
             "raw_speed_scale": f"{out.raw_scale:.4f}",
@@ -575,11 +578,11 @@ class SeparationMonitorNode(Node):
             DiagnosticStatus.ERROR
             if out.protective_stop
             else DiagnosticStatus.WARN
-            if out.state != "CLEAR"
+            if out.state is not SsmState.CLEAR
             else DiagnosticStatus.OK
         )
         st = DiagnosticStatus(
-            level=level, name=f"{self.get_name()}: ssm", message=out.state, hardware_id="ssm",
+            level=level, name=f"{self.get_name()}: ssm", message=out.state.value, hardware_id="ssm",
             values=[KeyValue(key=k, value=v) for k, v in values.items()],
         )  # fmt: skip
         msg = DiagnosticArray(status=[st])
@@ -605,7 +608,7 @@ class SeparationMonitorNode(Node):
         st = DiagnosticStatus(
             level=DiagnosticStatus.ERROR if out is None or out.protective_stop else DiagnosticStatus.OK,
             name=f"{self.get_name()}: monitor",
-            message=out.state if out else "starting",
+            message=out.state.value if out else "starting",
             hardware_id="ssm",
             values=[
                 KeyValue(key="evaluations", value=str(self.evaluations)),

@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from ..ros.take import take_waiting
 from .bag_io import BagWriter
 
 
@@ -88,14 +89,10 @@ class BagRecorder:
                 self._take(topic, data)
                 # rclpy's executor hands a subscription one message per wait of the whole node: at 1 kHz on a
                 # busy machine that falls behind until the keep-last history overwrites messages (measured:
-                # 3,109 of 30,000 joint states lost in 30 s). So the messages already waiting are taken here.
-                sub = self._subs[topic]
-                for _ in range(self.depth):
-                    with sub.handle:
-                        taken = sub.handle.take_message(sub.msg_type, True)
-                    if taken is None:
-                        break
-                    self._take(topic, taken[0])
+                # 3,109 of 30,000 joint states lost in 30 s at depth 1,000; 20-37 k of 60 k in the 1 kHz soak
+                # at depth 10,000, ros/take.py). So the messages already waiting are taken here.
+                for waiting, _ in take_waiting(self._subs[topic], self.depth):
+                    self._take(topic, waiting)
 
             self._subs[topic] = self.node.create_subscription(message_class(msgtype), topic, callback, qos, raw=True)
 

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.contracts import SsmState
 from .bag_io import BagError, bag_info, read_calibration
 from .bag_record import BackgroundSpin, BagRecorder
 from .graph_env import isolated_ros_env
@@ -167,7 +168,7 @@ def run_live(
         if hs and hs not in seen and int(hs) in arrivals:
             seen.add(hs)
             lat.append((recv - arrivals[int(hs)]) * 1e-6)
-    states = [v.get("state", "") for _, v in statuses]
+    states = [SsmState.parse(v.get("state", "")) for _, v in statuses]
     frames_in = len(arrivals)
     meshes = counts.get("/human/mesh", 0)
     dur = play_stats.wall_s if play_stats else math.nan
@@ -197,10 +198,10 @@ def run_live(
         }
         if dur and dur > 0
         else {},
-        "state_fractions": {s: states.count(s) / len(states) for s in ("CLEAR", "WARNING", "REDUCED", "STOP")}
-        if states
-        else {},
-        "stop_events": sum(1 for a, b in zip(states, states[1:], strict=False) if b == "STOP" and a != "STOP"),
+        "state_fractions": {s.value: states.count(s) / len(states) for s in SsmState} if states else {},
+        "stop_events": sum(
+            1 for a, b in zip(states, states[1:], strict=False) if b is SsmState.STOP and a is not SsmState.STOP
+        ),
     }
     return live
 
@@ -258,7 +259,7 @@ def live_series(outputs: Path, bag: Path, truth: Any | None = None) -> Any:
         np.array([as_float(kv.get("min_distance_m")) for kv in kvs]),
         np.array([as_float(kv.get("S_p_m")) for kv in kvs]),
         np.array([as_float(kv.get("speed_scale")) for kv in kvs]),
-        [kv.get("state", "") for kv in kvs],
+        [kv.get("state", "") for kv in kvs],  # (Series parses them: SsmState)
         [kv.get("reason", "") for kv in kvs],
     )
     if truth is not None:

@@ -89,8 +89,16 @@ from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose, PoseDetection
 from ..core.robot_model import RobotModel, load_robot_model
 from ..core.robot_twin import RobotTwin
-from ..core.separation import PART_VELOCITY_WINDOW, SeparationEvaluator
-from ..core.ssm import ISO13855_WALKING_SPEED, SSMMonitor, SSMParams, human_speed, protective_separation, safe_scale
+from ..core.separation import PART_VELOCITY_WINDOW, HumanMesh, MeshFaces, PointLayer, SeparationEvaluator
+from ..core.ssm import (
+    ISO13855_WALKING_SPEED,
+    SSMMonitor,
+    SSMParams,
+    SsmState,
+    human_speed,
+    protective_separation,
+    safe_scale,
+)
 from .bag_frames import TOPICS, decode_part
 from .bag_io import (
     BagError,
@@ -261,7 +269,7 @@ class RunResult:
     eval_sp: list[float] = field(default_factory=list)
     eval_scale: list[float] = field(default_factory=list)
     eval_stop: list[bool] = field(default_factory=list)
-    eval_state: list[str] = field(default_factory=list)
+    eval_state: list[SsmState] = field(default_factory=list)
     frame_t: list[float] = field(default_factory=list)  # per camera frame
     frame_status: list[str] = field(default_factory=list)
     frame_est_distance: list[float] = field(default_factory=list)
@@ -465,8 +473,8 @@ def _view(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: float, tr
     3,000, float32), the robot's collision-shape poses (K, 4, 4) T_world_shape, the closest-point line
     (human point, robot point) or None, and the estimated and true distances (m; inf: nobody)."""
     points = {}
-    for k, (_, P, _) in (state.get("points") or {}).items():
-        P = np.asarray(P, dtype=np.float32)
+    for k, layer in (state.get("points") or {}).items():
+        P = np.asarray(layer.points, dtype=np.float32)
         points[k] = P[:: max(1, len(P) // 3000)]
     line = None
     if ev is not None and ev.result is not None and ev.result.point_human is not None:
@@ -480,7 +488,7 @@ def _view(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: float, tr
         "line": line,
         "distance": res.frame_est_distance[-1],
         "true_distance": true_d,
-        "state": ev.out.state if ev is not None else "STOP",
+        "state": (ev.out.state if ev is not None else SsmState.STOP).value,
         "scale": ev.out.speed_scale if ev is not None else 0.0,
         "closest_part": res.timeline[-1].get("closest_part", "") if ev is not None and res.timeline else "",
         "closest_link": res.timeline[-1].get("closest_link", "") if ev is not None and res.timeline else "",
@@ -541,7 +549,11 @@ def run_bag(
     twin = RobotTwin(model, calib.T_world_robot) if model is not None else None
     sep = (
         SeparationEvaluator(
-            model.collision_shapes, cfg.ssm, cfg.link_padding, cfg.part_padding, cfg.distance_reuse_tolerance
+            model.collision_shapes,
+            SSMMonitor(cfg.ssm),
+            cfg.link_padding,
+            cfg.part_padding,
+            cfg.distance_reuse_tolerance,
         )
         if model is not None
         else None
@@ -600,8 +612,9 @@ def run_bag(
     total = min(n_color, cfg.max_frames or n_color)
     res.has_truth = bool(truth)
     body = body or AnnyBody()
-    faces = res.faces = body.faces
-    parts = body.part_of_vertex.astype(np.int64)
+    res.faces = body.faces
+    faces = MeshFaces(body.faces)  # (the evaluator's input: immutable, versioned)
+    parts = body.part_of_vertex  # (V,) int8 BodyPart values
     net = BlazePose(tracking=True)
     skel_m = MeshRecovery(
         cam, calib.T_world_camera, net, body, MeshRecoveryConfig(**{**cfg.mesh.__dict__, "mode": "skeleton"})
@@ -634,9 +647,8 @@ def run_bag(
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
-    state: dict[str, Any] = {
-        "robot": None, "prev": None, "mesh": None, "vel": None, "last": None, "points": None, "support": None,
-    }  # fmt: skip
+    # the monitor's inputs as the live node holds them: mesh a HumanMesh, points name -> PointLayer
+    state: dict[str, Any] = {"robot": None, "prev": None, "mesh": None, "vel": None, "last": None, "points": None}
     # the live monitor's freshness rules on the bag's clock (arrival = stamp: nothing queues offline)
     fresh = InputFreshness(FreshnessLimits(cfg.robot_timeout, cfg.human_timeout, camera_expected=True))
     ji = 0
@@ -659,7 +671,6 @@ def run_bag(
             state["vel"],
             fault,
             state["points"],
-            state["support"] if cfg.mesh_support else None,
         )
         if ev.result is not None:
             res.layer_counts[ev.layer] += 1
@@ -796,7 +807,7 @@ def run_bag(
                 "person_points": (seg.person_points, seg.person_rays),
                 "unknown_points": (seg.unknown_points, seg.unknown_rays),
             }
-            state["points"] = {k: (st, P, R) for k, (P, R) in layers.items() if k in res.layers}
+            state["points"] = {k: PointLayer(st, P, R) for k, (P, R) in layers.items() if k in res.layers}
         sk = skel_m.process(d["rgb"], d["depth"], st, det)
         res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))
         res.frames += 1
@@ -806,9 +817,9 @@ def run_bag(
             res.withheld_frames[est.withheld] += 1
         else:
             found = est.vertices is not None
-            state["mesh"] = (st, est.vertices, parts) if found else (st, np.zeros((0, 3)), None)
+            support = est.support if cfg.mesh_support else None
+            state["mesh"] = HumanMesh(st, est.vertices, parts, support) if found else HumanMesh.nobody(st)
             state["vel"] = (st, est.velocity) if found and est.velocity is not None else None
-            state["support"] = est.support if found else None
             fresh.human(st, st * 1e-9)
         ev = eval_at(st, "frame") if state["robot"] is not None else None
         gt = truth.get(st, {})
@@ -1092,7 +1103,7 @@ def _timeline_row(ev: Any, kind: str, t_s: float, state: dict[str, Any], human_n
         "raw_scale": out.raw_scale,
         "scale": out.speed_scale,
         "stop": int(out.protective_stop),
-        "state": out.state,
+        "state": out.state.value,
         "reason": out.reason,
         "layer": ev.layer if ev.result is not None else "",
         "closest_part": ev.closest_body_part,

@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.body_model import COCO_KEYPOINTS, AnnyBody
+from ..core.body_model import AnnyBody
+from ..core.contracts import COCO_KEYPOINTS
 from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
 from ..core.pose_network import BlazePose
 from .bag_frames import load_frames

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.body_model import COCO_KEYPOINTS
+from ..core.contracts import COCO_KEYPOINTS
 from .evaluate_mesh import Evaluation, MethodErrors
 
 __all__ = ["mesh_metrics", "write_mesh_report", "format_summary"]

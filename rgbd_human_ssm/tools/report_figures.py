@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from ..core.contracts import SsmState
+
 __all__ = [
     "STOP_CAUSES", "Series", "as_float", "cause_fractions", "series_from_timeline", "stop_cause", "stop_episodes",
     "timeline_figure",
@@ -35,7 +37,7 @@ STOP_CAUSES: dict[str, str] = {
     "input fault": "#9467bd",
 }
 #: the band's colour of a state while the robot moves
-STATE_COLOURS = {"CLEAR": "#2ca02c", "WARNING": "#ffdd57", "REDUCED": "#bcbd22"}
+STATE_COLOURS = {SsmState.CLEAR: "#2ca02c", SsmState.WARNING: "#ffdd57", SsmState.REDUCED: "#bcbd22"}
 
 
 def stop_cause(reason: str) -> str:
@@ -65,11 +67,14 @@ class Series:
     distance: np.ndarray
     sp: np.ndarray
     scale: np.ndarray
-    state: list[str]
+    state: list[SsmState]  # (given as SsmState or its text: parsed, an unknown state reads as STOP)
     reason: list[str]
     truth_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     truth_distance: np.ndarray = field(default_factory=lambda: np.zeros(0))
     truth_safe_scale: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        self.state = [SsmState.parse(v) for v in self.state]
 
 
 def as_float(v: Any) -> float:
@@ -91,7 +96,7 @@ def series_from_timeline(timeline: list[dict[str, Any]], name: str = "offline ev
         np.array([as_float(r.get("est_distance_m")) for r in timeline]),
         np.array([as_float(r.get("S_p_m")) for r in timeline]),
         np.array([as_float(r.get("scale")) for r in timeline]),
-        [str(r.get("state", "")) for r in timeline],
+        [r.get("state", "") for r in timeline],
         [str(r.get("reason", "")) for r in timeline],
         np.array([as_float(r["t_s"]) for r in frames]),
         np.array([as_float(r.get("true_distance_m")) for r in frames]),
@@ -107,11 +112,11 @@ def stop_episodes(s: Series) -> list[dict[str, Any]]:
     n = len(s.t)
     i = 0
     while i < n:
-        if s.state[i] != "STOP":
+        if s.state[i] is not SsmState.STOP:
             i += 1
             continue
         j = i
-        while j + 1 < n and s.state[j + 1] == "STOP":
+        while j + 1 < n and s.state[j + 1] is SsmState.STOP:
             j += 1
         end = s.t[j + 1] if j + 1 < n else s.t[j]
         per: dict[str, float] = {}
@@ -143,7 +148,7 @@ def cause_fractions(s: Series) -> dict[str, float]:
     total = float(dt.sum()) or 1.0
     out: dict[str, float] = {}
     for k in range(len(s.t)):
-        key = f"STOP: {stop_cause(s.reason[k])}" if s.state[k] == "STOP" else s.state[k]
+        key = f"STOP: {stop_cause(s.reason[k])}" if s.state[k] is SsmState.STOP else s.state[k].value
         out[key] = out.get(key, 0.0) + float(dt[k]) / total
     return dict(sorted(out.items(), key=lambda kv: -kv[1]))
 
@@ -155,7 +160,7 @@ def _band(ax: Any, s: Series) -> None:
         return
     ends = np.append(s.t[1:], s.t[-1])
     colours = [
-        STOP_CAUSES[stop_cause(s.reason[k])] if s.state[k] == "STOP" else STATE_COLOURS.get(s.state[k], "#ffffff")
+        STOP_CAUSES[stop_cause(s.reason[k])] if s.state[k] is SsmState.STOP else STATE_COLOURS[s.state[k]]
         for k in range(n)
     ]
     k = 0

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.render import primitive_mesh
+from ..core.geometry import primitive_mesh
 from ..core.robot_model import RobotModel
 
 __all__ = ["Scene", "robot_triangles", "scene_glb", "scenes_figure", "scene_from_outputs", "Z_UP_TO_Y_UP"]

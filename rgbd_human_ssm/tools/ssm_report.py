@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..core.contracts import SsmState
 from ..core.robot_model import RobotModel, load_robot_model
 from .evaluate import RunResult, safety_metrics, write_timeline
 from .mesh_report import mesh_metrics, write_mesh_report
@@ -50,9 +51,7 @@ def run_metrics(r: RunResult) -> dict[str, Any]:
         "detection_rate": r.detected / r.frames if r.frames else math.nan,
         "tracked_fraction": float(np.mean([s.startswith("tracked") for s in r.frame_status])) if r.frames else math.nan,
         "evaluations": len(r.eval_t),
-        "state_fractions": {s: float(np.mean(states == s)) for s in ("CLEAR", "WARNING", "REDUCED", "STOP")}
-        if len(states)
-        else {},
+        "state_fractions": {s.value: float(np.mean(states == s.value)) for s in SsmState} if len(states) else {},
         "min_estimated_distance_m": float(np.min(r.eval_distance)) if r.eval_distance else math.nan,
         "timing_ms": {
             "network": _stats(r.ms_network),
@@ -238,7 +237,7 @@ def verdict(m: dict[str, Any]) -> dict[str, Any]:
             "status": "not judged",
             "headline": "Not judged: the bag has no ground truth, so the monitor's speed cannot be checked against "
             "the true distance. The figures below show what the monitor did.",
-            "lines": [f"Stopped {_pct(m.get('state_fractions', {}).get('STOP'))} of the evaluations."],
+            "lines": [f"Stopped {_pct(m.get('state_fractions', {}).get(SsmState.STOP.value))} of the evaluations."],
         }
     n_bad = s["unsafe_evaluations"] + s["unsafe_between_frames"]
     lines = [

@@ -1,6 +1,7 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""``rgbd-ssm mesh-sweep``: mesh-recovery accuracy across viewing conditions, on generated clips.
+"""Mesh-recovery accuracy across viewing conditions, on generated clips (``benchmarks/mesh_sweep.py``; the
+conditions' geometry: ``test/test_mesh_report.py``).
 
 Each condition is a short clip: the person walks side-on across the camera's view (0.4 m/s, 1.2 m), stops
 facing the camera with the arms out, and walks on; the robot stands behind the person (it does not occlude).
@@ -28,9 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from ..core.body_model import AnnyBody
-from .evaluate_mesh import evaluate_bag
-from .synth import D455_640x480, PathMotion, SynthConfig, generate
+from rgbd_human_ssm.core.body_model import AnnyBody
+from rgbd_human_ssm.simulation.synth import D455_640x480, PathMotion, SynthConfig, generate
+from rgbd_human_ssm.tools.evaluate_mesh import evaluate_bag
 
 PATH_CENTRE = (1.5, 0.0)  # world xy, m: in front of the robot, which stands at the origin
 PELVIS_HEIGHT = 0.95  # m, where the camera is aimed when ``tilt`` is None

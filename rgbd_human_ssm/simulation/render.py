@@ -1,6 +1,6 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""A ray-casting RGB-D renderer for synthetic work cells (CPU, trimesh + Embree).
+"""A ray-casting RGB-D renderer for synthetic work cells (CPU, trimesh + Embree): what ``rgbd-ssm synth`` draws.
 
 Exact depth: every pixel's ray (through the pixel centre) is intersected with analytic planes (floor,
 walls) and with triangle meshes (person, robot) by Embree; the nearest hit wins. Depth is along the camera's
@@ -9,6 +9,7 @@ interpolated) colours under one directional light plus ambient. Also returned: t
 triangle hit at each pixel, and |cos| of the incidence angle (for the depth noise model).
 
 Frames: ``T_world_camera`` (4, 4) places the REP 103 optical frame (x right, y down, z forward) in world.
+The collision primitives' meshes come from :func:`rgbd_human_ssm.core.geometry.primitive_mesh`.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .camera import CameraIntrinsics
+from ..core.camera import CameraIntrinsics
 
 __all__ = ["MeshObject", "Plane", "RenderResult", "Renderer", "look_at"]
 
@@ -224,28 +225,3 @@ class Renderer:
             cosi.reshape(H, W),
             {"planes": (t1 - t0) * 1e3, "meshes": (t2 - t1) * 1e3},
         )
-
-
-def primitive_mesh(
-    kind: str,
-    size: NDArray | None = None,
-    radius: float = 0.0,
-    length: float = 0.0,
-    vertices: NDArray | None = None,
-    faces: NDArray | None = None,
-) -> tuple[NDArray, NDArray]:
-    """(V, F) of a collision primitive in its own frame (URDF conventions), for rendering."""
-    import trimesh
-
-    if kind == "box":
-        m = trimesh.creation.box(extents=size)
-    elif kind == "sphere":
-        m = trimesh.creation.icosphere(subdivisions=2, radius=radius)
-    elif kind == "cylinder":
-        m = trimesh.creation.cylinder(radius=radius, height=length, sections=32)
-    elif kind == "capsule":
-        m = trimesh.creation.capsule(height=length, radius=radius, count=[16, 16])
-    else:
-        assert vertices is not None and faces is not None
-        return np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
-    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)

@@ -1,6 +1,7 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""Fault injection on the live graph (``test/test_faults_graph.py``, ``benchmarks/bench_faults.py``).
+"""Fault injection on the live graph (``test/test_faults_graph.py``, ``test/test_unknown_occupancy_graph.py``,
+``benchmarks/bench_faults.py``).
 
 The four nodes run as processes (:class:`~rgbd_human_ssm.tools.graph_run.Graph`); this process plays the
 camera driver and the robot controller over DDS: it publishes a camera's colour, depth and camera_info on
@@ -28,7 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from .graph_run import Graph, NodeSpec
+from rgbd_human_ssm.ros.take import take_waiting
+from rgbd_human_ssm.tools.graph_run import Graph, NodeSpec
 
 #: the camera of the rendered views: D455 at 424x240, 10 FPS (cheap on 2 cores, BlazePose finds the person)
 FPS = 10.0
@@ -79,9 +81,9 @@ class Views:
     """Renders the views once (a few hundred ms each): the robot still at the pose the driver publishes."""
 
     def __init__(self) -> None:
-        from ..core.distance import RobotGeometry
-        from .synth import D455_424x240, SynthConfig, _FrameRenderer
-        from .twin_demo import scripted_trajectory
+        from rgbd_human_ssm.core.distance import RobotGeometry
+        from rgbd_human_ssm.simulation.synth import D455_424x240, SynthConfig, _FrameRenderer
+        from rgbd_human_ssm.simulation.trajectory import scripted_trajectory
 
         self.cfg = SynthConfig(camera=D455_424x240)
         self.r = _FrameRenderer(self.cfg)
@@ -101,9 +103,10 @@ class Views:
         person_depth: bool = True,
         obstacle_xy: tuple[float, float] | None = None,
     ) -> View:
-        from ..core.render import MeshObject, primitive_mesh
-        from ..core.transforms import transform_points
-        from .synth import LABEL_PERSON, LABEL_ROBOT, _view_fractions, gait_targets
+        from rgbd_human_ssm.core.geometry import primitive_mesh
+        from rgbd_human_ssm.core.transforms import transform_points
+        from rgbd_human_ssm.simulation.render import MeshObject
+        from rgbd_human_ssm.simulation.synth import LABEL_PERSON, LABEL_ROBOT, _view_fractions, gait_targets
 
         r = self.r
         objs = [
@@ -175,8 +178,8 @@ class Driver:
         from sensor_msgs.msg import CameraInfo, Image, JointState
         from std_msgs.msg import Bool, Float64, Header
 
-        from ..ros.conversions import camera_info_msg, color_msg, depth_msg
-        from ..ros.qos import JOINT_STATES_QOS, ROBOT_STATE_QOS, SENSOR_QOS
+        from rgbd_human_ssm.ros.conversions import camera_info_msg, color_msg, depth_msg
+        from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS, ROBOT_STATE_QOS, SENSOR_QOS
 
         self.views, self.scenes, self.fps = views, scenes, fps
         self.node = rclpy.create_node("fault_driver", context=context)
@@ -250,12 +253,8 @@ class Driver:
     def _drain(self) -> None:
         while not self._halt.wait(0.005):  # queues keep the last 10: 100 ms at 100 Hz
             for sub, out, raw in self._taps:
-                while True:
-                    with sub.handle:
-                        taken = sub.handle.take_message(sub.msg_type, sub.raw)
-                    if taken is None:
-                        break
-                    out.append((time.monotonic(), taken[0] if raw else taken[0].data))
+                for msg, _info in take_waiting(sub, 1_000):
+                    out.append((time.monotonic(), msg if raw else msg.data))
 
     def _paced(self, period: float, fn: Callable[[], None]) -> None:
         nxt = time.monotonic()
@@ -382,7 +381,7 @@ class Driver:
 def learn_background(views: Views, empty: View, path: str, frames: int = 20) -> str:
     """The empty cell's background model (``background.npz``) learned from ``frames`` noisy depth images of
     the ``empty`` view, the robot's pixels masked out, as ``rgbd-ssm background`` learns it from a recording."""
-    from ..core.depth_scene import BackgroundModel, RobotDepthRenderer
+    from rgbd_human_ssm.core.depth_scene import BackgroundModel, RobotDepthRenderer
 
     robot_depth, _ = RobotDepthRenderer(views.r.model.collision_shapes, views.camera).render(
         views.T_shapes, views.T_world_camera
@@ -401,7 +400,7 @@ def graph_specs(views: Views, monitor: dict[str, object], background: str = "") 
     """The four nodes set up for the driver: camera_ingest passes ``/input/...`` through with the rendered
     camera's pose, robot_twin the UR5e on its table, mesh_recovery with the empty cell's ``background`` (if
     any: then it publishes unknown occupancy), the monitor with ``monitor`` overrides."""
-    from ..core.transforms import matrix_to_quat_xyzw
+    from rgbd_human_ssm.core.transforms import matrix_to_quat_xyzw
 
     T = views.T_world_camera
     return [

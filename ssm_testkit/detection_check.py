@@ -1,6 +1,7 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""``rgbd-ssm detect-check BAG``: how often the pose network finds the person in a bag with ground truth.
+"""How often the pose network finds the person in a bag with ground truth (``benchmarks/detection_check.py
+BAG``, ``test/test_synth.py``).
 
 A frame counts when the person is in view (at least half of the body's vertices project into the image) and
 not occluded beyond half of the body (at least half of its silhouette visible), from the bag's
@@ -17,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.body_model import COCO_KEYPOINTS
-from ..core.pose_network import BLAZEPOSE_LANDMARKS, BlazePose
-from .bag_frames import load_frames
-from .bag_io import BagError, bag_info, read_bag, read_calibration
+from rgbd_human_ssm.core.body_model import COCO_KEYPOINTS
+from rgbd_human_ssm.core.pose_network import BLAZEPOSE_LANDMARKS, BlazePose
+from rgbd_human_ssm.tools.bag_frames import load_frames
+from rgbd_human_ssm.tools.bag_io import BagError, bag_info, read_bag, read_calibration
 
 #: The 12 limb keypoints scored (shoulders, elbows, wrists, hips, knees, ankles).
 LIMBS = COCO_KEYPOINTS[5:17]
@@ -52,7 +53,7 @@ def check_bag(
     ``progress(done, total)`` after each frame."""
     import time
 
-    from ..ros.conversions import decode_color_msg, stamp_to_ns
+    from rgbd_human_ssm.ros.conversions import decode_color_msg, stamp_to_ns
 
     calib = read_calibration(bag)
     if calib is None:

@@ -2,9 +2,13 @@
 # SPDX-License-Identifier: Apache-2.0
 """Run ``robot_twin`` as its own process and drive it with a scripted joint trajectory over DDS.
 
-The trajectory is smooth (a sum of sines per joint, inside the joint limits) and is published at a fixed
-rate; each message is stamped with its send time, so ``receive time - stamp`` of the matching
-``robot/collision_poses`` message is the twin's end-to-end latency (both ends read the same clock).
+The support of ``benchmarks/twin_demo.py`` (was ``rgbd-ssm twin-demo``), ``benchmarks/bench_robot_twin.py``
+(its DDS part) and ``test/test_robot_twin_process.py``.
+
+The trajectory is the synthetic scenes' (:func:`~rgbd_human_ssm.simulation.trajectory.scripted_trajectory`:
+smooth, a sum of sines per joint, inside the joint limits) and is published at a fixed rate; each message is
+stamped with its send time, so ``receive time - stamp`` of the matching ``robot/collision_poses`` message is
+the twin's end-to-end latency (both ends read the same clock).
 """
 
 from __future__ import annotations
@@ -19,8 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.robot_model import load_robot_model
-from .graph_env import isolated_ros_env
+from rgbd_human_ssm.core.robot_model import load_robot_model
+from rgbd_human_ssm.simulation.trajectory import scripted_trajectory
+from rgbd_human_ssm.tools.graph_env import isolated_ros_env
 
 
 @dataclass
@@ -54,16 +59,6 @@ class TwinDemoResult:
         return float(np.median(lat[:h])), float(np.median(lat[h:]))
 
 
-def scripted_trajectory(lower: np.ndarray, upper: np.ndarray, t: float) -> np.ndarray:
-    """Joint positions (n,) at time ``t`` s: slow sines around mid-range, within +-0.8 rad of it."""
-    lo = np.where(np.isfinite(lower), lower, -math.pi)
-    hi = np.where(np.isfinite(upper), upper, math.pi)
-    mid = (lo + hi) / 2
-    amp = np.minimum(0.8, (hi - lo) / 2 * 0.9)
-    k = np.arange(len(lo))
-    return mid + amp * np.sin(2 * math.pi * (0.1 + 0.03 * k) * t + k)
-
-
 def run_twin_demo(
     urdf: str = "package://rgbd_human_ssm/urdf/ur5e.urdf",
     duration: float = 10.0,
@@ -81,8 +76,8 @@ def run_twin_demo(
     from rclpy.qos import QoSProfile
     from sensor_msgs.msg import JointState
 
-    from ..ros.conversions import stamp_to_ns
-    from ..ros.qos import JOINT_STATES_QOS
+    from rgbd_human_ssm.ros.conversions import stamp_to_ns
+    from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS
 
     model = load_robot_model(urdf)
     lower, upper = model.limits()

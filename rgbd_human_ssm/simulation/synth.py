@@ -119,12 +119,13 @@ from ..core.body_model import BODY_PARTS, AnnyBody, Phenotype, part_colors
 from ..core.camera import CameraIntrinsics
 from ..core.depth_noise import StereoDepthNoise
 from ..core.distance import DistanceResult, RobotGeometry
+from ..core.geometry import primitive_mesh
 from ..core.kinematics import RobotKinematics
-from ..core.render import MeshObject, Plane, Renderer, look_at, primitive_mesh
 from ..core.robot_model import load_robot_model
 from ..core.transforms import matrix_to_quat_xyzw, pose_to_matrix, transform_points
-from .bag_io import BagWriter, Calibration, write_calibration
-from .twin_demo import scripted_trajectory
+from ..tools.bag_io import BagWriter, Calibration, write_calibration
+from .render import MeshObject, Plane, Renderer, look_at
+from .trajectory import scripted_trajectory
 
 LABEL_ROOM, LABEL_PERSON, LABEL_ROBOT = 0, 1, 2
 LABEL_PERSON1, LABEL_OBJECT = 3, 4  # the second person, the carried box (render labels)

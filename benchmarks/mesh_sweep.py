@@ -1,0 +1,92 @@
+# Copyright 2026 The rgbd_human_ssm authors
+# SPDX-License-Identifier: Apache-2.0
+"""Mesh-recovery accuracy over camera distance, height, tilt and depth quality, on generated clips (was
+``rgbd-ssm mesh-sweep``; the README's robustness table).
+
+    python benchmarks/mesh_sweep.py [-o mesh_sweep] [--only distance|height|tilt|depth] [--fps 15] [--duration 5]
+
+One row per condition as it finishes, and every figure in ``OUT/sweep.json``. The conditions and the
+evaluation: ``ssm_testkit/mesh_sweep.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("-o", "--out", default="mesh_sweep", help="folder for sweep.json")
+    ap.add_argument("--only", choices=["distance", "height", "tilt", "depth"], default=None)
+    ap.add_argument("--fps", type=float, default=15.0)
+    ap.add_argument("--duration", type=float, default=5.0, help="s per clip")
+    ap.add_argument("--results", default="", metavar="NAME", help="also write benchmarks/results/NAME.json")
+    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file here instead")
+    args = ap.parse_args(argv)
+    from ssm_testkit.mesh_sweep import HEADER, run_sweep
+
+    print(HEADER)
+    t0 = time.monotonic()
+    try:
+        rows = run_sweep(args.out, args.only, args.fps, args.duration)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"sweep: {Path(args.out).resolve() / 'sweep.json'}")
+    if args.results or args.results_out:
+        from results import write_results
+
+        path = write_results(
+            args.results or "mesh_sweep",
+            {"fps": args.fps, "duration_s": args.duration, "only": args.only, "rows": rows,
+             "wall_s": time.monotonic() - t0},
+            out=args.results_out or None,
+        )  # fmt: skip
+        print(f"results: {path}")
+    return 0
+
+
+#: the command that writes the results file (shown when the file does not say)
+CMD = "python benchmarks/mesh_sweep.py --results mesh_sweep"
+
+
+def format_table(doc: dict[str, Any], provenance_line: str) -> str:
+    """The README's robustness table from ``results/mesh_sweep.json``: one row per condition, errors in cm."""
+    res = doc["results"]
+
+    def cm(d: dict[str, Any], k: str) -> str:
+        v = d.get(k)
+        return "–" if v is None or v != v else f"{100 * v:.1f}"
+
+    lines = [
+        "| sweep | condition | tilt (deg) | frames in view | mesh MPJPE med / p95 | mesh hands med | pelvis med | "
+        "V2V med | skeleton med / p95 | skeleton hands med |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    last = None
+    for r in res["rows"]:
+        m, s = r["mesh"], r["skeleton"]
+        sweep = r["sweep"] if r["sweep"] != last else ""
+        last = r["sweep"]
+        lines.append(
+            f"| {sweep} | {r['condition']} | {r['tilt_deg']:g} | {r['frames_in_view']} / {r['frames']} | "
+            f"{cm(m, 'mpjpe_median')} / {cm(m, 'mpjpe_p95')} | {cm(m, 'hands_median')} | {cm(m, 'pelvis_median')} | "
+            f"{cm(m, 'v2v_median')} | {cm(s, 'mpjpe_median')} / {cm(s, 'mpjpe_p95')} | {cm(s, 'hands_median')} |"
+        )
+    n = len(res["rows"])
+    lines += [
+        "",
+        f"{n} clips of {res['duration_s']:g} s at {res['fps']:g} FPS, {res['wall_s'] / 60:.1f} minutes in all. "
+        f"Measured {provenance_line} (`{doc.get('command') or CMD}`).",
+    ]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
