@@ -98,6 +98,7 @@ measure: setup
 	$(BIN)/python benchmarks/bench_separation_monitor.py --iters 300 --dds-seconds 20 --results separation_monitor
 	$(BIN)/python benchmarks/bench_robot_twin.py --iters 2000 --dds-seconds 10 --results robot_twin
 	$(BIN)/python benchmarks/bench_camera_ingest.py --iters 50 --results camera_ingest
+	$(BIN)/python benchmarks/bench_mesh_recovery.py --results mesh_recovery
 	$(BIN)/python benchmarks/bench_monitor_startup.py --runs 10 --results monitor_startup
 	$(BIN)/python benchmarks/bench_urdf_parse.py --iters 300 --results urdf_parse
 	$(BIN)/python benchmarks/fuzz_decoders.py --seconds 150 --results fuzz_decoders

@@ -19,6 +19,7 @@ import sys
 from typing import Any
 
 import numpy as np
+from results import add_results_arguments, write_requested
 from timing import figure, measure, summary
 
 WIDTH, HEIGHT = 640, 480
@@ -155,15 +156,11 @@ def format_table(doc: dict[str, Any], provenance_line: str) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--iters", type=int, default=50)
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
-    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file to PATH instead")
+    add_results_arguments(ap)
     args = ap.parse_args()
     res = bench(args.iters)
     print_results(res)
-    if args.results or args.results_out:
-        from results import write_results
-
-        print(f"results: {write_results(args.results or 'camera_ingest', res, args.results_out or None)}")
+    write_requested(args, "camera_ingest", res)
     return 0
 
 

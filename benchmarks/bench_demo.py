@@ -25,6 +25,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from results import add_results_arguments, write_requested
+
 REPO = Path(__file__).resolve().parents[1]
 
 #: the offline figures kept from a run's metrics.json (the rest is per frame or per joint)
@@ -105,8 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=3, help="demo runs (the live figures vary between them)")
     ap.add_argument("--bag", default=str(REPO / "bags" / "demo_walk_past"))
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
-    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file here instead")
+    add_results_arguments(ap)
     args = ap.parse_args(argv)
     if args.runs < 1:
         ap.error("--runs must be at least 1")
@@ -119,19 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     differ = _check_deterministic(runs)
     if differ:
         print("the offline evaluation differed between runs: " + "; ".join(differ))
-    if args.results or args.results_out:
-        from results import write_results
-
-        try:
-            bag_name = str(bag.relative_to(REPO))
-        except ValueError:
-            bag_name = str(bag)
-        path = write_results(
-            args.results or "demo",
-            {"bag": bag_name, "runs": runs, "offline_differs": differ},
-            out=args.results_out or None,
-        )
-        print(f"results: {path}")
+    bag_name = str(bag.relative_to(REPO)) if bag.is_relative_to(REPO) else bag.name  # (no machine's paths)
+    write_requested(args, "demo", {"bag": bag_name, "runs": runs, "offline_differs": differ})
     return 1 if any(r["exit_code"] != 0 for r in runs) else 0
 
 

@@ -24,6 +24,7 @@ import time
 from typing import Any
 
 import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
+from results import add_results_arguments, write_requested
 
 from rgbd_human_ssm.tools.graph_env import isolated_ros_env
 from ssm_testkit import faults as F
@@ -123,8 +124,7 @@ def main() -> None:
     ap.add_argument("--config", choices=("shipped", "test"), default="shipped")
     ap.add_argument("--only", action="append", choices=sorted(F.ALL_FAULTS), help="run only this fault (repeatable)")
     ap.add_argument("--domain-id", type=int, default=None)
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
-    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file here instead")
+    add_results_arguments(ap)
     args = ap.parse_args()
     env = isolated_ros_env(args.domain_id)
     import rclpy
@@ -154,6 +154,10 @@ def main() -> None:
     finally:
         codes = rig.close()
         rclpy.shutdown(context=ctx)
+    # a node that did not exit 0 at the end: its last lines, printed and kept in the results (the evidence)
+    tails = {n: rig.graph.lines.get(n, [])[-20:] for n, c in codes.items() if c != 0}
+    for n, lines in tails.items():
+        print(f"[{n}] exited {codes[n]}; its last lines:\n  " + "\n  ".join(lines))
     p = rig.params
     print()
     print(
@@ -170,25 +174,22 @@ def main() -> None:
     n_ok = sum(1 for v in results.values() for r in v if isinstance(r, dict) and r["survived"] and r["false_safe"] == 0)
     print(f"\n{n_runs} faults injected, {n_ok} survived with no false SAFE; node exit codes at the end: {codes}")
     print(f"total {time.monotonic() - t0:.0f} s")
-    if args.results or args.results_out:
-        from results import write_results
-
-        path = write_results(
-            args.results or "faults",
-            {
-                "config": args.config,
-                "repeat": args.repeat,
-                "params": _json_safe(dict(p)),
-                "controller_deadline_s": F.CONTROLLER_DEADLINE,
-                "camera": f"424x240 at {F.FPS:g} FPS",
-                "joint_rate_hz": F.JOINT_RATE,
-                "runs": results,
-                "exit_codes": _json_safe(codes),
-                "total_s": time.monotonic() - t0,
-            },
-            out=args.results_out or None,
-        )
-        print(f"results: {path}")
+    write_requested(
+        args,
+        "faults",
+        {
+            "config": args.config,
+            "repeat": args.repeat,
+            "params": _json_safe(dict(p)),
+            "controller_deadline_s": F.CONTROLLER_DEADLINE,
+            "camera": f"424x240 at {F.FPS:g} FPS",
+            "joint_rate_hz": F.JOINT_RATE,
+            "runs": results,
+            "exit_codes": _json_safe(codes),
+            "nonzero_exit_last_lines": tails,
+            "total_s": time.monotonic() - t0,
+        },
+    )
     if n_ok < n_runs:
         raise SystemExit(1)
 

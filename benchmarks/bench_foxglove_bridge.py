@@ -24,6 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from results import add_results_arguments, write_requested
+
 REPO = Path(__file__).resolve().parents[1]
 
 
@@ -180,7 +182,7 @@ def main() -> int:
     ap.add_argument("--modes", nargs="*", default=["baseline", "bridge", "client"])
     ap.add_argument("--profile", default="", help="py-spy's collapsed stacks of the bridge to this file")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a bridge parameter (numbers)")
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
+    add_results_arguments(ap)
     args = ap.parse_args()
     params = {k: float(v) if "." in v else int(v) for k, _, v in (a.partition("=") for a in args.set)}
     out = []
@@ -196,14 +198,13 @@ def main() -> int:
             f"(median / p95 over {v['passes']} passes); four nodes {v['four_nodes_cpu_percent']['median']} % "
             f"({v['four_nodes_vs_baseline']} x the baseline's); meshes {v['meshes']['median']}"
         )
-    if args.results:
-        from results import write_results
-
-        bag = Path(args.bag).resolve()  # (relative to the repository when inside it: no machine's paths)
-        bag_name = str(bag.relative_to(REPO)) if bag.is_relative_to(REPO) else bag.name
-        path = write_results(args.results, {"bag": bag_name, "rate": args.rate, "params": params, "summary": summary,
-                                            "passes": out})  # fmt: skip
-        print(f"results: {path}")
+    bag = Path(args.bag).resolve()  # (relative to the repository when inside it: no machine's paths)
+    bag_name = str(bag.relative_to(REPO)) if bag.is_relative_to(REPO) else bag.name
+    write_requested(
+        args,
+        "foxglove_bridge",
+        {"bag": bag_name, "rate": args.rate, "params": params, "summary": summary, "passes": out},
+    )
     return 0
 
 

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
+from results import add_results_arguments, write_requested
 
 
 def _summary(metrics: dict[str, Any]) -> dict[str, Any]:
@@ -40,8 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=10.0, help="s of the walk past the robot")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
-    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file here instead")
+    add_results_arguments(ap)
     args = ap.parse_args(argv)
 
     from rgbd_human_ssm.core.body_model import AnnyBody
@@ -88,29 +88,26 @@ def main(argv: list[str] | None = None) -> int:
         f"no hand snap: mesh MPJPE median {100 * runs['no_hand_snap']['mesh']['all']['mpjpe_median']:.1f} cm, "
         f"hands {100 * runs['no_hand_snap']['mesh']['all']['hands_median']:.1f} cm"
     )
-    if args.results or args.results_out:
-        from results import write_results
-
-        path = write_results(
-            args.results or "mesh_accuracy",
-            {
-                "scenario": cfg.scenario,
-                "duration_s": args.duration,
-                "seed": args.seed,
-                "fps": cfg.fps,
-                "resolution": f"{cfg.camera.width}x{cfg.camera.height}",
-                "synth": {
-                    "frames": stats.frames,
-                    "wall_s": synth_s,
-                    "render_ms_median": float(np.median(stats.render_ms)) if stats.render_ms else math.nan,
-                    "bag_bytes": stats.bag_bytes,
-                },
-                "runs": runs,
-                "detection": detection,
+    write_requested(
+        args,
+        "mesh_accuracy",
+        {
+            "scenario": cfg.scenario,
+            "duration_s": args.duration,
+            "seed": args.seed,
+            "fps": cfg.fps,
+            "resolution": f"{cfg.camera.width}x{cfg.camera.height}",
+            "synth": {
+                "frames": stats.frames,
+                "wall_s": synth_s,
+                "render_ms_median": float(np.median(stats.render_ms)) if stats.render_ms else math.nan,
+                "bag_bytes": stats.bag_bytes,
             },
-            out=args.results_out or None,
-        )
-        print(f"results: {path}")
+            "runs": runs,
+            "detection": detection,
+        },
+        out=args.results_out or None,
+    )
     return 0
 
 

@@ -42,6 +42,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from results import add_results_arguments, write_requested
+
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "config" / "separation_monitor.yaml"
 MODULE = "rgbd_human_ssm.nodes.separation_monitor_node"
@@ -179,7 +181,7 @@ def main() -> int:
     ap.add_argument("--tree", default="", metavar="DIR", help="measure the package in this checkout")
     ap.add_argument("--modes", nargs="*", default=["import", "construct", "console"])
     ap.add_argument("--importtime", default="", metavar="FILE", help="python -X importtime of one import, to FILE")
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
+    add_results_arguments(ap)
     ap.add_argument("--label", default="", help="a note stored with the results (e.g. before / after)")
     args = ap.parse_args()
     sys.path.insert(0, str(REPO))
@@ -215,22 +217,18 @@ def main() -> int:
         )
         Path(args.importtime).write_text(p.stderr)
         print(f"importtime: {args.importtime}")
-    if args.results:
-        sys.path.insert(0, str(Path(__file__).resolve().parent))
-        from results import write_results
-
-        path = write_results(
-            args.results,
-            {
-                "label": args.label,
-                "tree": "." if tree == REPO else tree.name,
-                "config": str(CONFIG.relative_to(REPO)),
-                "warmup": args.warmup,
-                "summary": summary,
-                "runs": all_runs,
-            },
-        )
-        print(f"results: {path}")
+    write_requested(
+        args,
+        "monitor_startup",
+        {
+            "label": args.label,
+            "tree": "." if tree == REPO else tree.name,
+            "config": str(CONFIG.relative_to(REPO)),
+            "warmup": args.warmup,
+            "summary": summary,
+            "runs": all_runs,
+        },
+    )
     return 0
 
 

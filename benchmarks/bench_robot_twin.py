@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
+from results import add_results_arguments, write_requested
 from timing import figure, measure, summary
 
 if TYPE_CHECKING:  # (imported where used: readme_tables imports this module for format_table)
@@ -211,8 +212,7 @@ def main() -> int:
     ap.add_argument("--dds-seconds", type=float, default=10.0, help="1 kHz DDS run length (0: skip)")
     ap.add_argument("--threads", type=int, default=1, help="torch intra-op threads (the node uses 1)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS domain of the DDS run (default: a random one)")
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
-    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file to PATH instead")
+    add_results_arguments(ap)
     args = ap.parse_args()
     import torch
 
@@ -232,10 +232,7 @@ def main() -> int:
         )
         print_twin_demo(demo)
         res["dds"] = dds_figures(demo, "UR5e", DDS_RATE_HZ, args.dds_seconds)
-    if args.results or args.results_out:
-        from results import write_results
-
-        print(f"results: {write_results(args.results or 'robot_twin', res, args.results_out or None)}")
+    write_requested(args, "robot_twin", res)
     return 0
 
 

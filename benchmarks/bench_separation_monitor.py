@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from results import add_results_arguments, write_requested
 from timing import figure, measure, summary
 
 if TYPE_CHECKING:  # (imported where used: readme_tables imports this module for format_table)
@@ -452,8 +453,7 @@ def main() -> int:
     ap.add_argument("--compile-runs", type=int, default=3, help="fresh processes per numba compile figure (0: skip)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS domain of the DDS run (default: a random one)")
     ap.add_argument("--points-only", action="store_true", help="only the points + hidden body case")
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
-    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file to PATH instead")
+    add_results_arguments(ap)
     args = ap.parse_args()
     if args.points_only:
         if args.results or args.results_out:
@@ -471,10 +471,7 @@ def main() -> int:
     if args.dds_seconds > 0:
         res["dds"] = bench_dds(args.dds_seconds, args.domain_id)
         print_dds(res["dds"])
-    if args.results or args.results_out:
-        from results import write_results
-
-        print(f"results: {write_results(args.results or 'separation_monitor', res, args.results_out or None)}")
+    write_requested(args, "separation_monitor", res)
     return 0
 
 

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import pytorch_kinematics as pk
 from lxml import etree
-from results import write_results
+from results import add_results_arguments, write_requested
 from timing import measure
 
 from rgbd_human_ssm.core.kinematics import build_chain
@@ -176,7 +176,7 @@ def _cell(r: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--iters", type=int, default=300)
-    ap.add_argument("--out", default=None, help="results file (default benchmarks/results/urdf_parse.json)")
+    add_results_arguments(ap)
     args = ap.parse_args(argv)
     import yourdfpy
 
@@ -214,7 +214,7 @@ def main(argv: list[str] | None = None) -> int:
         "edits": edits,
         "counts": counts,
     }
-    print(f"results: {write_results('urdf_parse', results, args.out)}")
+    write_requested(args, "urdf_parse", results)
     return 0
 
 

@@ -42,6 +42,7 @@ import numpy as np
 import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
+from results import add_results_arguments, write_requested
 
 from ssm_testkit import decoder_properties as P
 
@@ -271,8 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--examples", type=int, help="inputs per decoder and mode")
     ap.add_argument("--mode", choices=("both", "hypothesis", "cdr"), default="both")
     ap.add_argument("--seed", type=int, default=None, help="seed of the cdr mutations (default: random)")
-    ap.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
-    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file here instead")
+    add_results_arguments(ap)
     args = ap.parse_args(argv)
     seconds = args.seconds if args.seconds is not None else (None if args.examples else 150.0)
     seeds = _seeds() if args.mode in ("both", "cdr") else {}
@@ -307,16 +307,12 @@ def main(argv: list[str] | None = None) -> int:
         for u in tally.unexpected:
             print("    UNEXPECTED " + u.replace("\n", "\n    "))
     print(f"{time.monotonic() - t0:.0f} s; unexpected exceptions: {total_unexpected}")
-    if args.results or args.results_out:
-        from results import write_results
-
-        path = write_results(
-            args.results or "fuzz_decoders",
-            {"seconds": seconds, "examples": args.examples, "mode": args.mode, "cdr_seed": seed, "runs": rows,
-             "wall_s": time.monotonic() - t0},
-            out=args.results_out or None,
-        )  # fmt: skip
-        print(f"results: {path}")
+    write_requested(
+        args,
+        "fuzz_decoders",
+        {"seconds": seconds, "examples": args.examples, "mode": args.mode, "cdr_seed": seed, "runs": rows,
+         "wall_s": time.monotonic() - t0},
+    )  # fmt: skip
     return 1 if total_unexpected else 0
 
 

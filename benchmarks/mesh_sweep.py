@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
+from results import add_results_arguments, write_requested
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -26,8 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", choices=["distance", "height", "tilt", "depth"], default=None)
     ap.add_argument("--fps", type=float, default=15.0)
     ap.add_argument("--duration", type=float, default=5.0, help="s per clip")
-    ap.add_argument("--results", default="", metavar="NAME", help="also write benchmarks/results/NAME.json")
-    ap.add_argument("--results-out", default="", metavar="PATH", help="write the results file here instead")
+    add_results_arguments(ap)
     args = ap.parse_args(argv)
     from ssm_testkit.mesh_sweep import HEADER, run_sweep
 
@@ -39,16 +39,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     print(f"sweep: {Path(args.out).resolve() / 'sweep.json'}")
-    if args.results or args.results_out:
-        from results import write_results
-
-        path = write_results(
-            args.results or "mesh_sweep",
-            {"fps": args.fps, "duration_s": args.duration, "only": args.only, "rows": rows,
-             "wall_s": time.monotonic() - t0},
-            out=args.results_out or None,
-        )  # fmt: skip
-        print(f"results: {path}")
+    write_requested(
+        args,
+        "mesh_sweep",
+        {"fps": args.fps, "duration_s": args.duration, "only": args.only, "rows": rows,
+         "wall_s": time.monotonic() - t0},
+    )  # fmt: skip
     return 0
 
 

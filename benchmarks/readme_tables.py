@@ -600,6 +600,7 @@ TABLES: dict[str, tuple[tuple[str, ...], Any]] = {
     "mesh_accuracy": (("mesh_accuracy",), lambda d: _from_benchmark("bench_mesh_accuracy", d["mesh_accuracy"])),
     "mesh_sweep": (("mesh_sweep",), lambda d: _from_benchmark("mesh_sweep", d["mesh_sweep"])),
     "urdf_parse": (("urdf_parse",), lambda d: urdf_parse_table(d["urdf_parse"])),
+    "mesh_recovery": (("mesh_recovery",), lambda d: _from_benchmark("bench_mesh_recovery", d["mesh_recovery"])),
     "monitor_startup": (("monitor_startup", "monitor_startup_before"), monitor_startup_table),
     # the headline figures: rendered when any of these files exists (the first is only the trigger)
     "status": (

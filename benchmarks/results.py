@@ -5,6 +5,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import shlex
 import sys
@@ -33,4 +34,21 @@ def write_results(name: str, results: Any, out: str | Path | None = None) -> Pat
     path.parent.mkdir(parents=True, exist_ok=True)
     doc = {"benchmark": name, "command": command(), "provenance": provenance(), "results": results}
     path.write_text(json.dumps(doc, indent=1, allow_nan=True) + "\n")
+    return path
+
+
+def add_results_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--results NAME`` (write ``benchmarks/results/NAME.json``) and ``--results-out PATH`` (write it there
+    instead): the two options every benchmark that feeds a README table takes."""
+    parser.add_argument("--results", default="", metavar="NAME", help="write benchmarks/results/NAME.json")
+    parser.add_argument("--results-out", default="", metavar="PATH", help="write the results file to PATH instead")
+
+
+def write_requested(args: argparse.Namespace, name: str, results: Any) -> Path | None:
+    """Write ``results`` when ``--results`` or ``--results-out`` asked for it (``name``: the default NAME),
+    print where, and return the path (None when not asked)."""
+    if not (args.results or args.results_out):
+        return None
+    path = write_results(args.results or name, results, args.results_out or None)
+    print(f"results: {path}")
     return path

@@ -46,7 +46,7 @@ from ..ros.conversions import (
     stamp_to_ns,
 )
 from ..ros.node_main import run_node
-from ..ros.params import ParameterError, ParamSpec, declare_parameters, existing_path, finite, resolve_path
+from ..ros.params import ParameterError, ParamSpec, declare_parameters, existing_path, finite, odd, one_of, resolve_path
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, SENSOR_QOS
 from ..ros.throttle import PerReasonThrottle
 
@@ -54,12 +54,8 @@ NODE_NAME = "camera_ingest"
 SOURCES = ("folder", "tum", "realsense", "topics")
 
 
-def _one_of(options: tuple[str, ...]):
-    return lambda v: None if v in options else f"must be one of {', '.join(options)}, got {v!r}"
-
-
 PARAMS = (
-    ParamSpec("source", "folder", "Frame source: folder, tum, realsense or topics.", check=_one_of(SOURCES)),
+    ParamSpec("source", "folder", "Frame source: folder, tum, realsense or topics.", check=one_of(SOURCES)),
     ParamSpec("path", "", "Sequence folder (source folder or tum).", check=existing_path("dir")),
     ParamSpec(
         "intrinsics_file",
@@ -83,9 +79,9 @@ PARAMS = (
         "Camera optical frame orientation in world_frame, quaternion x, y, z, w (unit norm).",
         check=finite(4),
     ),
-    ParamSpec("color_encoding", "rgb8", "Output colour encoding: rgb8 or bgr8.", check=_one_of(("rgb8", "bgr8"))),
+    ParamSpec("color_encoding", "rgb8", "Output colour encoding: rgb8 or bgr8.", check=one_of(("rgb8", "bgr8"))),
     ParamSpec(
-        "depth_encoding", "16UC1", "Output depth encoding: 16UC1 (mm) or 32FC1 (m).", check=_one_of(("16UC1", "32FC1"))
+        "depth_encoding", "16UC1", "Output depth encoding: 16UC1 (mm) or 32FC1 (m).", check=one_of(("16UC1", "32FC1"))
     ),
     ParamSpec("depth_min", 0.1, "Depth below this is marked invalid, m.", minimum=0.0, maximum=100.0),
     ParamSpec("depth_max", 10.0, "Depth beyond this is marked invalid, m.", minimum=0.0, maximum=100.0),
@@ -94,7 +90,7 @@ PARAMS = (
         "spatial_filter",
         "none",
         "Depth filter: none, median or gaussian.",
-        check=_one_of(("none", "median", "gaussian")),
+        check=one_of(("none", "median", "gaussian")),
     ),
     ParamSpec(
         "filter_kernel",
@@ -102,7 +98,7 @@ PARAMS = (
         "Spatial filter kernel, px (odd).",
         minimum=3,
         maximum=15,
-        check=lambda v: None if v % 2 == 1 else "must be odd",
+        check=odd,
     ),
     ParamSpec(
         "max_future",

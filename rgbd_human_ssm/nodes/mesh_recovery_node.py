@@ -73,7 +73,7 @@ from ..ros.conversions import (
     transforms_from_pose_array,
 )
 from ..ros.node_main import run_node
-from ..ros.params import ParameterError, ParamSpec, declare_parameters, existing_path, finite, resolve_path
+from ..ros.params import ParameterError, ParamSpec, declare_parameters, existing_path, finite, odd, resolve_path
 from ..ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, LATEST_FRAME_QOS, MARKERS_QOS, ROBOT_STATE_QOS, SENSOR_QOS
 from ..ros.sequence import SequenceGaps
 from ..ros.throttle import PerReasonThrottle
@@ -108,7 +108,7 @@ PARAMS = (
         "Depth window at each keypoint, px (odd).",
         minimum=1,
         maximum=31,
-        check=lambda v: None if v % 2 == 1 else "must be odd",
+        check=odd,
     ),
     ParamSpec("depth_min", 0.3, "Depth below this is ignored, m.", minimum=0.0, maximum=100.0),
     ParamSpec("depth_max", 8.0, "Depth beyond this is ignored, m.", minimum=0.0, maximum=100.0),

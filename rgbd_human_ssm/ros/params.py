@@ -96,6 +96,20 @@ def finite(n: int | None = None) -> Check:
     return check
 
 
+def odd(value: int) -> str | None:
+    """Check for an odd integer (a kernel or window size in pixels, centred on its pixel)."""
+    return None if value % 2 == 1 else "must be odd"
+
+
+def one_of(options: Sequence[str]) -> Check:
+    """Check for a string among ``options``."""
+
+    def check(value: Any) -> str | None:
+        return None if value in options else f"must be one of {', '.join(options)}, got {value!r}"
+
+    return check
+
+
 def in_range(lo: float, hi: float) -> Check:
     """Check for each element of a list lying in ``[lo, hi]``."""
 

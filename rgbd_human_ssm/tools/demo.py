@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -113,10 +114,20 @@ def run_live(
 
     from ..ros.qos import ROBOT_STATE_QOS
 
+    last_frame = {"stamp": -1}  # the last played camera frame's stamp, once the bag has played
+    last_through = threading.Event()  # a status has used it (or a newer frame)
+
+    def on_status(m: DiagnosticArray) -> None:
+        values = {kv.key: kv.value for kv in m.status[0].values}
+        statuses.append((time.monotonic_ns(), values))
+        hs = values.get("human_stamp_ns", "")
+        if last_frame["stamp"] >= 0 and hs.isdigit() and int(hs) >= last_frame["stamp"]:
+            last_through.set()
+
     rec.node.create_subscription(
         DiagnosticArray,
         "/ssm/status",
-        lambda m: statuses.append((time.monotonic_ns(), {kv.key: kv.value for kv in m.status[0].values})),
+        on_status,
         ROBOT_STATE_QOS,
     )
     ex = SingleThreadedExecutor()
@@ -151,7 +162,14 @@ def run_live(
         cpu1, own1, wall1 = graph.cpu_seconds(), _own_cpu_s(), time.monotonic()
         cpu_pct = {n: 100 * (cpu1[n] - cpu0[n]) / (wall1 - wall0) for n in cpu1 if n in cpu0}
         cpu_pct["player + recorder"] = 100 * (own1 - own0) / (wall1 - wall0)
-        time.sleep(1.5)  # the last frame through the graph
+        # the last frame through the graph: until a status has used it, at most 3 s (it may have been dropped,
+        # which the frame account then says)
+        if arrivals:
+            last_frame["stamp"] = max(arrivals)
+            if any(v.get("human_stamp_ns", "").isdigit() and int(v["human_stamp_ns"]) >= last_frame["stamp"]
+                   for _, v in list(statuses)):  # fmt: skip
+                last_through.set()
+            last_through.wait(3.0)
     finally:
         log("stopping the graph")
         dead_early = graph.dead()
