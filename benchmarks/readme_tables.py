@@ -533,7 +533,7 @@ def monitor_startup_table(docs: dict[str, dict[str, Any]]) -> str:
     lines.append(
         "Measured "
         + "; ".join(
-            f"{names[n]}: {d['results'].get('label', '')}, {_provenance(d['provenance'])}, "
+            f"{d['results'].get('label') or names[n]}, {_provenance(d['provenance'])}, "
             f"{d['results']['summary']['console']['runs']} runs"
             for n, d in cols
         )

@@ -12,6 +12,7 @@ from collections.abc import Callable
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 
 from .params import ParameterError
@@ -47,6 +48,12 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except _rclpy.RCLError:
+        # SIGINT shuts the context down while a callback may be running: its publish then fails with "context
+        # is invalid". That is the requested stop, not a fault (measured: bench_faults.py saw mesh_recovery and
+        # separation_monitor exit 1 this way); with the context still up it is a real error.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
