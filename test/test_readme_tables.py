@@ -158,3 +158,28 @@ def test_the_camera_ingest_table_gives_each_filter_its_cost_and_its_error():
     assert _row(table, "| none") == "| none (unfiltered) | – | 13.0 | 56 | 99.5 % |"
     assert _row(table, "| median 5") == "| median 5 | 2.60 / 3.00 (8×) | 3.4 | 47 | 99.5 % |"
     assert "scored after 8 frames against the exact depth; 50 runs per step, 10 per filter" in table
+
+
+def test_results_files_hold_no_machine_paths():
+    # a results file is committed: this machine's repository, temporary and home folders must not be in it
+    # (``results.portable`` rewrites them when a benchmark writes one)
+    import tempfile
+    from pathlib import Path
+
+    machine = [str(REPO), tempfile.gettempdir(), str(Path.home())]
+    for f in sorted((REPO / "benchmarks" / "results").glob("*.json")):
+        text = f.read_text()
+        assert not [m for m in machine if m and m in text], f"{f.name} holds a machine path"
+
+
+def test_portable_rewrites_machine_paths_but_not_topic_names():
+    import tempfile
+
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    from results import portable
+
+    tmp = tempfile.gettempdir()
+    doc = {"bag": f"{tmp}/soak-1/bag", "out": f"{REPO}/out/x", "topic": "/joint_states", "n": 3,
+           "cmd": [f"--tree {tmp}/base"]}  # fmt: skip
+    assert portable(doc) == {"bag": "<tmp>/soak-1/bag", "out": "out/x", "topic": "/joint_states", "n": 3,
+                             "cmd": ["--tree <tmp>/base"]}  # fmt: skip
