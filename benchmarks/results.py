@@ -7,39 +7,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shlex
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
-from rgbd_human_ssm.tools.provenance import provenance
+from rgbd_human_ssm.tools.provenance import portable, provenance
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
-
-
-def portable(x: Any) -> Any:
-    """``x`` (JSON-able) without this machine's paths: the repository's own become relative, a temporary
-    folder's ``<tmp>/...``, the home folder's ``~/...`` (a results file is committed; topic names such as
-    ``/joint_states`` are left alone)."""
-    if isinstance(x, dict):
-        return {portable(k): portable(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [portable(v) for v in x]
-    if not isinstance(x, str):
-        return x
-    for prefix, repl in _PREFIXES:
-        x = x.replace(prefix + "/", repl).replace(prefix, repl.rstrip("/") or ".")
-    return x
-
-
-_PREFIXES = [
-    (str(RESULTS_DIR.parents[1]), ""),
-    (os.path.realpath(tempfile.gettempdir()), "<tmp>/"),
-    (tempfile.gettempdir(), "<tmp>/"),
-    (str(Path.home()), "~/"),
-]
 
 
 def command() -> str:

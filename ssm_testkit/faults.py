@@ -204,7 +204,8 @@ class Driver:
         # it comes at 100+ Hz and decoding each in Python would starve the publishing threads)
         self.stop: list[tuple[float, bool]] = []
         self.scale: list[tuple[float, float]] = []
-        self._status_raw: list[tuple[float, bytes]] = []
+        # (arrival, serialized status, its DDS source timestamp: when the monitor published it, ns)
+        self._status_raw: list[tuple[float, bytes, int]] = []
         self._status_decoded: dict[int, dict[str, str]] = {}
         self.deadline_missed: list[tuple[float, int]] = []
         # the monitor's QoS with a deep history here (10 s at 100 Hz): a stall of this process loses nothing
@@ -253,8 +254,11 @@ class Driver:
     def _drain(self) -> None:
         while not self._halt.wait(0.005):  # queues keep the last 10: 100 ms at 100 Hz
             for sub, out, raw in self._taps:
-                for msg, _info in take_waiting(sub, 1_000):
-                    out.append((time.monotonic(), msg if raw else msg.data))
+                for msg, info in take_waiting(sub, 1_000):
+                    if raw:
+                        out.append((time.monotonic(), msg, int(info.get("source_timestamp") or 0)))
+                    else:
+                        out.append((time.monotonic(), msg.data))
 
     def _paced(self, period: float, fn: Callable[[], None]) -> None:
         nxt = time.monotonic()
@@ -322,10 +326,14 @@ class Driver:
 
     def statuses(self, t0: float, t1: float = math.inf) -> list[tuple[float, dict[str, str]]]:
         """The ssm/status messages that arrived in [t0, t1], decoded."""
+        return [(t, s) for t, _, s in self.statuses_published(t0, t1)]
+
+    def statuses_published(self, t0: float, t1: float = math.inf) -> list[tuple[float, int, dict[str, str]]]:
+        """The same, each as (arrival, publication time on the monitor's side in ns from DDS, status)."""
         raw = self._status_raw[:]  # in arrival order (one thread appends)
         i0 = bisect.bisect_left(raw, t0, key=lambda x: x[0])
         i1 = bisect.bisect_right(raw, t1, key=lambda x: x[0])
-        return [(raw[i][0], self._status(i)) for i in range(i0, i1)]
+        return [(raw[i][0], raw[i][2], self._status(i)) for i in range(i0, i1)]
 
     def first_status(self, since: float, pred: Callable[[dict[str, str]], bool]) -> float | None:
         """Arrival time of the first ssm/status since ``since`` for which ``pred`` holds."""
@@ -538,18 +546,21 @@ class FaultRig:
             )
 
     def _clear_period(self, since: float) -> float | None:
+        """The clear period the restart rule waited, s, on the statuses' DDS source timestamps (the monitor's
+        publication times): from the first "stopped, awaiting restart" status of the last clear run to the first
+        status with the stop released. Not on the robot-state stamps the statuses carry: the monitor's rule runs
+        on its own clock, and a stall of this process's joint-state thread holds those stamps while that clock
+        goes on (a 0.5 s clear once read as 0.13 s on those stamps, in a loaded CI run)."""
         stopped, start = False, None
-        for _, s in self.driver.statuses(since):
+        for _, published, s in self.driver.statuses_published(since):
             stop = s.get("protective_stop")
             if not stopped:
                 stopped = stop == "True"
                 continue
             if stop == "False":
-                return (
-                    None if start is None or not s.get("robot_stamp_ns") else (int(s["robot_stamp_ns"]) - start) * 1e-9
-                )
-            waiting = s.get("reason", "").startswith("stopped, awaiting") and s.get("robot_stamp_ns")
-            start = (start or int(s["robot_stamp_ns"])) if waiting else None
+                return None if start is None or not published else (published - start) * 1e-9
+            waiting = s.get("reason", "").startswith("stopped, awaiting") and published
+            start = (start or published) if waiting else None
         return None
 
     def alive(self) -> bool:
@@ -567,8 +578,8 @@ class FaultRig:
         self, t_fixed: float, timeout: float = 30.0, since: float | None = None
     ) -> tuple[bool, str, float | None, float | None]:
         """Wait for the stop to clear after the fault was removed at ``t_fixed``: (cleared, how, when, the clear
-        period the restart rule waited). The period is read from ssm/status alone, on the robot-state stamps
-        the monitor used (the joint states' publication times here, at 100 Hz), so this process's own delays do
+        period the restart rule waited). The period is read from ssm/status alone, on the times the monitor
+        published them (DDS source timestamps), so this process's own delays do
         not enter it: after the first stopped status since ``since`` (the injection), from the first "stopped,
         awaiting restart" status of the last clear run to the first status with the stop released; None if not
         seen."""

@@ -175,8 +175,7 @@ def test_results_files_hold_no_machine_paths():
 def test_portable_rewrites_machine_paths_but_not_topic_names():
     import tempfile
 
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    from results import portable
+    from rgbd_human_ssm.tools.provenance import portable
 
     tmp = tempfile.gettempdir()
     doc = {"bag": f"{tmp}/soak-1/bag", "out": f"{REPO}/out/x", "topic": "/joint_states", "n": 3,

@@ -9,11 +9,12 @@ import datetime
 import os
 import platform
 import subprocess
+import tempfile
 from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["provenance"]
+__all__ = ["portable", "provenance"]
 
 
 def _git(repo: Path, *args: str) -> str:
@@ -48,3 +49,27 @@ def provenance() -> dict[str, Any]:
         if in_clone
         else False,
     }
+
+
+def portable(x: Any) -> Any:
+    """``x`` (JSON-able) without this machine's paths: the repository's own become relative, a temporary
+    folder's ``<tmp>/...``, the home folder's ``~/...`` (a results file is committed; topic names such as
+    ``/joint_states`` are left alone)."""
+    if isinstance(x, dict):
+        return {portable(k): portable(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [portable(v) for v in x]
+    if not isinstance(x, str):
+        return x
+    for prefix, repl in _PREFIXES:
+        if len(prefix) > 1:  # (a home folder of "/" is no prefix)
+            x = x.replace(prefix + "/", repl).replace(prefix, repl.rstrip("/") or ".")
+    return x
+
+
+_PREFIXES = [
+    (str(Path(__file__).resolve().parents[2]), ""),
+    (os.path.realpath(tempfile.gettempdir()), "<tmp>/"),
+    (tempfile.gettempdir(), "<tmp>/"),
+    (str(Path.home()), "~/"),
+]
