@@ -44,8 +44,10 @@ $(STAMP): $(REQUIREMENTS) setup.py package.xml
 	@# (setuptools warns on every editable install that a folder named like the package may shadow it: that
 	@# folder is the package; its log is shown only if the install fails)
 	@$(PIP) install --no-deps -e . 2> $(VENV)/.editable-install.log || { cat $(VENV)/.editable-install.log >&2; exit 1; }
-	@echo "[setup 9/9] building the Anny body model's cache (~2 min the first time on a machine; then < 5 s)"
+	@echo "[setup 9/9] building the Anny body model's cache (~2 min the first time on a machine; then < 5 s) and the"
+	@echo "            distance kernels' numba cache (~10 s the first time: else the monitor's first start waits for it)"
 	@$(BIN)/python -c "from rgbd_human_ssm.core.body_model import AnnyBody; AnnyBody()"
+	@$(BIN)/python -c "from rgbd_human_ssm.core.distance import compile_kernels; compile_kernels()"
 	@touch $@
 	@echo "[setup] done in $$(( $$(date +%s) - $(SETUP_START) )) s"
 
