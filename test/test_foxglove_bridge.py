@@ -435,9 +435,12 @@ MESH_V = np.array([[1.0, 0.0, 0.0], [1.0, 0.5, 0.0], [1.0, 0.0, 1.5], [1.0, 0.5,
 MESH_F = [[0, 1, 2], [1, 3, 2]]
 
 
-def _publishers(peer: Any) -> dict[str, Any]:
+def _publishers(peer: Any, matched: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The graph's publishers on ``peer``; ``matched``: topic -> a callback of its publisher's matched event
+    (``QoSPublisherMatchedInfo``: a subscription came or went)."""
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseArray, PoseStamped
+    from rclpy.event_handler import PublisherEventCallbacks
     from sensor_msgs.msg import Image, PointCloud2
     from shape_msgs.msg import Mesh
     from std_msgs.msg import String
@@ -456,7 +459,13 @@ def _publishers(peer: Any) -> dict[str, Any]:
         "ssm/status": (DiagnosticArray, ROBOT_STATE_QOS),
         "ssm/closest_points": (Marker, ROBOT_STATE_QOS),
     }  # fmt: skip (the publishers' profiles of the graph's nodes)
-    return {t: peer.create_publisher(cls, t, qos) for t, (cls, qos) in types.items()}
+    matched = matched or {}
+    return {
+        t: peer.create_publisher(
+            cls, t, qos, event_callbacks=PublisherEventCallbacks(matched=matched[t]) if t in matched else None
+        )
+        for t, (cls, qos) in types.items()
+    }
 
 
 SCENE_TOPICS = ["/human/mesh", "/camera/color/image_raw", "/ssm/state", "/robot/collision_shapes",
@@ -541,7 +550,20 @@ def test_a_websocket_client_receives_the_scene(bridge):
 def test_stale_pictures_are_removed_and_a_client_that_leaves_unsubscribes(bridge):
     node, peer, client = bridge["node"], bridge["peer"], bridge["client"]
     client.wait_channels({"/robot/collision_shapes", "/ssm/closest_points"})
-    pubs = _publishers(peer)
+    # the bridge's subscriptions as the publishers see them: their matched events (the peer's executor spins)
+    watched = ("robot/collision_poses", "ssm/closest_points")
+    subscribers = dict.fromkeys(watched, 0)  # the matched count each publisher last reported
+    changed = threading.Condition()
+
+    def on_matched(topic: str) -> Any:
+        def cb(info: Any) -> None:
+            with changed:
+                subscribers[topic] = info.current_count
+                changed.notify_all()
+
+        return cb
+
+    pubs = _publishers(peer, matched={t: on_matched(t) for t in watched})
     msgs = _graph_messages(1_700_000_000_000_000_000)
     pubs["robot_description"].publish(msgs["robot_description"])
     client.subscribe(["/robot/collision_shapes", "/ssm/closest_points"])
@@ -558,11 +580,13 @@ def test_stale_pictures_are_removed_and_a_client_that_leaves_unsubscribes(bridge
     t0 = time.monotonic()
     gone = client.receive(lambda t, m: t == "/robot/collision_shapes" and bool(m.deletions), 10.0)
     assert time.monotonic() - t0 >= 0.3 and {d.id for d in gone.deletions} == {"robot", "robot_meshes"}
+    with changed:  # the events report the bridge's subscriptions (else a count of 0 below would prove nothing)
+        assert changed.wait_for(lambda: all(n >= 1 for n in subscribers.values()), timeout=10.0), subscribers
     client.close()  # no viewer: the bridge lets go of the graph's topics
-    deadline = time.monotonic() + 10.0
-    while peer.count_subscribers("robot/collision_poses") > 0 or peer.count_subscribers("ssm/closest_points") > 0:
-        assert time.monotonic() < deadline, "the bridge still subscribes with no client"
-        time.sleep(0.05)
+    with changed:
+        assert changed.wait_for(lambda: all(n == 0 for n in subscribers.values()), timeout=10.0), (
+            f"the bridge still subscribes with no client: {subscribers}"
+        )
     assert node.streams and all(s.sub is None for s in node.streams)
 
 
