@@ -114,15 +114,17 @@ def run_live(
 
     from ..ros.qos import ROBOT_STATE_QOS
 
-    last_frame = {"stamp": -1}  # the last played camera frame's stamp, once the bag has played
-    last_through = threading.Event()  # a status has used it (or a newer frame)
+    newest_used = [-1]  # the newest camera frame stamp a status has used, ns
+    used = threading.Condition()
 
     def on_status(m: DiagnosticArray) -> None:
         values = {kv.key: kv.value for kv in m.status[0].values}
         statuses.append((time.monotonic_ns(), values))
         hs = values.get("human_stamp_ns", "")
-        if last_frame["stamp"] >= 0 and hs.isdigit() and int(hs) >= last_frame["stamp"]:
-            last_through.set()
+        if hs.isdigit() and int(hs) > newest_used[0]:
+            with used:
+                newest_used[0] = int(hs)
+                used.notify_all()
 
     rec.node.create_subscription(
         DiagnosticArray,
@@ -165,11 +167,9 @@ def run_live(
         # the last frame through the graph: until a status has used it, at most 3 s (it may have been dropped,
         # which the frame account then says)
         if arrivals:
-            last_frame["stamp"] = max(arrivals)
-            if any(v.get("human_stamp_ns", "").isdigit() and int(v["human_stamp_ns"]) >= last_frame["stamp"]
-                   for _, v in list(statuses)):  # fmt: skip
-                last_through.set()
-            last_through.wait(3.0)
+            last = max(arrivals)
+            with used:
+                used.wait_for(lambda: newest_used[0] >= last, timeout=3.0)
     finally:
         log("stopping the graph")
         dead_early = graph.dead()
