@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from results import add_results_arguments, write_requested
+from timing import cm, pct
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -97,7 +98,7 @@ def _summary_line(i: int, r: dict[str, Any]) -> str:
     lat = live.get("latency_camera_to_ssm_ms", {})
     return (
         f"run {i}: exit {r['exit_code']}, {r['wall_s']:.0f} s; offline unsafe {s.get('unsafe_evaluations')}, "
-        f"stopped {_pct(s.get('stop_fraction'))} (truth-fed {_pct(s.get('stop_fraction_truth_fed'))}); "
+        f"stopped {pct(s.get('stop_fraction'))} (truth-fed {pct(s.get('stop_fraction_truth_fed'))}); "
         f"live {live.get('camera_frames_in')} frames in / {live.get('meshes_out')} meshes out, camera -> "
         f"/ssm/status median {lat.get('median', math.nan):.0f} ms, p95 {lat.get('p95', math.nan):.0f} ms"
     )
@@ -123,14 +124,6 @@ def main(argv: list[str] | None = None) -> int:
     bag_name = str(bag.relative_to(REPO)) if bag.is_relative_to(REPO) else bag.name  # (no machine's paths)
     write_requested(args, "demo", {"bag": bag_name, "runs": runs, "offline_differs": differ})
     return 1 if any(r["exit_code"] != 0 for r in runs) else 0
-
-
-def _cm(v: Any) -> str:
-    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{100 * v:.1f}"
-
-
-def _pct(v: Any) -> str:
-    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{100 * v:.0f} %"
 
 
 def _spread(xs: list[float], fmt: str = "{:.0f}") -> str:
@@ -177,7 +170,7 @@ def format_table(doc: dict[str, Any], provenance_line: str) -> str:
         return _spread([lv.get("stage_latency_ms", {}).get(name, {}).get("median", math.nan) for lv in lives])
 
     layer = "; ".join(
-        f"{name} {_cm(le[k]['overestimate_p95_m'])} / {_cm(le[k]['overestimate_max_m'])} cm"
+        f"{name} {cm(le[k]['overestimate_p95_m'])} / {cm(le[k]['overestimate_max_m'])} cm"
         for k, name in (
             ("mesh", "mesh"),
             ("person_points", "person points"),
@@ -211,10 +204,10 @@ def format_table(doc: dict[str, Any], provenance_line: str) -> str:
         ),
         (
             "stop fraction",
-            f"**{_pct(s['stop_fraction'])}** of the time; the same monitor fed the true geometry with `Z_d` = 0: "
-            f"{_pct(s['stop_fraction_truth_fed'])} (causal: {_pct(s.get('stop_fraction_truth_fed_causal'))}); "
-            f"fed the estimated separation with the true speed {_pct(s.get('stop_fraction_true_speed'))}, the true "
-            f"distance with the estimated speed {_pct(s.get('stop_fraction_true_geometry'))}; the stops the "
+            f"**{pct(s['stop_fraction'])}** of the time; the same monitor fed the true geometry with `Z_d` = 0: "
+            f"{pct(s['stop_fraction_truth_fed'])} (causal: {pct(s.get('stop_fraction_truth_fed_causal'))}); "
+            f"fed the estimated separation with the true speed {pct(s.get('stop_fraction_true_speed'))}, the true "
+            f"distance with the estimated speed {pct(s.get('stop_fraction_true_geometry'))}; the stops the "
             "truth-fed monitor does not make, in points of the time: restart latch "
             f"{100 * ex.get('restart_latch', 0):.0f}, fault {100 * ex.get('fault', 0):.0f}, speed "
             f"{100 * ex.get('speed', 0):.0f}, distance {100 * ex.get('distance', 0):.0f}, both "
@@ -222,18 +215,18 @@ def format_table(doc: dict[str, Any], provenance_line: str) -> str:
         ),
         (
             "min-distance error",
-            f"median {_cm(s['distance_error_median_abs_m'])} cm, p95 {_cm(s['distance_error_p95_abs_m'])} cm, bias "
-            f"{_cm(s['distance_error_bias_m'])} cm (overestimated in {_pct(s['distance_overestimated_fraction'])} of "
-            f"frames); where the true closest point is visible: median {_cm(vis.get('median_abs_m'))} cm, "
-            f"overestimate p95 {_cm(vis.get('overestimate_p95_m'))} cm ({vis.get('frames', 0)} frames); hidden: "
-            f"{_cm(hid.get('median_abs_m'))} / {_cm(hid.get('overestimate_p95_m'))} cm ({hid.get('frames', 0)} frames)",
+            f"median {cm(s['distance_error_median_abs_m'])} cm, p95 {cm(s['distance_error_p95_abs_m'])} cm, bias "
+            f"{cm(s['distance_error_bias_m'])} cm (overestimated in {pct(s['distance_overestimated_fraction'])} of "
+            f"frames); where the true closest point is visible: median {cm(vis.get('median_abs_m'))} cm, "
+            f"overestimate p95 {cm(vis.get('overestimate_p95_m'))} cm ({vis.get('frames', 0)} frames); hidden: "
+            f"{cm(hid.get('median_abs_m'))} / {cm(hid.get('overestimate_p95_m'))} cm ({hid.get('frames', 0)} frames)",
         ),
         ("each layer's own distance error (overestimate p95 / max)", layer or "–"),
         (
             "mesh MPJPE / hands (median)",
-            f"{_cm(mesh.get('mpjpe_median'))} / {_cm(mesh.get('hands_median'))} cm (skeleton "
-            f"{_cm(skel.get('mpjpe_median'))} / {_cm(skel.get('hands_median'))} cm; p95 {_cm(mesh.get('mpjpe_p95'))} "
-            f"vs {_cm(skel.get('mpjpe_p95'))} cm)",
+            f"{cm(mesh.get('mpjpe_median'))} / {cm(mesh.get('hands_median'))} cm (skeleton "
+            f"{cm(skel.get('mpjpe_median'))} / {cm(skel.get('hands_median'))} cm; p95 {cm(mesh.get('mpjpe_p95'))} "
+            f"vs {cm(skel.get('mpjpe_p95'))} cm)",
         ),
         (
             "offline throughput (median / p95 per frame)",

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
 from results import add_results_arguments, write_requested
+from timing import cm, pct
 
 
 def _summary(metrics: dict[str, Any]) -> dict[str, Any]:
@@ -81,9 +82,10 @@ def main(argv: list[str] | None = None) -> int:
         ):
             t0 = time.monotonic()
             ev = evaluate_bag(bag, body=body, config=mcfg, progress=ProgressBar(f"evaluate-mesh ({name})"))
-            runs[name] = {**_summary(mesh_metrics(ev)), "wall_s": time.monotonic() - t0}
+            metrics = mesh_metrics(ev)
+            runs[name] = {**_summary(metrics), "wall_s": time.monotonic() - t0}
             if name == "shipped":
-                print(format_summary(mesh_metrics(ev)))
+                print(format_summary(metrics))
     print(
         f"no hand snap: mesh MPJPE median {100 * runs['no_hand_snap']['mesh']['all']['mpjpe_median']:.1f} cm, "
         f"hands {100 * runs['no_hand_snap']['mesh']['all']['hands_median']:.1f} cm"
@@ -106,13 +108,8 @@ def main(argv: list[str] | None = None) -> int:
             "runs": runs,
             "detection": detection,
         },
-        out=args.results_out or None,
     )
     return 0
-
-
-def _cm(v: Any) -> str:
-    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{100 * v:.1f}"
 
 
 #: the command that writes the results file (shown when the file does not say)
@@ -128,11 +125,7 @@ def format_table(doc: dict[str, Any], provenance_line: str) -> str:
     mo, so = on["mesh"].get("occluded") or {}, on["skeleton"].get("occluded") or {}
 
     def pair(d: dict[str, Any], key: str) -> str:
-        return f"{_cm(d.get(key + '_median'))} / {_cm(d.get(key + '_p95'))}"
-
-    def pct(d: dict[str, Any]) -> str:
-        v = d.get("joint_coverage")
-        return "–" if v is None else f"{100 * v:.0f} %"
+        return f"{cm(d.get(key + '_median'))} / {cm(d.get(key + '_p95'))}"
 
     rows = [
         ("MPJPE median / p95 (17 body joints)", f"**{pair(m, 'mpjpe')}** ({pair(m0, 'mpjpe')} without the hand snap)",
@@ -143,7 +136,7 @@ def format_table(doc: dict[str, Any], provenance_line: str) -> str:
         ("pelvis median / p95", pair(m, "pelvis"), f"{pair(s, 'pelvis')} (hips on the surface)", "3"),
         ("V2V median / p95", f"{pair(m, 'v2v')} ({pair(m0, 'v2v')} without)", "–", ""),
         ("partly occluded frames: MPJPE median / p95", pair(mo, "mpjpe"), pair(so, "mpjpe"), "p95 15"),
-        ("joints estimated", pct(m), pct(s), ""),
+        ("joints estimated", pct(m.get("joint_coverage")), pct(s.get("joint_coverage")), ""),
     ]  # fmt: skip
     lines = ["| | mesh | skeleton | target (mesh) |", "|---|---|---|---|"]
     lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]

@@ -19,6 +19,7 @@ from typing import Any
 
 import repo_root  # noqa: F401  (the repository root on sys.path: ssm_testkit)
 from results import add_results_arguments, write_requested
+from timing import cm
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,10 +57,6 @@ def format_table(doc: dict[str, Any], provenance_line: str) -> str:
     """The README's robustness table from ``results/mesh_sweep.json``: one row per condition, errors in cm."""
     res = doc["results"]
 
-    def cm(d: dict[str, Any], k: str) -> str:
-        v = d.get(k)
-        return "–" if v is None or v != v else f"{100 * v:.1f}"
-
     lines = [
         "| sweep | condition | tilt (deg) | frames in view | mesh MPJPE med / p95 | mesh hands med | pelvis med | "
         "V2V med | skeleton med / p95 | skeleton hands med |",
@@ -72,8 +69,9 @@ def format_table(doc: dict[str, Any], provenance_line: str) -> str:
         last = r["sweep"]
         lines.append(
             f"| {sweep} | {r['condition']} | {r['tilt_deg']:g} | {r['frames_in_view']} / {r['frames']} | "
-            f"{cm(m, 'mpjpe_median')} / {cm(m, 'mpjpe_p95')} | {cm(m, 'hands_median')} | {cm(m, 'pelvis_median')} | "
-            f"{cm(m, 'v2v_median')} | {cm(s, 'mpjpe_median')} / {cm(s, 'mpjpe_p95')} | {cm(s, 'hands_median')} |"
+            f"{cm(m.get('mpjpe_median'))} / {cm(m.get('mpjpe_p95'))} | {cm(m.get('hands_median'))} | "
+            f"{cm(m.get('pelvis_median'))} | {cm(m.get('v2v_median'))} | "
+            f"{cm(s.get('mpjpe_median'))} / {cm(s.get('mpjpe_p95'))} | {cm(s.get('hands_median'))} |"
         )
     n = len(res["rows"])
     lines += [

@@ -340,7 +340,7 @@ def soak_detail_table(doc: dict[str, Any]) -> str:
 
 def measured_index(readme: str) -> str:
     """When and where every generated table was measured: one row per results file a README table uses."""
-    used = [(n, files) for n, (files, _) in TABLES.items() if n != "measured" and f"<!-- table:{n} -->" in readme]
+    used = [(n, files) for n, (files, _) in TABLES.items() if f"<!-- table:{n} -->" in readme]
     lines = [
         "| README table | results file | measured (UTC) | commit | machine | command |",
         "|---|---|---|---|---|---|",

@@ -4,8 +4,10 @@
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -27,6 +29,16 @@ def summary(samples_s: np.ndarray, unit: str = "ms", per: int = 1) -> dict[str, 
     item when one call handles ``per`` items (6 significant digits)."""
     a = np.asarray(samples_s) * ({"s": 1.0, "ms": 1e3, "us": 1e6}[unit] / per)
     return {f"median_{unit}": float(f"{np.median(a):.6g}"), f"p95_{unit}": float(f"{np.percentile(a, 95):.6g}")}
+
+
+def cm(v: Any) -> str:
+    """A length in m as cm for a table (one decimal); "–" when there is none (None, nan, inf)."""
+    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{100 * v:.1f}"
+
+
+def pct(v: Any) -> str:
+    """A fraction as a percentage for a table; "–" when there is none (None, nan, inf)."""
+    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{100 * v:.0f} %"
 
 
 def figure(v: float) -> str:

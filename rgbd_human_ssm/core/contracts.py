@@ -18,7 +18,9 @@ pytorch_kinematics or mediapipe).
 
 from __future__ import annotations
 
+import math
 from enum import IntEnum, StrEnum
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,6 +43,7 @@ __all__ = [
     "BodyPart",
     "SsmState",
     "Support",
+    "as_float",
     "decode_body_parts",
     "decode_support",
 ]
@@ -195,3 +198,12 @@ def decode_support(values: ArrayLike) -> NDArray[np.int8]:
         ValueError: a value that is not a :class:`Support`.
     """
     return _small_ints(values, len(Support), "support")
+
+
+def as_float(v: Any) -> float:
+    """A number from a ``/ssm/status`` value or a timeline cell (a float, an int or its text); nan when it is
+    none (an empty cell, a missing key, a word)."""
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan

@@ -983,11 +983,13 @@ class RobotGeometry:
 
     def _topology(self, F: NDArray[np.int64], n_vertices: int) -> _Topology:
         """The mesh's unique edges and its vertex -> edges / vertex -> faces adjacency (CSR), built once per
-        faces: the last one is kept, keyed on the faces' content (a body model's faces never change; the
-        comparison, ~40 us for the body model's 27,420 triangles, is what a hit costs: no identity is
-        trusted, so an array changed in place or a new array at a freed one's address cannot hit)."""
+        faces: the last one is kept, keyed on the faces' content (a body model's faces never change). A
+        read-only array that owns its data (``MeshFaces.faces``: nobody can change it) is kept itself, and the
+        same object hits at once; any other input is compared by content (~40 us for the body model's 27,420
+        triangles), so an array changed in place cannot hit (the kept reference keeps its address from being
+        reused)."""
         last = self._topo
-        if last is not None and last.n_vertices == n_vertices and np.array_equal(last.faces, F):
+        if last is not None and last.n_vertices == n_vertices and (last.faces is F or np.array_equal(last.faces, F)):
             return last
         e = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
         E0, E1 = np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1])
@@ -995,8 +997,11 @@ class RobotGeometry:
         ve_ptr = np.concatenate([[0], np.cumsum(np.bincount(ends, minlength=n_vertices))])
         flat = F.ravel()
         vf_ptr = np.concatenate([[0], np.cumsum(np.bincount(flat, minlength=n_vertices))])
-        kept = F.copy()
-        kept.flags.writeable = False
+        if F.flags.writeable or not F.flags.owndata:
+            kept = F.copy()
+            kept.flags.writeable = False
+        else:
+            kept = F
         self._topo_count += 1
         topo = self._topo = _Topology(
             kept, n_vertices, self._topo_count,

@@ -35,7 +35,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .contracts import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN, SsmState
+from .contracts import SUPPORT_FREE, SUPPORT_HIDDEN, SUPPORT_SEEN, SsmState, as_float
 from .transforms import quat_xyzw_to_matrix
 
 if TYPE_CHECKING:  # (only its attributes are read: the bridge needs no URDF machinery to import this)
@@ -326,10 +326,8 @@ STATE_SCHEMA: dict[str, Any] = {
 
 
 def _number(text: str | None) -> float | None:
-    try:
-        v = float(text) if text not in (None, "") else math.nan
-    except ValueError:
-        return None
+    """A finite number of a ``/ssm/status`` value, else None."""
+    v = as_float(text)
     return v if math.isfinite(v) else None
 
 

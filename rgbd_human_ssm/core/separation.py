@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .contracts import BODY_PARTS, BodyPart, Support
+from .contracts import BODY_PARTS, BodyPart, Support, decode_body_parts, decode_support
 from .distance import DistanceResult, RobotGeometry
 from .robot_model import CollisionShape
 from .ssm import SSMMonitor, SSMOutput, allowed_speed, human_speed
@@ -102,13 +102,16 @@ class HumanMesh:
     def __post_init__(self) -> None:
         V = _read_only(self.vertices, np.float64, (None, 3), "vertices")
         object.__setattr__(self, "vertices", V)
-        for name, values in (("parts", self.parts), ("support", self.support)):
+        for name, values, decode in (
+            ("parts", self.parts, decode_body_parts),
+            ("support", self.support, decode_support),
+        ):
             if values is not None:
-                a = _read_only(values, np.int8, (len(V),), name)
-                n = len(BodyPart) if name == "parts" else len(Support)
-                if len(a) and (a.min() < 0 or a.max() >= n):
-                    raise ValueError(f"{name} must be in 0..{n - 1}")
-                object.__setattr__(self, name, a)
+                try:  # the contract's one rule for the values (on the values as given: no int8 wrap first)
+                    decoded = decode(values)
+                except ValueError as exc:
+                    raise ValueError(f"{name}: {exc}") from exc
+                object.__setattr__(self, name, _read_only(decoded, np.int8, (len(V),), name))
 
     @classmethod
     def nobody(cls, stamp_ns: int) -> HumanMesh:

@@ -48,7 +48,6 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, PoseStamped
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.subscription import Subscription
@@ -61,8 +60,9 @@ from ..core import foxglove_scene as sx
 from ..core.contracts import JOINTS_FIELDS, SUPPORT_FIELD, XYZ
 from ..ros.conversions import cloud_fields, stamp_to_ns
 from ..ros.node_main import run_node
-from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite, in_range
+from ..ros.params import ParameterError, ParamSpec, declare_parameters, finite, in_range, one_of
 from ..ros.qos import LATCHED_QOS, LATEST_FRAME_QOS, MARKERS_QOS
+from ..ros.throttle import PerReasonThrottle, RateGate
 
 NODE_NAME = "foxglove_bridge"
 #: what to run when the SDK is missing (the version the bridge is tested with)
@@ -118,7 +118,7 @@ PARAMS = (
         "mesh_color_mode",
         "support",
         "support (measured blue, hidden grey, seen through magenta: human/mesh's support field) or flat (mesh_color).",
-        check=lambda v: None if v in ("support", "flat") else "must be support or flat",
+        check=one_of(("support", "flat")),
     ),
     ParamSpec("mesh_color", [0.2, 0.6, 0.9, 0.8], "RGBA in [0, 1] of the flat mesh.", check=_color_check),
     ParamSpec("robot_color", [0.9, 0.5, 0.1, 0.6], "RGBA in [0, 1] of the robot's shapes.", check=_color_check),
@@ -152,19 +152,6 @@ def foxglove_available() -> bool:
     return importlib.util.find_spec("foxglove") is not None
 
 
-class _Gate(MutuallyExclusiveCallbackGroup):
-    """A callback group closed until ``open_at`` (time.monotonic() s), as robot_twin's RateGate: rclpy builds
-    its wait set only from entities whose group can execute, so a closed gate's subscription wakes nobody, and
-    the messages that come meanwhile replace each other in its keep-last-1 queue without being deserialized."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.open_at = -math.inf
-
-    def can_execute(self, entity: Any) -> bool:
-        return time.monotonic() >= self.open_at and super().can_execute(entity)
-
-
 @dataclass
 class _Stream:
     """One rate-limited ROS subscription and the Foxglove channels it feeds."""
@@ -175,7 +162,7 @@ class _Stream:
     callback: Callable[[Any], None]
     rate: float  # Hz
     channels: tuple[Any, ...]
-    gate: _Gate = field(default_factory=_Gate)
+    gate: RateGate = field(default_factory=RateGate)
     sub: Subscription | None = None
 
 
@@ -280,7 +267,7 @@ class FoxgloveBridge(Node):
         # what the view shows (an entity id or a cloud's topic) and when it was last renewed (monotonic s)
         self.shown: dict[str, float] = {}
         self.forwarded: dict[str, int] = {}  # per channel topic: messages sent (for tests and the log)
-        self._warned: dict[str, float] = {}
+        self._warn_throttle = PerReasonThrottle(5.0)  # one warning per topic and 5 s
         self.create_timer(DEMAND_CHECK_S, self._housekeeping)
         self.create_timer(1.0 / STATIC_RATE, self._send_camera_transform)
         self._housekeeping()
@@ -324,9 +311,7 @@ class FoxgloveBridge(Node):
         return callback
 
     def _warn(self, key: str, text: str) -> None:
-        now = time.monotonic()
-        if now - self._warned.get(key, -math.inf) >= 5.0:
-            self._warned[key] = now
+        if self._warn_throttle.ready(key):
             self.get_logger().warning(text)
 
     def _log(self, channel: Any, msg: Any, key: str | None = None) -> None:

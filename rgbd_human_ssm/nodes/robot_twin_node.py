@@ -33,7 +33,6 @@ import numpy as np
 import torch
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseArray
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -62,7 +61,7 @@ from ..ros.params import (
 from ..ros.qos import DIAGNOSTICS_QOS, JOINT_STATES_QOS, LATCHED_QOS, MARKERS_QOS, ROBOT_STATE_QOS
 from ..ros.sequence import SequenceGaps
 from ..ros.take import take_waiting
-from ..ros.throttle import PerReasonThrottle
+from ..ros.throttle import PerReasonThrottle, RateGate
 
 NODE_NAME = "robot_twin"
 
@@ -185,18 +184,6 @@ PARAMS = (
 JOINT_STATES_DEPTH = 100
 
 
-class RateGate(MutuallyExclusiveCallbackGroup):
-    """A callback group closed until ``open_at`` (time.monotonic() s): rclpy builds its wait set only from
-    entities whose group can execute, so a closed gate's subscription wakes nobody; its messages wait."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.open_at = -math.inf
-
-    def can_execute(self, entity: Any) -> bool:
-        return time.monotonic() >= self.open_at and super().can_execute(entity)
-
-
 class RobotTwinNode(Node):
     """Thin ROS wrapper around :class:`rgbd_human_ssm.core.robot_twin.RobotTwin`."""
 
@@ -252,9 +239,8 @@ class RobotTwinNode(Node):
         self._last_marker_ns = -(2**62)
         self.accepted = 0
         self.rejected = 0
-        # accepted == published + coalesced + pending: each accepted joint state is the newest of one
-        # published pose, merged into a newer one's pose (coalesced), or merged and waiting for the next pose
-        self.coalesced = 0
+        # each accepted joint state is the newest of one published pose, merged into a newer one's pose
+        # (coalesced, derived: accepted - published - pending) or merged and waiting for the next pose (pending)
         self.published = 0
         self.last_rejection = ""
         self._log_throttle = PerReasonThrottle(1.0)
@@ -328,6 +314,12 @@ class RobotTwinNode(Node):
         self.accepted += 1
         return True
 
+    @property
+    def coalesced(self) -> int:
+        """Accepted joint states merged into a newer one's pose (not lost): accepted == published + coalesced +
+        pending."""
+        return self.accepted - self.published - self.pending
+
     def _on_joint_state(self, msg: JointState, info: dict[str, Any]) -> None:
         t0 = time.perf_counter()
         self.gaps.update(info)
@@ -368,7 +360,6 @@ class RobotTwinNode(Node):
             pose_array(state.positions, state.quaternions, Header(stamp=stamp, frame_id=self.world_frame))
         )
         self.published += 1
-        self.coalesced += self.pending - 1  # (a pose follows at least one accepted state)
         self.pending = 0
         self._last_pose_s = time.monotonic()
         if self.min_period_s > 0:

@@ -239,7 +239,6 @@ class SeparationMonitorNode(Node):
         if unknown:
             raise ParameterError(f"body_part_padding: unknown body parts {unknown} (known: {', '.join(BODY_PARTS)})")
         self.link_padding = _parse_pairs(p["link_padding"])
-        self.ssm = ssm
         self.monitor = SSMMonitor(ssm)  # one state machine (and latch) for the node's life, across robot models
         self.evaluator: SeparationEvaluator | None = None
         t0 = time.perf_counter()
@@ -304,7 +303,13 @@ class SeparationMonitorNode(Node):
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.last_out = None
 
+    @property
+    def ssm(self) -> SSMParams:
+        """The SSM parameters in use (the monitor's)."""
+        return self.monitor.p
+
     # ------------------------------------------------------------------ inputs
+
     def _bad(self, kind: str, why: str) -> None:
         """Malformed input: dropped and logged; the monitor stops (a safety input that cannot be trusted)
         until a valid message of that input arrives, and then the restart rule applies."""

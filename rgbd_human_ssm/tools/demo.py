@@ -399,13 +399,11 @@ def run_demo(
     t0 = time.monotonic()
     live = run_live(bag, out, log=log, rate=rate, foxglove_port=foxglove_port)
     log(f"live run done in {time.monotonic() - t0:.0f} s; evaluating the bag offline for the report")
-    calib = read_calibration(bag)
-    assert calib is not None
     res = run_bag(bag, progress=ProgressBar("offline evaluation"))
     log("writing the report (figures, 3D scenes)")
     truth = series_from_timeline(res.timeline)
     metrics = write_report(
-        res, out / "report", calib.robot_urdf, live=live, live_series=live_series(out / "outputs", bag, truth)
+        res, out / "report", res.urdf, live=live, live_series=live_series(out / "outputs", bag, truth)
     )
     print(format_run_summary(metrics))
     print(format_live(live))

@@ -102,6 +102,7 @@ from ..core.ssm import (
 from .bag_frames import TOPICS, decode_part
 from .bag_io import (
     BagError,
+    BagInfo,
     BagMessage,
     BagSkip,
     Calibration,
@@ -309,11 +310,12 @@ class RunResult:
     faces: NDArray[np.int64] | None = None  # (F, 3) the body mesh's triangles (the views' vertices index them)
 
 
-def check_topics(bag: str | Path, mode: str = "ssm") -> None:
+def check_topics(bag: str | Path, mode: str = "ssm") -> BagInfo:
     """Raise one BagError naming every topic the bag lacks (or holds no message of, or of another type):
     :data:`REQUIRED_TOPICS` in the ``ssm`` mode, :data:`CAMERA_TOPICS` in the others. Without
     ``/joint_states`` in the ``ssm`` mode the error names the camera-only options (:data:`CAMERA_ONLY_HINT`);
-    in ``robot_fixed`` a bag that has joint states is refused (its recorded robot is not overridden)."""
+    in ``robot_fixed`` a bag that has joint states is refused (its recorded robot is not overridden).
+    Returns the bag's :func:`bag_info` (read once per run)."""
     info = bag_info(bag)
     required = REQUIRED_TOPICS if mode == "ssm" else CAMERA_TOPICS
     problems = [
@@ -333,6 +335,7 @@ def check_topics(bag: str | Path, mode: str = "ssm") -> None:
         )
     if problems:
         raise BagError(f"{bag}: {'; '.join(problems)} (the bag has: {', '.join(sorted(info.topics)) or 'nothing'})")
+    return info
 
 
 def parse_robot_at(spec: str, model: RobotModel, limit_tolerance: float = 0.02) -> NDArray[np.float64]:
@@ -541,7 +544,7 @@ def run_bag(
     warn = report or _stderr
     mode = cfg.mode
     calib, calib_path = run_calibration(bag, cfg.calibration)
-    check_topics(bag, mode)
+    info = check_topics(bag, mode)
     urdf = "" if mode == "perception_only" else cfg.urdf or calib.robot_urdf
     if mode != "perception_only" and not urdf:
         raise BagError(f"{calib_path}: names no robot urdf (give one with --urdf)")
@@ -578,7 +581,7 @@ def run_bag(
     gt_parts = GT_PARTS if mode == "ssm" else tuple(p for p in GT_PARTS if p != "separation")
     gt_topics = {TOPICS[p]: p for p in gt_parts} | {"/ground_truth/person1/keypoints": "person1_keypoints"}
     if mode != "ssm":
-        counts = bag_info(bag).counts
+        counts = info.counts
         if counts.get(TOPICS["separation"], 0):
             warn(f"{TOPICS['separation']} (the distance to the robot the bag was made with) is not used")
         if mode == "perception_only" and counts.get(JOINTS, 0):
@@ -608,7 +611,7 @@ def run_bag(
     if mode == "ssm" and not joints:
         raise BagError(f"{bag}: no {JOINTS} message could be read")
     joints.sort(key=lambda j: j[0])
-    n_color = bag_info(bag).counts.get(COLOR, 0)
+    n_color = info.counts.get(COLOR, 0)
     total = min(n_color, cfg.max_frames or n_color)
     res.has_truth = bool(truth)
     body = body or AnnyBody()

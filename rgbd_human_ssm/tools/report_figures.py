@@ -14,14 +14,13 @@ distances, S_p, margins and errors in cm; speeds in m/s; times in s from the fir
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..core.contracts import SsmState
+from ..core.contracts import SsmState, as_float
 
 __all__ = [
     "STOP_CAUSES", "Series", "as_float", "cause_fractions", "series_from_timeline", "stop_cause", "stop_episodes",
@@ -75,15 +74,6 @@ class Series:
 
     def __post_init__(self) -> None:
         self.state = [SsmState.parse(v) for v in self.state]
-
-
-def as_float(v: Any) -> float:
-    """A number from a timeline cell or a ``/ssm/status`` value (a float, an int or its text); nan when it is
-    none (an empty cell, a missing key, a word)."""
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return math.nan
 
 
 def series_from_timeline(timeline: list[dict[str, Any]], name: str = "offline evaluation") -> Series:

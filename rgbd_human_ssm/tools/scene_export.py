@@ -213,7 +213,7 @@ def scene_from_outputs(bag: str | Path, t_s: float, relative: bool = True) -> tu
     for m in read_bag(bag, topics):
         msg = m.decode()
         if m.topic == "/human/mesh":
-            meshes.append((stamp_to_ns(msg.header.stamp), m))
+            meshes.append((stamp_to_ns(msg.header.stamp), msg))
         elif m.topic == "/robot/collision_poses":
             poses.append((stamp_to_ns(msg.header.stamp), msg))
         elif m.topic == "/ssm/closest_points":
@@ -224,8 +224,7 @@ def scene_from_outputs(bag: str | Path, t_s: float, relative: bool = True) -> tu
             urdf = msg.data
     t0 = meshes[0][0] if relative else 0
     want = t0 + int(round(t_s * 1e9))
-    stamp, raw = min(meshes, key=lambda sm: abs(sm[0] - want))
-    mesh = raw.decode()
+    stamp, mesh = min(meshes, key=lambda sm: abs(sm[0] - want))
     V = cloud_fields(mesh, ("x", "y", "z")) if mesh.width * mesh.height else np.zeros((0, 3), np.float32)
     model = load_robot_model(robot_description=urdf)
     _, pose_msg = min(poses, key=lambda sp: abs(sp[0] - stamp))
