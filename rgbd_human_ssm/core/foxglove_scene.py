@@ -14,7 +14,7 @@ What the bridge (``nodes/foxglove_bridge_node.py``) shows, computed here so that
 * :func:`encode_triangle_update` and the ``encode_*`` helpers: a ``foxglove.SceneUpdate`` whose entity holds
   triangle lists, in the protobuf wire format of the Foxglove schema (field numbers below, checked against the
   SDK's schema by ``test/test_foxglove_bridge.py``), built with numpy. The body mesh has 13,718 vertices and
-  27,432 triangles: built from the SDK's message classes (one Python object per vertex) it costs ~25 ms a mesh
+  27,420 triangles: built from the SDK's message classes (one Python object per vertex) it costs ~25 ms a mesh
   on this machine; encoded here, 1-3 ms (the points, colours and indices as numpy records, joined once).
 * :func:`state_message`: ``/ssm/status``'s key values as a JSON object with numbers (plot-able; NaN/inf as
   null, which JSON has no word for) and ``state_level`` (CLEAR 0 .. STOP 3), its JSON schema
