@@ -40,4 +40,5 @@ def test_an_undetected_person_near_the_robot_stops_it(rclpy_context, tmp_path):
         rig.settle("far", 60.0)  # (raises with the last status's reason if it does not clear)
     finally:
         codes = rig.close()
-    assert all(c == 0 for c in codes.values()), codes
+    tails = {n: rig.graph.lines.get(n, [])[-15:] for n, c in codes.items() if c != 0}  # the evidence, if any
+    assert all(c == 0 for c in codes.values()), (codes, tails)

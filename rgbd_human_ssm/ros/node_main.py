@@ -12,7 +12,6 @@ from collections.abc import Callable
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 
 from .params import ParameterError
@@ -48,15 +47,27 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except _rclpy.RCLError:
-        # SIGINT shuts the context down while a callback may be running: its publish then fails with "context
-        # is invalid". That is the requested stop, not a fault (measured: bench_faults.py saw mesh_recovery and
-        # separation_monitor exit 1 this way); with the context still up it is a real error.
+    except Exception as exc:
+        # SIGINT shuts the context down while a callback may be running: its publish or take then fails (e.g.
+        # RCLError "context is invalid"). That is the requested stop, not a fault (measured: bench_faults.py
+        # saw mesh_recovery and separation_monitor exit 1 this way, a CI run robot_twin); with the context
+        # still up it is a real error.
         if rclpy.ok():
             raise
+        _stopped_in_callback(name, exc)
     finally:
         if node is not None:
-            node.destroy_node()
+            try:
+                node.destroy_node()
+            except Exception as exc:  # the same race, in the node's teardown after the context went down
+                if rclpy.ok():
+                    raise
+                _stopped_in_callback(name, exc)
         if rclpy.ok():
             rclpy.try_shutdown()
     return 0
+
+
+def _stopped_in_callback(name: str, exc: Exception) -> None:
+    """One line for an exception that the requested stop caused (the context shut down under a callback)."""
+    print(f"[{name}] stopped while a callback ran ({type(exc).__name__})", file=sys.stderr)
