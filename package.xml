@@ -52,7 +52,7 @@
   <!-- Python runtime WITHOUT a rosdep key: from pip, as `pip install .` (setup.py install_requires) or
        requirements.txt pins them; the README's "On a full ROS 2 Jazzy install" gives the command.
          pytorch-kinematics, python-fcl, embreex, plotly, anny (the body model, Apache-2.0, with roma, warp-lang
-         and safetensors), and mediapipe's runtime dependencies absl-py, attrs, flatbuffers, protobuf>=4.25.3,<5
+         and safetensors), ai-edge-litert (runs BlazePose's models per person), and mediapipe's runtime dependencies absl-py, attrs, flatbuffers, protobuf>=4.25.3,<5
          (python3-protobuf exists, but the distributions' protobuf 3 is too old for mediapipe 0.10.14).
        mediapipe==0.10.14 itself: pip install it without its dependencies (pip's no-deps option;
          requirements-nodeps.txt says why).

@@ -38,6 +38,8 @@ INSTALL_REQUIRES = [
     "xacro>=2.1,<3",
     "opencv-python-headless>=5.1,<6",
     "anny>=0.6.2,<0.7",  # the body model (Apache-2.0, its data in the wheel)
+    # the TFLite runtime that runs BlazePose's detector and landmark models (shipped in mediapipe) per person
+    "ai-edge-litert>=2.3,<3",
     # mediapipe 0.10.14's runtime dependencies, as it declares them (mediapipe itself: see above)
     "absl-py",
     "attrs>=19.1.0",

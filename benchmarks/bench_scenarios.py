@@ -71,20 +71,24 @@ def scenario_config(name: str, seed: int, fps: float, resolution: str) -> Any:
 
 def prepare(name: str, seed: int, fps: float, resolution: str, work: Path, body: Any) -> Path:
     """The scenario's bag with the empty cell's background.npz beside it (generated once)."""
-    from rgbd_human_ssm.simulation.synth import generate
-    from rgbd_human_ssm.tools.background import learn_from_bag
-
     bag = work / f"{name}_s{seed}"
     if (bag / "metadata.yaml").is_file() and (bag / "background.npz").is_file():
         return bag
-    cfg = scenario_config(name, seed, fps, resolution)
+    return generate_with_background(scenario_config(name, seed, fps, resolution), bag, body)
+
+
+def generate_with_background(cfg: Any, bag: Path, body: Any) -> Path:
+    """``cfg``'s bag at ``bag``, with ``background.npz`` beside it learned from 3 s of the same cell empty."""
+    from rgbd_human_ssm.simulation.synth import generate
+    from rgbd_human_ssm.tools.background import learn_from_bag
+
     if bag.exists():
         shutil.rmtree(bag)
     generate(cfg, bag, body=body)
-    empty = work / f"{name}_s{seed}_empty"
+    empty = bag.with_name(bag.name + "_empty")
     if empty.exists():
         shutil.rmtree(empty)
-    generate(replace(cfg, scenario="empty", duration=3.0), empty, body=body)
+    generate(replace(cfg, scenario="empty", duration=3.0, people=None), empty, body=body)
     learn_from_bag(empty, out=bag / "background.npz")
     shutil.rmtree(empty)
     return bag

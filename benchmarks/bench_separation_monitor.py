@@ -16,7 +16,14 @@
    robot; median / p95 in ms, the distance with and without the hidden body, and the error bound.
 4. The broad phase's numba compile (``compile_kernels()``, what the node runs at its start) in fresh
    processes: with an empty numba cache (the first start on a machine) and from the cache, s.
-5. With --dds-seconds > 0: robot_twin and separation_monitor as processes; joint states at 100 Hz stamped
+5. One person against two (``--people-only`` runs this part alone): ``SeparationEvaluator.evaluate`` with the
+   full Anny mesh and 1,500 measured points a person, one person 0.5 m from the UR5e (no ``person`` field, as
+   before), the second person alone (the body turned 180 degrees about the robot's base, ~1.8 m away), and both
+   in one mesh (``person`` fields, a velocity each, the points split between them), the robot sweeping slowly;
+   median / p95 ms per evaluation: every distance exact (``distance_reuse_tolerance`` 0), and as the node runs
+   (0.05 m reuse, a new mesh and points every third evaluation: 100 Hz robot, 33 Hz camera); beside the wall
+   clock, the thread's CPU time (what is left when other processes share the machine).
+6. With --dds-seconds > 0: robot_twin and separation_monitor as processes; joint states at 100 Hz stamped
    with the wall clock, a person mesh at 33 Hz; latency from a joint state's stamp to the ``ssm/status``
    carrying that stamp (published right after ``ssm/speed_scale`` by the same call), median / p95 / p99.
 
@@ -211,6 +218,100 @@ def print_compile(res: dict[str, Any]) -> None:
         f"{res['first_median_s']:.2f} s (max {res['first_max_s']:.2f}), from the cache median "
         f"{res['cached_median_s']:.2f} s (max {res['cached_max_s']:.2f})"
     )
+
+
+PEOPLE_EVALS = 3  # evaluations per camera frame in the node-like case (100 Hz robot, 33 Hz camera)
+
+
+def bench_people(iters: int) -> dict[str, Any]:
+    """``SeparationEvaluator.evaluate`` for one and two people (module docstring, 5.), ms per evaluation."""
+    from rgbd_human_ssm.core.distance import compile_kernels
+    from rgbd_human_ssm.core.kinematics import RobotKinematics
+    from rgbd_human_ssm.core.robot_model import load_robot_model
+    from rgbd_human_ssm.core.separation import HumanMesh, MeshFaces, PointLayer, SeparationEvaluator
+    from rgbd_human_ssm.core.ssm import SSMMonitor, SSMParams
+
+    compile_kernels()
+    body, posed = _walking_body()
+    model = load_robot_model(ROBOTS["UR5e"])
+    kin = RobotKinematics(model)
+    geo, T0 = _robot(ROBOTS["UR5e"])
+    near = _placed(body, posed, geo, T0, 0.5)
+    far = _placed(body, posed, geo, T0, 1.0) * [-1.0, -1.0, 1.0]  # turned about the base: the robot's other side
+    parts = body.part_of_vertex.astype(np.float64)
+    faces = MeshFaces(body.faces)
+    n_joints = len(model.actuated_joint_names)
+    # the robot's poses of a slow sweep (0.3 rad/s on the base at 100 Hz), computed up front
+    n_states = iters + 20
+    q = np.zeros((n_states, n_joints))
+    q[:, 0] = 0.003 * np.arange(n_states)
+    Ts = np.asarray(kin.shape_transforms(q)).reshape(n_states, -1, 4, 4)
+    rng = np.random.default_rng(1)
+
+    def points_of(V: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+        P = V[rng.choice(len(V), n, replace=False)]
+        rays = P - [P[:, 0].mean() + 2.0, P[:, 1].mean(), 1.6]
+        return P, rays / np.linalg.norm(rays, axis=1, keepdims=True)
+
+    v_near, v_far = np.array([0.033, 0.0, 0.0]), np.array([0.033, 0.2, 0.0])  # m/s (the near one's: its drift)
+    people = {"1": [(near, v_near)], "the second alone": [(far, v_far)], "2": [(near, v_near), (far, v_far)]}
+    out: dict[str, Any] = {"iters": iters, "evals_per_frame": PEOPLE_EVALS, "vertices": len(near), "cases": {}}
+    for reuse in (0.0, 0.05):
+        for n_people, bodies in people.items():
+            Vs = [V for V, _ in bodies]
+            ev = SeparationEvaluator(
+                model.collision_shapes, SSMMonitor(SSMParams(), latched=False), part_padding={"hand_left": 0.05},
+                reuse_tolerance=reuse,
+            )  # fmt: skip
+            clouds = [points_of(V, 1500) for V in Vs]
+            frames: list[tuple[HumanMesh, dict[str, PointLayer], tuple[int, Any]]] = []
+            for f in range(n_states // PEOPLE_EVALS + 1):  # the camera frames, built like the node does per message
+                st = 10**9 + f * 30_000_000
+                drift = np.array([0.001 * f, 0.0, 0.0])
+                V = np.concatenate([V + drift for V in Vs])
+                P = np.concatenate([c[0] + drift for c in clouds])
+                R = np.concatenate([c[1] for c in clouds])
+                if len(Vs) == 1:  # as before the people: no person fields, one (3,) velocity
+                    mesh, who, vel = HumanMesh(st, V, parts), None, (st, bodies[0][1])
+                else:
+                    ids = np.repeat([4.0, 9.0], len(near))
+                    mesh = HumanMesh(st, V, np.tile(parts, 2), person=ids)
+                    who = np.repeat([4.0, 9.0], [len(clouds[0][0]), len(clouds[1][0])])
+                    vel = (st, {4: v_near, 9: v_far})
+                frames.append((mesh, {"person_points": PointLayer(st, P, R, who)}, vel))
+
+            def once(ev=ev, frames=frames, k=[0], reuse=reuse) -> None:  # noqa: B006 (the call counter)
+                i = k[0]
+                k[0] += 1
+                mesh, pts, vel = frames[min(i // PEOPLE_EVALS, len(frames) - 1)] if reuse else frames[0]
+                st = 10**9 + i * 10_000_000  # the robot at 100 Hz (exact: one frame, growing older)
+                prev = (st - 10_000_000, Ts[(i - 1) % n_states]) if i else None
+                ev.evaluate(st * 1e-9, (st, Ts[i % n_states]), prev, mesh, faces, vel, points=pts)
+
+            for _ in range(20):  # warm-up
+                once()
+            wall, cpu = np.empty(iters), np.empty(iters)  # s a call: wall clock, and this thread's CPU time
+            for j in range(iters):  # (the CPU time leaves out the time other processes of a shared machine took)
+                t0, c0 = time.perf_counter(), time.thread_time()
+                once()
+                wall[j], cpu[j] = time.perf_counter() - t0, time.thread_time() - c0
+            d = ev.evaluate(1.0, (10**9, T0), None, frames[0][0], faces, frames[0][2], points=frames[0][1])
+            out["cases"][f"{n_people}_reuse_{reuse:g}"] = {
+                "people": n_people, "reuse_tolerance_m": reuse, **summary(wall), "cpu": summary(cpu),
+                "person_distance_m": {str(k_): v for k_, v in d.detail["person_distance_m"].items()},
+            }  # fmt: skip
+    return out
+
+
+def print_people(res: dict[str, Any]) -> None:
+    print(f"SeparationEvaluator.evaluate, full Anny mesh ({res['vertices']} vertices a person), UR5e, ms")
+    print(f"  {'people, distance reuse':<52} {'median':>9} {'p95':>9}   CPU median / p95   person distances (m)")
+    for c in res["cases"].values():
+        how = "exact" if c["reuse_tolerance_m"] == 0 else f"reuse {c['reuse_tolerance_m']:g} m, new data every 3rd"
+        who = {"1": "1 person", "2": "2 people"}.get(c["people"], c["people"])
+        label = f"{who}, {how}"
+        dist = ", ".join(f"{k}: {v:.3f}" for k, v in c["person_distance_m"].items())
+        print(f"  {label:<52} {_fmt(c)}  {c['cpu']['median_ms']:6.2f} / {c['cpu']['p95_ms']:6.2f}   {dist}")
 
 
 def _placed(body: AnnyBody, posed: dict, geo: RobotGeometry, T: np.ndarray, gap: float) -> np.ndarray:
@@ -453,18 +554,24 @@ def main() -> int:
     ap.add_argument("--compile-runs", type=int, default=3, help="fresh processes per numba compile figure (0: skip)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS domain of the DDS run (default: a random one)")
     ap.add_argument("--points-only", action="store_true", help="only the points + hidden body case")
+    ap.add_argument("--people-only", action="store_true", help="only the one person against two people case")
     add_results_arguments(ap)
     args = ap.parse_args()
-    if args.points_only:
+    if args.points_only or args.people_only:
         if args.results or args.results_out:
-            ap.error("--points-only measures a part of the figures: no results file")
-        print_points(bench_points(args.iters))
+            ap.error("--points-only / --people-only measure a part of the figures: no results file")
+        if args.points_only:
+            print_points(bench_points(args.iters))
+        if args.people_only:
+            print_people(bench_people(args.iters))
         return 0
     res: dict[str, Any] = {}
     res["distance"] = bench_distance(args.iters)
     print_distance(res["distance"])
     res["points"] = bench_points(args.iters)
     print_points(res["points"])
+    res["people"] = bench_people(args.iters)
+    print_people(res["people"])
     if args.compile_runs > 0:
         res["compile"] = bench_compile(args.compile_runs)
         print_compile(res["compile"])

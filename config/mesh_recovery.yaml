@@ -19,7 +19,13 @@ mesh_recovery:
     depth_max: 8.0
     # Landmarks less visible than this (network score 0..1) get no depth.
     min_visibility: 0.5
-    # Predict through missing frames up to this long, then drop the person, s.
+    # People detected per frame: BlazePose GHUM full's detector and landmark models (shipped in mediapipe) run
+    # directly, each person tracked (Hungarian assignment on 3D position and image overlap) with its own filters,
+    # id and velocity; every person goes out in one human/mesh with a `person` field. 1 = mediapipe's
+    # single-person solution (anyone else is unknown occupancy). Range [1, 10].
+    max_people: 4
+    # Predict a person through missing frames up to this long, then drop the track (a track that ends inside the
+    # image withholds human/mesh until the person is re-identified: the monitor stops), s.
     max_gap: 0.5
     # The person's velocity is published once its standard deviation is at most this, m/s; until then (a new
     # or coasting track) the monitor uses the unknown speed, 1.6 m/s. The filter reaches 0.25 m/s after 4
@@ -66,6 +72,15 @@ mesh_recovery:
     # joint states): joint state -> /ssm p99 115 -> 37 ms, meshes 10.8 -> 8.5 a second; but with other busy
     # processes on the cores the fit starves (a restarted node gave no mesh for 90 s). Range [0, 19].
     niceness: 0
+    # The floor check (/diagnostics "mesh_recovery: floor"): the floor measured in the background's depth and
+    # under the people's still feet, against the camera pose. A camera height off by more than
+    # floor_height_tolerance (m) or a floor tilted by more than floor_tilt_tolerance (deg) is a WARN naming the
+    # error (a wrong calibration shifts every distance). On generated bags the background's floor gave the camera
+    # height within 0.2 cm and the tilt within 0.06 deg; 10 cm and 5 deg errors were all flagged, the correct
+    # calibration never (benchmarks/floor_check.py). floor_height: the floor's z in world, m.
+    floor_height: 0.0
+    floor_height_tolerance: 0.05
+    floor_tilt_tolerance: 2.0
     # Highest rate of human/markers, Hz (0 = never; only while subscribed).
     marker_rate: 5.0
     # Period of /diagnostics, s.

@@ -137,6 +137,17 @@ class _SynthScenarios:
         return name in self._names()
 
 
+def _synth_people(value: str) -> tuple[int, ...]:
+    """``--people 1,2``: distinct person indices >= 0 (which the scenario has is checked when it is built)."""
+    try:
+        keep = tuple(int(v) for v in value.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"comma-separated person indices, got {value!r}") from None
+    if min(keep) < 0 or len(set(keep)) != len(keep):
+        raise argparse.ArgumentTypeError(f"distinct person indices >= 0, got {value!r}")
+    return keep
+
+
 def _synth(args: argparse.Namespace) -> int:
 
     from .core.body_model import Phenotype
@@ -168,6 +179,7 @@ def _synth(args: argparse.Namespace) -> int:
             path_x=args.path_x,
             start=args.start,
             variation=args.variation,
+            people=args.people,
         )
         if args.camera_height is not None:
             pos, tgt = camera_from_height_tilt(args.camera_height, args.tilt, args.camera_distance)
@@ -236,7 +248,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         cfg = RunConfig(
             max_frames=args.max_frames, urdf=args.urdf, layers=layers, background=args.background,
             calibration=args.calibration, robot_at=args.robot_at, perception_only=args.perception_only,
-            scene_at=tuple(args.scene_at),
+            scene_at=tuple(args.scene_at), max_people=args.max_people,
         )  # fmt: skip
         if args.set:
             cfg = _apply_settings(cfg, args.set)
@@ -422,6 +434,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=None, help="s (default: the scenario's)")
     p.add_argument("--start", type=float, default=0.0, help="scene time of the first frame, s (skip into the scene)")
     p.add_argument("--variation", type=float, default=1.0, help="scale of the seed's motion variation (0: none)")
+    p.add_argument(
+        "--people",
+        type=_synth_people,
+        default=None,
+        metavar="I,J",
+        help="keep only these of the scene's people (0: person0; they keep their names and truth topics)",
+    )
     p.add_argument("--fps", type=float, default=30.0)
     p.add_argument("--resolution", choices=["640x480", "424x240"], default="640x480")
     p.add_argument("--seed", type=int, default=0)
@@ -463,6 +482,13 @@ def build_parser() -> argparse.ArgumentParser:
         "background; left out without one); default: all, as the live graph",
     )
     p.add_argument("--background", default="", help="background.npz of the empty cell (default: beside the bag)")
+    p.add_argument(
+        "--max-people",
+        type=int,
+        default=4,
+        help="people detected per frame, each tracked and meshed (the mesh_recovery node's max_people; 1: "
+        "mediapipe's single-person solution)",
+    )
     p.add_argument(
         "--calibration",
         default="",
@@ -531,6 +557,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--decimation", type=int, default=4, help="analysis grid step, px (the monitor's must match)")
     p.add_argument("-o", "--output", default=None, help="file to write (default: BAG/background.npz)")
     p.set_defaults(func=_background)
+    p = sub.add_parser(
+        "calibrate-floor", help="check the camera calibration against the floor in a bag's depth (height, tilt)"
+    )
+    p.add_argument("bag")
+    p.add_argument(
+        "--calibration", default="", metavar="PATH",
+        help="the calibration to check (calibration.yaml's schema, or a folder with one; default: BAG's)",
+    )  # fmt: skip
+    p.add_argument("--write", default="", metavar="PATH", help="write the corrected calibration.yaml there")
+    p.add_argument("--json", action="store_true", help="print the check as JSON")
+    p.add_argument("--floor-height", type=float, default=0.0, help="world z of the floor, m (default 0)")
+    p.add_argument("--decimation", type=int, default=4, help="analysis grid step, px")
+    p.add_argument("--max-frames", type=int, default=300, help="depth frames used at most (evenly spread)")
+    p.set_defaults(func=_calibrate_floor)
     p = sub.add_parser("scene", help="the 3D scene of a recorded run at a time, as .glb (any glTF viewer)")
     p.add_argument("bag", help="a recorded run: rgbd-ssm demo's <out>/outputs, or a bag of the graph's outputs")
     p.add_argument("--at", type=float, required=True, help="s from the first /human/mesh (the nearest mesh)")
@@ -572,6 +612,44 @@ def _background(args: argparse.Namespace) -> int:
         progress.close()
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    return 0
+
+
+def _calibrate_floor(args: argparse.Namespace) -> int:
+    import json
+
+    from .core.floor import FloorCheck, floor_report, floor_report_lines
+    from .tools.bag_io import BagError
+    from .tools.calibrate_floor import NoFloor, calibrate_floor, save
+    from .tools.progress import ProgressBar
+
+    progress = ProgressBar("calibrate-floor", "depth frame")
+    try:
+        fc = calibrate_floor(
+            args.bag, args.calibration, check=FloorCheck(floor_height=args.floor_height),
+            decimation=args.decimation, max_frames=args.max_frames, progress=None if args.json else progress,
+        )  # fmt: skip
+        progress.close()
+        written = str(save(fc.proposed, args.write)) if args.write else None
+    except NoFloor as exc:  # no depth, or no floor in it
+        progress.close()
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except (BagError, ValueError, OSError) as exc:
+        progress.close()
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if args.json:
+        doc = {"bag": str(args.bag), "calibration": str(fc.calibration_path), "frames": fc.frames}
+        print(json.dumps({**doc, **floor_report(fc.result), "written": written}, indent=1))
+        return 0
+    print(f"{args.bag}: floor fitted in the median depth of {fc.frames} frames; calibration {fc.calibration_path}")
+    for line in floor_report_lines(fc.result):
+        print(line)
+    q = fc.proposed.camera_orientation
+    print(f"  proposed camera orientation [{q[0]:.6f}, {q[1]:.6f}, {q[2]:.6f}, {q[3]:.6f}] (x, y, z, w)")
+    if written:
+        print(f"wrote the corrected calibration to {written}")
     return 0
 
 

@@ -1,8 +1,8 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""The torch-free contracts (core/contracts.py): the body parts' wire values, the field layouts, the SSM
-states as text, the decoders' validation, the evaluator's immutable inputs; and that the monitor's process
-never imports torch, pytorch_kinematics or mediapipe."""
+"""The torch-free contracts (core/contracts.py): the body parts' wire values, the field layouts (the person
+field of the multi-person clouds), the SSM states as text, the decoders' validation, the evaluator's immutable
+inputs; and that the monitor's process never imports torch, pytorch_kinematics or mediapipe."""
 
 from __future__ import annotations
 
@@ -79,17 +79,40 @@ def test_the_field_layouts_round_trip_through_a_cloud():
     from rgbd_human_ssm.ros.conversions import cloud_fields, point_cloud
 
     V = np.arange(12.0).reshape(4, 3)
-    extra = dict(
-        zip(c.MESH_OPTIONAL_FIELDS, (np.array([0.0, 6.0, 7.0, 13.0]), np.array([0.0, 1.0, 2.0, 1.0])), strict=True)
-    )
+    person = np.array([3.0, 3.0, 16777215.0, 16777215.0])  # two people, the largest id float32 holds exactly
+    values = (np.array([0.0, 6.0, 7.0, 13.0]), np.array([0.0, 1.0, 2.0, 1.0]), person)
+    extra = dict(zip(c.MESH_OPTIONAL_FIELDS, values, strict=True))
     msg = point_cloud(V, Header(), extra)
-    assert tuple(f.name for f in msg.fields) == c.MESH_FIELDS
+    assert tuple(f.name for f in msg.fields) == c.MESH_FIELDS == ("x", "y", "z", "part", "support", "person")
     cols = cloud_fields(msg, c.MESH_FIELDS)
     assert np.array_equal(cols[:, :3], V)
     assert c.decode_body_parts(cols[:, 3]).tolist() == [0, 6, 7, 13]
+    assert c.decode_person(cols[:, 5]).tolist() == [3, 3, 2**24 - 1, 2**24 - 1]
     rays = point_cloud(V, Header(), dict(zip(c.RAY_FIELDS[3:], V.T, strict=True)))
     assert tuple(f.name for f in rays.fields) == c.RAY_FIELDS
     assert c.JOINTS_FIELDS == ("x", "y", "z", "valid") and len(c.COCO_KEYPOINTS) == 23
+    assert c.JOINTS_OPTIONAL_FIELDS == ("person",)
+    pts = point_cloud(V, Header(), {**dict(zip(c.RAY_FIELDS[3:], V.T, strict=True)), "person": [0, -1, 2, 2]})
+    assert tuple(f.name for f in pts.fields) == c.PERSON_POINTS_FIELDS == (*c.RAY_FIELDS, "person")
+    got = c.decode_person(cloud_fields(pts, c.PERSON_POINTS_FIELDS)[:, 6], allow_unattributed=True)
+    assert got.tolist() == [0, c.UNATTRIBUTED, 2, 2]
+    vel = point_cloud(V[:2], Header(), {"person": [4.0, 9.0]})
+    assert tuple(f.name for f in vel.fields) == c.VELOCITY_FIELDS == ("x", "y", "z", "person")
+
+
+@pytest.mark.unit
+def test_the_person_field_is_decoded_once_and_validated():
+    """Track ids: integers in [0, 2**24) (exact in float32), -1 only where a point may be unattributed."""
+    got = c.decode_person(np.array([0.0, 7.0, 2**24 - 1], np.float32))
+    assert got.dtype == np.int32 and got.tolist() == [0, 7, 2**24 - 1]
+    assert c.decode_person(np.zeros(0)).shape == (0,) and c.MAX_PERSON_ID == 2**24
+    for bad in (-1.0, 0.5, 2.0**24, -2.0, np.nan, np.inf, -np.inf):
+        with pytest.raises(ValueError, match="person: 1 of 3 values"):
+            c.decode_person(np.array([0.0, bad, 1.0]))
+    assert c.decode_person([-1.0, 3.0], allow_unattributed=True).tolist() == [-1, 3]
+    for bad in (-2.0, 1.5, np.nan, 2.0**24):
+        with pytest.raises(ValueError, match="-1 or an integer"):
+            c.decode_person([-1.0, bad], allow_unattributed=True)
 
 
 @pytest.mark.unit
@@ -114,9 +137,31 @@ def test_the_evaluator_inputs_are_immutable_values_with_their_own_versions():
         with pytest.raises(ValueError, match="faces"):
             MeshFaces(bad)
     layer = PointLayer(5, np.zeros((2, 3)), np.tile([0.0, 0.0, 1.0], (2, 1)))
-    assert layer.version > m2.version and not layer.rays.flags.writeable
+    assert layer.version > m2.version and not layer.rays.flags.writeable and layer.person is None
     with pytest.raises(ValueError, match="rays"):
         PointLayer(5, np.zeros((2, 3)), np.zeros((3, 3)))
+    # the person field: validated, read-only; unattributed points (-1) in the measured layer only
+    who = PointLayer(5, np.zeros((2, 3)), np.tile([0.0, 0.0, 1.0], (2, 1)), np.array([-1.0, 4.0]))
+    assert who.person.dtype == np.int32 and who.person.tolist() == [-1, 4] and not who.person.flags.writeable
+    with pytest.raises(ValueError, match="person"):
+        PointLayer(5, np.zeros((2, 3)), np.zeros((2, 3)), np.array([0.0, 0.5]))
+    with pytest.raises(ValueError, match="person"):
+        PointLayer(5, np.zeros((2, 3)), np.zeros((2, 3)), np.array([0.0, 1.0, 2.0]))
+    V6 = np.zeros((6, 3))
+    two = HumanMesh(5, V6, person=np.array([7, 7, 7, 2, 2, 2], np.float32))
+    assert two.person.dtype == np.int32 and not two.person.flags.writeable and two.people == (7, 2)
+    assert two.blocks(3) == ((7, slice(0, 3)), (2, slice(3, 6)))
+    assert HumanMesh(5, V6).people == (0,) and HumanMesh(5, V6).blocks(6) == ((0, slice(0, 6)),)
+    assert HumanMesh.nobody(5).people == () and HumanMesh.nobody(5).blocks(3) == ()
+    with pytest.raises(ValueError, match="person 2 has 2 vertices, the faces index 3"):
+        HumanMesh(5, np.zeros((5, 3)), person=np.array([7, 7, 7, 2, 2])).blocks(3)
+    with pytest.raises(ValueError, match="the faces index 7 vertices, the mesh has 6"):
+        HumanMesh(5, V6).blocks(7)
+    with pytest.raises(ValueError, match="person 7 are not one contiguous block"):
+        HumanMesh(5, V6, person=np.array([7, 7, 2, 2, 7, 7]))
+    for bad in ([0, 0, 0, -1, -1, -1], [0, 0, 0, 1, 1, 1.5], [0] * 5):
+        with pytest.raises(ValueError, match="person"):
+            HumanMesh(5, V6, person=np.array(bad, float))
 
 
 #: In a fresh interpreter: import the monitor's module, build the node (rclpy, the repository's config), give

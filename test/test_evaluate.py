@@ -140,7 +140,8 @@ def test_a_person_lost_inside_the_image_stops_as_in_the_live_graph(reach_bag, bo
     r = run_bag(tmp_path / "hidden", cfg, body=body)
     assert r.frames == 30
     assert sum(r.withheld_frames.values()) >= 5, r.withheld_frames
-    assert set(r.withheld_frames) == {"the person was lost inside the image (hidden or missed), not seen leaving it"}
+    # (the frame is withheld naming the track that ended inside the image, until it is re-identified)
+    assert set(r.withheld_frames) == {"person 0 was lost inside the image (hidden or missed), not seen leaving it"}
     t, status = np.asarray(r.frame_t), np.asarray(r.frame_status)
     last_mesh = max(ti for ti, s in zip(t, status, strict=True) if s != "no_person" and ti < 2.7)  # coasting
     stale = (t > last_mesh + cfg.human_timeout + 1e-6) & (t < 2.7)

@@ -57,6 +57,22 @@ def _play_frames(ex, node, pubs, bag, count) -> None:
             spin_until(ex, lambda b=before: count() > b, 5.0)
 
 
+def _camera_publishers(peer, node, context):
+    """The peer's publishers of the camera contract (by bag topic) and an executor spinning both nodes."""
+    pubs = {
+        t: peer.create_publisher(c, t.lstrip("/"), SENSOR_QOS)
+        for t, c in (
+            ("/camera/color/image_raw", Image),
+            ("/camera/aligned_depth_to_color/image_raw", Image),
+            ("/camera/color/camera_info", CameraInfo),
+        )
+    }
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(peer)
+    return pubs, ex
+
+
 @pytest.mark.parametrize("pipeline", [False, True])
 def test_meshes_at_image_stamps_in_world(rclpy_context, bag, body, pipeline):
     """Each frame's mesh in world at its image stamp; also with the network on its own thread (pipeline)."""
@@ -73,17 +89,7 @@ def test_meshes_at_image_stamps_in_world(rclpy_context, bag, body, pipeline):
     peer = rclpy.create_node("mr_peer", context=rclpy_context)
     meshes: list[PointCloud2] = []
     peer.create_subscription(PointCloud2, "human/mesh", meshes.append, ROBOT_STATE_QOS)
-    pubs = {
-        t: peer.create_publisher(c, t.lstrip("/"), SENSOR_QOS)
-        for t, c in (
-            ("/camera/color/image_raw", Image),
-            ("/camera/aligned_depth_to_color/image_raw", Image),
-            ("/camera/color/camera_info", CameraInfo),
-        )
-    }
-    ex = SingleThreadedExecutor(context=rclpy_context)
-    ex.add_node(node)
-    ex.add_node(peer)
+    pubs, ex = _camera_publishers(peer, node, rclpy_context)
     try:
         assert spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 5.0)
         truth = {
@@ -185,6 +191,75 @@ def test_skeleton_mode_never_says_nobody_while_a_person_is_seen(rclpy_context, b
         assert node.withheld >= len(joints) and "skeleton" in node.withheld_reason
         assert all(m.width == 0 for m in meshes)  # only "nobody" frames, never a mesh
         assert len(meshes) == node.processed - node.withheld
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        peer.destroy_node()
+
+
+@pytest.fixture(scope="module")
+def two_people_bag(tmp_path_factory, body):
+    out = tmp_path_factory.mktemp("mr2") / "bag"
+    # 5 s into two_people: both people in view, one standing, one walking up to the robot
+    generate(SynthConfig(scenario="two_people", start=5.0, duration=1.6, fps=5, seed=0), out, body=body)
+    return out
+
+
+def test_every_person_in_one_message_with_their_ids(rclpy_context, two_people_bag, body):
+    """Two people in view: human/mesh holds both, each a contiguous block of the body's vertices with its
+    track id in ``person``, each near one true person; human/joints 23 keypoints a person with the same ids;
+    human/velocities names only ids of the mesh."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from rgbd_human_ssm.core.contracts import PERSON_FIELD
+    from rgbd_human_ssm.ros.conversions import cloud_fields
+
+    bag = two_people_bag
+    calib = read_calibration(bag)
+    node = MeshRecoveryNode(
+        body=body,
+        context=rclpy_context,
+        parameter_overrides=[
+            Parameter("camera_pose_topic", value=""),
+            Parameter("camera_position", value=list(calib.camera_position)),
+            Parameter("camera_orientation", value=list(calib.camera_orientation)),
+        ],
+    )
+    peer = rclpy.create_node("mr2_peer", context=rclpy_context)
+    got: dict[str, list[PointCloud2]] = {"human/mesh": [], "human/joints": [], "human/velocities": []}
+    for topic, box in got.items():
+        peer.create_subscription(PointCloud2, topic, box.append, ROBOT_STATE_QOS)
+    pubs, ex = _camera_publishers(peer, node, rclpy_context)
+    try:
+        assert spin_until(ex, lambda: all(p.get_subscription_count() > 0 for p in pubs.values()), 5.0)
+        truth: dict[int, list[np.ndarray]] = {}
+        for topic in ("/ground_truth/human/mesh", "/ground_truth/person1/mesh"):
+            for m in read_bag(bag, [topic]):
+                msg = m.decode()
+                truth.setdefault(stamp_to_ns(msg.header.stamp), []).append(points_from_cloud(msg))
+        _play_frames(ex, node, pubs, bag, lambda: len(got["human/mesh"]))
+        n = body.n_vertices
+        both = [m for m in got["human/mesh"] if m.width == 2 * n]
+        assert len(both) >= 4, [m.width for m in got["human/mesh"]]
+        for msg in both:
+            who = cloud_fields(msg, (PERSON_FIELD,))[:, 0]
+            ids = [int(who[0]), int(who[n])]
+            assert ids[0] != ids[1] and (who[:n] == ids[0]).all() and (who[n:] == ids[1]).all()
+            V = points_from_cloud(msg)
+            true = truth[stamp_to_ns(msg.header.stamp)]
+            for block in (V[:n], V[n:]):  # each block on one of the true bodies
+                assert min(np.median(np.linalg.norm(block - t, axis=1)) for t in true) < 0.35
+        ids_seen = {int(v) for m in both for v in cloud_fields(m, (PERSON_FIELD,))[:, 0]}
+        assert len(ids_seen) == 2  # the same two tracks all along
+        joints = [m for m in got["human/joints"] if m.width == 46]
+        assert joints and {int(v) for v in cloud_fields(joints[-1], (PERSON_FIELD,))[:, 0]} == ids_seen
+        vel_ids = {int(v) for m in got["human/velocities"] for v in cloud_fields(m, (PERSON_FIELD,))[:, 0]}
+        assert vel_ids <= ids_seen
+        # /diagnostics: the people, and the floor check (no background here; 1.6 s of feet is too few)
+        assert node.last is not None and {i for i, _ in node.last.people} <= ids_seen
+        floor = node._floor_status()
+        assert floor.name == "mesh_recovery: floor" and floor.level == DiagnosticStatus.OK
+        assert "no floor" in floor.message
     finally:
         ex.shutdown()
         node.destroy_node()

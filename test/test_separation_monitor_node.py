@@ -1,7 +1,8 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""separation_monitor in-process: the distance and scale for a person mesh near the twin, and the fail-safe
-conditions (no inputs, stale robot state, stale human data, NaN mesh) each giving a protective stop."""
+"""separation_monitor in-process: the distance and scale for a person mesh near the twin, several people in one
+mesh (the status names the one acted on), and the fail-safe conditions (no inputs, stale robot state, stale
+human data, NaN mesh, malformed person fields) each giving a protective stop."""
 
 from __future__ import annotations
 
@@ -414,3 +415,128 @@ def test_robot_states_faster_than_max_rate_are_merged_and_the_newest_is_evaluate
     k = mon.evaluations
     pubs["mesh"].publish(point_cloud(V, Header(stamp=ns_to_stamp(base + n * 1_000_000), frame_id="world")))
     assert spin_until(ex, lambda: mon.mesh is not None and mon.evaluations > k)
+
+
+def _people_msg(st: int, people: dict[int, np.ndarray], person: np.ndarray | None = None) -> PointCloud2:
+    """One ``human/mesh`` of these people's vertices (by track id, in order), with the ``person`` field."""
+    V = np.concatenate(list(people.values()))
+    ids = np.repeat(np.array(list(people), float), [len(v) for v in people.values()]) if person is None else person
+    return point_cloud(V, Header(stamp=ns_to_stamp(st), frame_id="world"), {"person": ids})
+
+
+def _velocities_msg(st: int, velocities: dict[int, list[float]]) -> PointCloud2:
+    """``human/velocities``: one point per person, x, y, z = its velocity (m/s), ``person`` = its id."""
+    V = np.array(list(velocities.values()), float).reshape(-1, 3)
+    return point_cloud(
+        V, Header(stamp=ns_to_stamp(st), frame_id="world"), {"person": np.array(list(velocities), float)}
+    )
+
+
+@pytest.mark.node
+def test_several_people_in_one_mesh_the_status_names_the_one_acted_on(graph):
+    """A two-person ``human/mesh`` (the ``person`` field, each block the faces' 8 box vertices) and their
+    ``human/velocities``, against the probe robot's ball (r 0.1 m at the origin; the bar far away): the
+    distances are closed form (a box face minus the radius). Standing still, the nearer person (4, 1.2 m) acts;
+    the other (11) walking up at 2.5 m/s from 1.5 m allows less speed and acts; ``closest_person`` names each."""
+    mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
+    pub_vel = peer.create_publisher(PointCloud2, "human/velocities", ROBOT_STATE_QOS)
+    topics = {s.topic_name for s in mon.subscriptions}
+    assert "/human/velocities" in topics and "/human/velocity" not in topics
+    pubs["desc"].publish(String(data=PROBE_URDF))
+    box = trimesh.creation.box(extents=[0.4, 0.5, 1.7])
+    F = np.asarray(box.faces)
+    pubs["faces"].publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+    assert spin_until(ex, lambda: mon.geometry is not None and len(mon.geometry.shapes) == 2 and mon.faces is not None)
+    B = np.asarray(box.vertices)  # x, y, z within +-0.2, +-0.25, +-0.85 of the box's centre
+    cases = [
+        # person 4 at x 1.3..1.7 (1.2 m from the ball), 11 at x -3.2..-2.8 (2.7 m); both still
+        ({4: [1.5, 0.0, 0.85], 11: [-3.0, 0.0, 0.85]}, {4: [0.0, 0.0, 0.0], 11: [0.0, 0.0, 0.0]}, "4", 1.2, 0.3),
+        # 11 at x -2.0..-1.6 (1.5 m) walking up at 2.5 m/s: S_p 1.42 m against person 4's 0.54 m
+        ({4: [1.5, 0.0, 0.85], 11: [-1.8, 0.0, 0.85]}, {4: [0.0, 0.0, 0.0], 11: [2.5, 0.0, 0.0]}, "11", 1.5, 2.5),
+    ]
+    for i, (where, vel, who, dist, speed) in enumerate(cases):
+        st = 1_000_000_000 + i * 1_000_000_000  # (1 s apart: no body part velocity from the jump between them)
+        pubs["poses"].publish(_probe_poses(st, [0.0, 0.0, 0.85], [0.0, 6.0, 0.85], [0.0, 0.0, 0.0, 1.0]))
+        pub_vel.publish(_velocities_msg(st, vel))  # (published before its mesh, with its stamp)
+        assert spin_until(ex, lambda st=st: mon.velocity is not None and mon.velocity[0] == st)
+        pubs["mesh"].publish(_people_msg(st, {pid: B + c for pid, c in where.items()}))
+
+        def done(st=st):
+            if not got["status"]:
+                return False
+            s = _status(got["status"][-1])
+            return s.get("human_stamp_ns") == str(st) and s.get("robot_stamp_ns") == str(st) and "S_p_m" in s
+
+        assert spin_until(ex, done), _status(got["status"][-1]) if got["status"] else "no status"
+        s = _status(got["status"][-1])
+        assert s["closest_person"] == who and s["closest_layer"] == "mesh", (i, s)
+        assert float(s["min_distance_m"]) == pytest.approx(dist, abs=1e-4), (i, s)
+        assert float(s["human_speed_mps"]) == pytest.approx(speed, abs=1e-3), (i, s)
+    assert mon.mesh.people == (4, 11) and not mon.input_faults
+
+
+@pytest.mark.node
+def test_malformed_person_fields_stop_with_the_reason(graph):
+    """A ``person`` value that is no track id, a person's vertices in two blocks, a block that is not the
+    faces' vertex count, a bad ``human/velocities`` and a bad ``person`` in ``human/points``: each dropped, a
+    protective stop naming it; valid input clears it (restart_clear_time 0)."""
+    mon, peer, ex, got, pubs = graph(camera_expected=True, human_timeout=5.0, robot_timeout=5.0)
+    pub_vel = peer.create_publisher(PointCloud2, "human/velocities", ROBOT_STATE_QOS)
+    pub_pts = peer.create_publisher(PointCloud2, "human/points", ROBOT_STATE_QOS)
+    V, F = _robot_and_faces(mon, ex, pubs, 3.0)
+    n = len(V)
+    t = 5_000_000_000
+    k = [0]
+
+    def reason() -> str:
+        return _status(got["status"][-1])["reason"] if got["status"] else ""
+
+    def good() -> None:
+        for _ in range(5):
+            k[0] += 1
+            st = t + k[0] * 10_000_000
+            pubs["poses"].publish(_robot_poses(st))
+            h = Header(stamp=ns_to_stamp(st), frame_id="world")
+            ray = {"vx": [0.0, 0.0], "vy": [0.0, 0.0], "vz": [1.0, 1.0]}
+            pub_pts.publish(point_cloud(V[:2] + [0.0, 0.0, 0.01], h, {**ray, "person": np.array([2.0, -1.0])}))
+            pub_vel.publish(_velocities_msg(st, {2: [0.0, 0.0, 0.0]}))
+            pubs["mesh"].publish(_people_msg(st, {2: V, 5: V + [0.0, 2.0, 0.0]}))
+            ex.spin_once(timeout_sec=0.02)
+        assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is False), reason()
+
+    def hdr() -> Header:
+        k[0] += 1
+        return Header(stamp=ns_to_stamp(t + k[0] * 10_000_000), frame_id="world")
+
+    good()
+    two = np.concatenate([V, V + [0.0, 2.0, 0.0], V + [0.0, 4.0, 0.0]])  # (room for a longer block)
+    rays = {"vx": np.zeros(1), "vy": np.zeros(1), "vz": np.ones(1)}
+
+    def mesh(*blocks: tuple[float, int]) -> PointCloud2:
+        """People's vertices with ``person`` given as (value, count) runs."""
+        ids = np.concatenate([np.full(c, v) for v, c in blocks])
+        return point_cloud(two[: len(ids)], hdr(), {"person": ids})
+
+    def vels(V: np.ndarray, ids: list[float] | None) -> PointCloud2:
+        return point_cloud(V, hdr(), None if ids is None else {"person": np.array(ids)})
+
+    cases = [
+        (pubs["mesh"], lambda: mesh((2.0, n), (2.5, n)), "human/mesh: person: "),
+        (pubs["mesh"], lambda: mesh((-1.0, n), (5.0, n)), "human/mesh: person: "),
+        (pubs["mesh"], lambda: mesh((2.0, n // 2), (5.0, n), (2.0, n - n // 2)), "not one contiguous block"),
+        (pubs["mesh"], lambda: mesh((2.0, n), (5.0, n - 1)), f"person 5 has {n - 1} vertices, the faces index {n}"),
+        (pubs["mesh"], lambda: mesh((2.0, n + 1), (5.0, n)), f"person 2 has {n + 1} points, the faces index {n}"),
+        (pub_vel, lambda: vels(np.zeros((1, 3)), [-1.0]), "human/velocities: person: "),
+        (pub_vel, lambda: vels(np.zeros((2, 3)), [2.0, 2.0]), "a person with two velocities"),
+        (pub_vel, lambda: vels(np.full((1, 3), np.nan), [2.0]), "human/velocities: NaN"),
+        (pub_vel, lambda: vels(np.zeros((1, 3)), None), "human/velocities: the point cloud has no float32 field"),
+        (
+            pub_pts,
+            lambda: point_cloud(np.array([[3.0, 0.0, 0.9]]), hdr(), {**rays, "person": np.array([2.5])}),
+            "person_points: person: ",
+        ),
+    ]
+    for pub, make, text in cases:
+        pub.publish(make())
+        assert spin_until(ex, lambda text=text: text in reason() and got["stop"][-1] is True), (text, reason())
+        good()

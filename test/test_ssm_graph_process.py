@@ -17,7 +17,6 @@ import pytest
 import rclpy
 import trimesh
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import TwistStamped
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState, PointCloud2
 from shape_msgs.msg import Mesh, MeshTriangle
@@ -64,7 +63,7 @@ def test_person_approaches_and_leaves(rclpy_context, tmp_path):
     pub_js = node.create_publisher(JointState, "joint_states", JOINT_STATES_QOS)
     pub_mesh = node.create_publisher(PointCloud2, "human/mesh", ROBOT_STATE_QOS)
     pub_faces = node.create_publisher(Mesh, "human/faces", LATCHED_QOS)
-    pub_vel = node.create_publisher(TwistStamped, "human/velocity", ROBOT_STATE_QOS)
+    pub_vel = node.create_publisher(PointCloud2, "human/velocities", ROBOT_STATE_QOS)
     model = load_robot_model(REPO / "urdf" / "ur5e.urdf")
     names = list(model.actuated_joint_names)
     person = trimesh.creation.capsule(height=1.4, radius=0.2, count=[16, 16])
@@ -89,10 +88,9 @@ def test_person_approaches_and_leaves(rclpy_context, tmp_path):
             js.header.stamp = st
             pub_js.publish(js)
             h = Header(stamp=st, frame_id="world")
-            pub_mesh.publish(point_cloud(V0 + [x, 0.0, 0.0], h))
-            tw = TwistStamped(header=h)
-            tw.twist.linear.x = vx
-            pub_vel.publish(tw)
+            # the person (track 3): its velocity (human/velocities: one point per trusted track) just before its mesh
+            pub_vel.publish(point_cloud(np.array([[vx, 0.0, 0.0]]), h, {"person": np.full(1, 3.0)}))
+            pub_mesh.publish(point_cloud(V0 + [x, 0.0, 0.0], h, {"person": np.full(len(V0), 3.0)}))
             n = len(status)
             answered = lambda: any(s.get("human_stamp_ns") == str(ns) for s in status[n:]) or bool(graph.dead())  # noqa: E731
             assert spin_until(ex, answered, 10.0), f"no status for the person at x = {x:.3f} within 10 s"
@@ -128,6 +126,7 @@ def test_person_approaches_and_leaves(rclpy_context, tmp_path):
         node.destroy_node()
     assert codes == {"robot_twin": 0, "separation_monitor": 0}, (codes, graph.lines)
     scales = [float(s["speed_scale"]) for _, s in rows]
+    assert all(s["closest_person"] == "3" for _, s in rows if "S_p_m" in s), rows[:3]
     assert scales[0] > 0.95 and min(scales) == 0.0, scales[:20]
     # the stop came no later than the true separation fell below the monitor's S_p. The truth is an oracle
     # that shares no code with the monitor: the exact point-to-mesh distance (trimesh) of dense samples of the

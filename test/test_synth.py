@@ -24,18 +24,25 @@ from rgbd_human_ssm.simulation.synth import (
     LABEL_OBJECT,
     LABEL_PERSON,
     LABEL_PERSON1,
+    LABEL_PERSON2,
+    LABEL_ROBOT,
+    LABEL_ROOM,
     SAFETY_SCENARIOS,
     SCENARIOS,
+    THREE_PEOPLE_CAMERA,
     WARMUP_SECONDS,
     D455_424x240,
     ScriptMotion,
     SynthConfig,
     _FrameRenderer,
+    _Scenario,
+    _view_fractions,
     approach_profile,
     camera_from_height_tilt,
     demo_config,
     generate,
     legacy_motion,
+    person_label,
     warmup_seconds,
 )
 from rgbd_human_ssm.tools.bag_io import bag_info, read_bag, read_calibration
@@ -373,3 +380,287 @@ def test_pose_network_finds_the_person(tmp_path, body):
     assert rep.eligible >= 15
     assert rep.rate > 0.95, (rep.found, rep.eligible)
     assert np.median(rep.errors_px) < 10.0
+
+
+# ------------------------------------------------------------------------------ multi-person scenarios
+NEW_SCENES = ("crossing", "three_people", "side_by_side")
+
+
+def test_new_scenes_are_safety_scenarios_with_defaults():
+    assert set(NEW_SCENES) <= set(SAFETY_SCENARIOS) and SCENARIOS[-1] == "empty"
+    assert {n: len(SynthConfig(scenario=n).resolved_scene().people) for n in NEW_SCENES} == {
+        "crossing": 2,
+        "three_people": 3,
+        "side_by_side": 2,
+    }
+    assert SynthConfig(scenario="three_people").camera_position == THREE_PEOPLE_CAMERA[0]
+    for name in NEW_SCENES:  # reproducible, varied by the seed, and different people
+        a, b = (SynthConfig(scenario=name, seed=s).resolved_scene() for s in (0, 1))
+        assert a == SynthConfig(scenario=name, seed=0).resolved_scene() and a != b
+        assert len({(p.phenotype, p.shirt) for p in a.people}) == len(a.people)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("name", NEW_SCENES)
+def test_new_scenes_warm_up_for_every_seed(name, seed, body):
+    """The warm-up rule (approach_profile, from the motions): everyone in view and farther than 1.5 m for >= 3 s
+    before the first approach, which comes within the first 6 s (the profile stops there: it is what costs)."""
+    p = approach_profile(SynthConfig(scenario=name, seed=seed, duration=6.0), body, rate=4.0)
+    warm, t_near = warmup_seconds(p)
+    assert warm >= WARMUP_SECONDS and t_near < 6.0, (warm, t_near)
+
+
+def _image_columns(cfg: SynthConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each person's pelvis (its motion's position at 1 m height) at times t in the camera: (P, T) image column
+    px and (P, T) depth m."""
+    from rgbd_human_ssm.simulation.render import look_at
+
+    T = look_at(cfg.camera_position, cfg.camera_target)
+    cols, depth = [], []
+    for person in cfg.resolved_scene().people:
+        xyz = np.array([[*person.motion.state(float(x))[0], 1.0] for x in t])
+        pc = (xyz - T[:3, 3]) @ T[:3, :3]
+        cols.append(cfg.camera.project(pc)[:, 0])
+        depth.append(pc[:, 2])
+    return np.array(cols), np.array(depth)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_crossing_people_cross_each_other_in_the_image(seed):
+    """From the motions: the two walk in opposite directions roughly parallel to the image plane, their pelvises
+    swap sides in the image exactly once, while both walk, with person1 nearer the camera; there both are
+    0.8-1.5 m from the robot base and inside the image."""
+    cfg = SynthConfig(scenario="crossing", seed=seed)
+    t = np.arange(0.0, cfg.duration, 0.02)
+    cols, depth = _image_columns(cfg, t)
+    du = cols[0] - cols[1]
+    flips = np.flatnonzero(np.diff(np.sign(du)) != 0)
+    assert len(flips) == 1, t[flips]
+    k = int(flips[0])
+    assert 5.0 < t[k] < 10.0
+    assert 0.3 < depth[0, k] - depth[1, k] < 1.0  # person1 passes in front of person0
+    assert np.all((cols[:, k] > 0) & (cols[:, k] < cfg.camera.width))
+    people = cfg.resolved_scene().people
+    states = [p.motion.state(float(t[k])) for p in people]
+    assert all(0.8 < np.linalg.norm(s[0]) < 1.5 for s in states), [s[0] for s in states]
+    v = [_velocity_xy(p.motion, float(t[k])) for p in people]
+    assert all(0.8 < np.linalg.norm(x) < 1.2 for x in v)
+    assert v[0] @ v[1] < -0.9 * np.linalg.norm(v[0]) * np.linalg.norm(v[1])  # opposite directions
+    from rgbd_human_ssm.simulation.render import look_at
+
+    axis = look_at(cfg.camera_position, cfg.camera_target)[:3, 2][:2]
+    axis /= np.linalg.norm(axis)
+    assert all(abs(x @ axis) < 0.3 * np.linalg.norm(x) for x in v)  # across the view, not along it
+
+
+def _velocity_xy(motion, t: float, h: float = 0.02) -> np.ndarray:
+    return (np.asarray(motion.state(t + h)[0]) - np.asarray(motion.state(t - h)[0])) / (2 * h)
+
+
+def _fractions(fr, res, ents) -> dict[str, tuple[float, float]]:
+    """(visible, in_view) of each entity in a render, by its own label."""
+    return {
+        e.name: _view_fractions(res.label, fr._view_points(e), fr.T_world_cam, fr.cfg.camera, e.label) for e in ents
+    }
+
+
+@pytest.mark.slow
+def test_crossing_hides_part_of_the_far_person_briefly(body):
+    """Rendered (424x240) at the moment the pelvises share an image column, and 0.5 s before: person1 hides most
+    of person0 then, and neither hides the other before."""
+    cfg = SynthConfig(scenario="crossing", seed=0, camera=D455_424x240)
+    t = np.arange(5.0, 10.0, 0.02)
+    cols, _ = _image_columns(cfg, t)
+    k = int(np.flatnonzero(np.diff(np.sign(cols[0] - cols[1])) != 0)[0])
+    fr = _FrameRenderer(cfg, body)
+    at = _fractions(fr, *fr.render(float(t[k]))[:2])
+    before = _fractions(fr, *fr.render(float(t[k]) - 0.5)[:2])
+    assert at["person0"][0] < 0.6 and at["person1"][0] > 0.85, at
+    assert min(v[0] for v in before.values()) > 0.85, before
+
+
+@pytest.mark.slow
+def test_three_people_one_is_hidden_behind_the_robot_for_about_a_second(body):
+    """Rendered at 10 Hz (424x240) over person2's walk behind the robot: its visible fraction is below 0.2 for
+    0.7-1.5 s in one stretch, and what hides it then is the robot and the table (not a person); the other two
+    stay in view and visible all the while."""
+    cfg = SynthConfig(scenario="three_people", seed=0, camera=D455_424x240)
+    fr = _FrameRenderer(cfg, body)
+    legs = fr.scene.people[2].motion.legs
+    times = np.arange(legs[0].duration, legs[0].duration + legs[1].duration, 0.1)
+    vis, cover = [], []
+    for t in times:
+        res, ents, _ = fr.render(float(t))
+        f = _fractions(fr, res, ents)
+        vis.append(f["person2"][0])
+        for name in ("person0", "person1"):
+            assert f[name][0] > 0.7 and f[name][1] > 0.95, (t, name, f[name])
+        e = ents[2]
+        Vc = (e.vertices - fr.T_world_cam[:3, 3]) @ fr.T_world_cam[:3, :3]
+        px = np.unique(np.rint(cfg.camera.project(Vc)).astype(int) @ [1, cfg.camera.width])
+        cover.append(np.bincount(res.label.ravel()[px] + 1, minlength=8)[1:] / len(px))
+    vis = np.array(vis)
+    hidden = np.flatnonzero(vis < 0.2)
+    assert len(hidden) and np.all(np.diff(hidden) == 1), vis  # one stretch
+    assert 0.7 <= len(hidden) * 0.1 <= 1.5, (len(hidden), vis)
+    assert vis[0] > 0.8 and vis[-1] > 0.5  # seen before and after
+    deepest = cover[int(vis.argmin())]
+    assert deepest[[LABEL_ROBOT, LABEL_ROOM]].sum() > 0.85 and deepest[[LABEL_PERSON, LABEL_PERSON1]].sum() < 0.02
+
+
+def test_side_by_side_one_reaches_the_other_stands(body):
+    """From the posed bodies in the middle of the stay: 0.6 m apart, both about 1 m from the robot base and facing
+    it; person0's right wrist reaches toward the robot, person1's hang by its sides."""
+    cfg = SynthConfig(scenario="side_by_side", seed=0)
+    sc = _Scenario(cfg, body)
+    legs = sc.scene.people[0].motion.legs
+    t = legs[0].duration + legs[1].duration + legs[2].duration / 2
+    assert [leg.duration for leg in legs] == pytest.approx([leg.duration for leg in sc.scene.people[1].motion.legs])
+    ents = sc.entities(t)
+    pelvis = [e.root for e in ents]
+    assert 0.5 < np.linalg.norm(pelvis[0][:2] - pelvis[1][:2]) < 0.7
+    for p, person in zip(pelvis, sc.scene.people, strict=True):
+        assert 0.85 < np.linalg.norm(p[:2]) < 1.15
+        _, yaw, _, speed = person.motion.state(t)
+        assert speed == 0.0
+        to_robot = math.atan2(-p[1], -p[0])
+        assert abs(math.remainder(yaw - to_robot, 2 * math.pi)) < math.radians(15)
+    # how much nearer the robot base each wrist (COCO: left, right) is than the pelvis, m
+    ahead = {
+        e.name: np.linalg.norm(e.root[:2]) - np.linalg.norm(e.posed["keypoints"][[9, 10], :2], axis=1) for e in ents
+    }
+    assert ahead["person0"][1] > 0.4 and ahead["person0"][0] < 0.25  # the right hand reaches out
+    assert np.all(np.abs(ahead["person1"]) < 0.25)  # both hands by the sides
+
+
+def test_person_labels_are_distinct_and_kept():
+    labels = [person_label(i) for i in range(5)]
+    assert labels[:3] == [LABEL_PERSON, LABEL_PERSON1, LABEL_PERSON2]
+    assert len(set(labels) | {LABEL_ROOM, LABEL_ROBOT, LABEL_OBJECT}) == 8
+    with pytest.raises(ValueError):
+        person_label(-1)
+
+
+def test_people_selection_keeps_names_motions_and_checks_indices():
+    full = SynthConfig(scenario="three_people", seed=2).resolved_scene()
+    kept = SynthConfig(scenario="three_people", seed=2, people=(2, 1)).resolved_scene()
+    assert kept.entities() == ["person1", "person2"] and kept.people == full.people[1:]  # the scene's order
+    assert SynthConfig(scenario="three_people", people=(0, 2)).resolved_scene().entities() == ["person0", "person2"]
+    assert SynthConfig(scenario="carry_box", people=(0,)).resolved_scene().entities() == ["person0", "object0"]
+    for bad in ((), (1, 1), (-1,)):
+        with pytest.raises(ValueError, match="people"):
+            SynthConfig(scenario="three_people", people=bad)
+    with pytest.raises(ValueError, match="no person"):
+        SynthConfig(scenario="two_people", people=(2,)).resolved_scene()
+    with pytest.raises(ValueError):
+        SynthConfig(scenario="empty", people=(0,))
+    with pytest.raises(ValueError, match="motion"):
+        SynthConfig(scenario="two_people", people=(1,), motion=legacy_motion("reach")).resolved_scene()
+
+
+def test_cli_people_flag():
+    from rgbd_human_ssm.cli import build_parser
+
+    parser = build_parser()
+    args = parser.parse_args(["synth", "-o", "/tmp/x", "--scenario", "three_people", "--people", "1,2"])
+    assert args.people == (1, 2)
+    assert parser.parse_args(["synth", "-o", "/tmp/x"]).people is None
+    for bad in ("1,a", "1,1", "-1"):
+        with pytest.raises(SystemExit):
+            parser.parse_args(["synth", "-o", "/tmp/x", "--people", bad])
+
+
+@pytest.fixture(scope="module")
+def three_people_bags(tmp_path_factory, body):
+    """Two tiny bags (160x120, 2 frames) of three_people while person1 reaches: all three people, and without
+    person0 (``people=(1, 2)``)."""
+    out = {}
+    for key, keep in (("all", None), ("without0", (1, 2))):
+        path = tmp_path_factory.mktemp(f"three_{key}") / "bag"
+        cfg = SynthConfig(scenario="three_people", start=7.5, duration=0.4, fps=5, camera=SMALL, seed=1, people=keep)
+        generate(cfg, path, body=body)
+        out[key] = (path, cfg)
+    return out
+
+
+def _statuses(bag) -> dict[int, dict[str, dict[str, str]]]:
+    return {
+        stamp_to_ns(m.decode().header.stamp): {s.name: {kv.key: kv.value for kv in s.values} for s in m.decode().status}
+        for m in read_bag(bag, ["/ground_truth/entities/separation"])
+    }
+
+
+@pytest.mark.slow
+def test_three_people_truth_for_every_person_against_brute_force(three_people_bags):
+    """Each body (person0 from /ground_truth/human, the others from their own topics) sampled 5 mm apart against
+    the robot posed from /joint_states: every entity's status and the overall minimum agree with the oracle."""
+    bag, cfg = three_people_bags["all"]
+    topics = bag_info(bag).topics
+    for name in ("person1", "person2"):
+        assert {f"/ground_truth/{name}/{k}" for k in ("mesh", "keypoints", "pelvis")} <= set(topics)
+    model, robot_at = _robot_poses(bag, cfg)
+    faces = _faces(bag)
+    meshes: dict[int, dict[str, np.ndarray]] = {}
+    for m in read_bag(bag, [t for t in topics if t.endswith("/mesh")]):
+        ent = "person0" if m.topic == "/ground_truth/human/mesh" else m.topic.split("/")[2]
+        meshes.setdefault(stamp_to_ns(m.decode().header.stamp), {})[ent] = points_from_cloud(m.decode())
+    status = _statuses(bag)
+    seps = [m.decode() for m in read_bag(bag, ["/ground_truth/separation"])]
+    assert len(seps) == 2
+    for sep in seps:
+        stamp = stamp_to_ns(sep.header.stamp)
+        assert set(status[stamp]) == set(meshes[stamp]) == {"person0", "person1", "person2"}
+        brute = {
+            e: _brute(_body_samples(v.astype(np.float64), faces), model, robot_at(stamp))
+            for e, v in meshes[stamp].items()
+        }
+        for e, v in status[stamp].items():
+            assert brute[e] - H <= float(v["min_distance"]) <= brute[e] + 1e-4, (e, v["min_distance"], brute)
+        vals = {kv.key: kv.value for kv in sep.status[0].values}
+        assert float(vals["min_distance"]) == pytest.approx(
+            min(float(v["min_distance"]) for v in status[stamp].values())
+        )
+
+
+@pytest.mark.slow
+def test_people_selection_keeps_the_names_and_truth_topics(three_people_bags, body):
+    """Without person0 the bag is the same scene minus one body: person1 and person2 keep their topics and truth
+    (keypoints, pelvis, distance); /ground_truth/human/* is the first kept person (person1), and
+    /ground_truth/separation the minimum over the kept entities; person0's pixels are gone from the render."""
+    (full, _), (part, cfg_part) = three_people_bags["all"], three_people_bags["without0"]
+    topics = bag_info(part).topics
+    assert {
+        "/ground_truth/person1/keypoints",
+        "/ground_truth/person2/keypoints",
+        "/ground_truth/human/keypoints",
+    } <= set(topics)
+    for topic in ("/ground_truth/person1/keypoints", "/ground_truth/person2/keypoints", "/ground_truth/person2/pelvis"):
+        a = [
+            points_from_cloud(m.decode()) if "keypoints" in topic else m.decode().point for m in read_bag(full, [topic])
+        ]
+        b = [
+            points_from_cloud(m.decode()) if "keypoints" in topic else m.decode().point for m in read_bag(part, [topic])
+        ]
+        assert len(a) == len(b) == 2 and all(
+            np.array_equal(x, y) if "keypoints" in topic else x == y for x, y in zip(a, b, strict=True)
+        )
+    human = [points_from_cloud(m.decode()) for m in read_bag(part, ["/ground_truth/human/keypoints"])]
+    own = [points_from_cloud(m.decode()) for m in read_bag(part, ["/ground_truth/person1/keypoints"])]
+    assert all(np.array_equal(x, y) for x, y in zip(human, own, strict=True))  # human/* is person1 now
+    s_full, s_part = _statuses(full), _statuses(part)
+    for stamp, st in s_part.items():
+        assert set(st) == {"person1", "person2"}
+        for e in st:
+            assert st[e]["min_distance"] == s_full[stamp][e]["min_distance"]
+    for m in read_bag(part, ["/ground_truth/separation"]):
+        vals = {kv.key: kv.value for kv in m.decode().status[0].values}
+        st = s_part[stamp_to_ns(m.decode().header.stamp)]
+        assert float(vals["min_distance"]) == min(float(v["min_distance"]) for v in st.values())
+        assert vals["entity"] in st and vals["visible_fraction"] == st["person1"]["visible_fraction"]
+    res, ents, _ = _FrameRenderer(cfg_part, body).render(cfg_part.start)
+    assert [e.name for e in ents] == ["person1", "person2"] and [e.label for e in ents] == [
+        LABEL_PERSON1,
+        LABEL_PERSON2,
+    ]
+    assert not (res.label == LABEL_PERSON).any() and (res.label == LABEL_PERSON2).any()

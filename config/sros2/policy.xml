@@ -80,7 +80,7 @@
             <topic>human/mesh</topic>
             <topic>human/faces</topic>
             <topic>human/joints</topic>
-            <topic>human/velocity</topic>
+            <topic>human/velocities</topic>
             <topic>human/markers</topic>
             <topic>human/points</topic>
             <topic>scene/unknown_points</topic>
@@ -127,7 +127,7 @@
             <topic>robot/collision_poses</topic>
             <topic>human/mesh</topic>
             <topic>human/faces</topic>
-            <topic>human/velocity</topic>
+            <topic>human/velocities</topic>
             <topic>human/points</topic>
             <topic>scene/unknown_points</topic>
             <topic>/clock</topic>

@@ -12,7 +12,9 @@ pytorch_kinematics or mediapipe).
 - :data:`COCO_KEYPOINTS`: the 23 keypoints of ``human/joints`` (the order of the points).
 - :data:`SHAPE_PARAMETERS`: the body's shape parameters (``body_model.Phenotype``'s fields, in order).
 - :class:`Support`: ``human/mesh``'s ``support`` field, what the depth said of each vertex.
-- The PointCloud2 field layouts: :data:`MESH_FIELDS`, :data:`JOINTS_FIELDS`, :data:`RAY_FIELDS`.
+- The PointCloud2 field layouts: :data:`MESH_FIELDS`, :data:`JOINTS_FIELDS`, :data:`RAY_FIELDS`,
+  :data:`PERSON_POINTS_FIELDS`, :data:`VELOCITY_FIELDS`; several people share one message, each point naming its
+  person (``person`` field, a track id), which :func:`decode_person` validates.
 - :class:`SsmState`: the monitor's state, as ``/ssm/status`` writes it (its ``state`` value and message).
 """
 
@@ -29,22 +31,29 @@ __all__ = [
     "BODY_PARTS",
     "COCO_KEYPOINTS",
     "JOINTS_FIELDS",
+    "JOINTS_OPTIONAL_FIELDS",
+    "MAX_PERSON_ID",
     "MESH_FIELDS",
     "MESH_OPTIONAL_FIELDS",
     "PART_FIELD",
+    "PERSON_FIELD",
+    "PERSON_POINTS_FIELDS",
     "RAY_FIELDS",
     "SHAPE_PARAMETERS",
     "SUPPORT_FIELD",
     "SUPPORT_FREE",
     "SUPPORT_HIDDEN",
     "SUPPORT_SEEN",
+    "UNATTRIBUTED",
     "VALID_FIELD",
+    "VELOCITY_FIELDS",
     "XYZ",
     "BodyPart",
     "SsmState",
     "Support",
     "as_float",
     "decode_body_parts",
+    "decode_person",
     "decode_support",
 ]
 
@@ -133,15 +142,32 @@ XYZ: tuple[str, ...] = ("x", "y", "z")
 PART_FIELD = "part"  # human/mesh: the vertex's BodyPart value
 SUPPORT_FIELD = "support"  # human/mesh: the vertex's Support value
 VALID_FIELD = "valid"  # human/joints: 1.0 where the keypoint was placed, else 0.0
+#: Every per-person cloud (``human/mesh``, ``human/joints``, ``human/velocities``, ``human/points``): the point's
+#: person, the track id (float32, an integer in [0, :data:`MAX_PERSON_ID`)); ``human/points`` also
+#: :data:`UNATTRIBUTED`. Validated by :func:`decode_person`.
+PERSON_FIELD = "person"
+#: Person ids are below this: every integer in [0, 2**24] is exact in float32, the field's type.
+MAX_PERSON_ID = 2**24
+#: ``human/points``' ``person`` of a person's foreground point that no person's mesh explains.
+UNATTRIBUTED = -1
 #: ``human/mesh``'s optional fields after x, y, z: ``part`` (:class:`BodyPart` value), ``support``
-#: (:class:`Support` value), both float32; the vertices in the body model's order.
-MESH_OPTIONAL_FIELDS: tuple[str, ...] = (PART_FIELD, SUPPORT_FIELD)
+#: (:class:`Support` value), ``person`` (the track id), all float32. Every person's vertices are one contiguous
+#: block in the body model's order (``human/faces`` index each block); without ``person``: one person, id 0.
+MESH_OPTIONAL_FIELDS: tuple[str, ...] = (PART_FIELD, SUPPORT_FIELD, PERSON_FIELD)
 MESH_FIELDS: tuple[str, ...] = (*XYZ, *MESH_OPTIONAL_FIELDS)
-#: ``human/joints``: x, y, z and ``valid`` (1.0 / 0.0), the points in :data:`COCO_KEYPOINTS` order.
+#: ``human/joints``: x, y, z and ``valid`` (1.0 / 0.0), the points in :data:`COCO_KEYPOINTS` order, 23 a person,
+#: the people concatenated; then :data:`JOINTS_OPTIONAL_FIELDS` (``person``; without it: one person, id 0).
 JOINTS_FIELDS: tuple[str, ...] = (*XYZ, VALID_FIELD)
+JOINTS_OPTIONAL_FIELDS: tuple[str, ...] = (PERSON_FIELD,)
 #: The measured layers ``human/points`` and ``scene/unknown_points``: x, y, z (world, m) and vx, vy, vz, the
 #: unit viewing direction (camera -> point).
 RAY_FIELDS: tuple[str, ...] = (*XYZ, "vx", "vy", "vz")
+#: ``human/points`` with its ``person`` field: the track whose mesh explains the point, or :data:`UNATTRIBUTED`
+#: (without the field: the points of the mesh's one person).
+PERSON_POINTS_FIELDS: tuple[str, ...] = (*RAY_FIELDS, PERSON_FIELD)
+#: ``human/velocities``: one point per person whose velocity is trusted, x, y, z = its velocity (world, m/s),
+#: and ``person``; stamped with its camera frame's stamp. A person absent from it has no trusted velocity.
+VELOCITY_FIELDS: tuple[str, ...] = (*XYZ, PERSON_FIELD)
 
 
 class SsmState(StrEnum):
@@ -198,6 +224,27 @@ def decode_support(values: ArrayLike) -> NDArray[np.int8]:
         ValueError: a value that is not a :class:`Support`.
     """
     return _small_ints(values, len(Support), "support")
+
+
+def decode_person(values: ArrayLike, allow_unattributed: bool = False) -> NDArray[np.int32]:
+    """A ``person`` field (N,) float -> (N,) int32 track ids, validated once: finite integers in
+    [0, :data:`MAX_PERSON_ID`), and :data:`UNATTRIBUTED` (-1) where ``allow_unattributed`` (``human/points``).
+
+    Raises:
+        ValueError: any other value (a fraction, out of range, NaN, inf; -1 unless allowed), naming the first.
+    """
+    a = np.asarray(values, dtype=np.float64).reshape(-1)
+    ok = np.isfinite(a) & (a == np.round(a)) & (a >= 0) & (a < MAX_PERSON_ID)
+    if allow_unattributed:
+        ok |= a == UNATTRIBUTED
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        lo = f"{UNATTRIBUTED} or " if allow_unattributed else ""
+        raise ValueError(
+            f"person: {int((~ok).sum())} of {len(a)} values are not {lo}an integer in 0..{MAX_PERSON_ID - 1} "
+            f"(e.g. {a[i]!r})"
+        )
+    return a.astype(np.int32)
 
 
 def as_float(v: Any) -> float:

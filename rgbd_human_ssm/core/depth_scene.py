@@ -772,6 +772,8 @@ class SceneSegmentation:
         robot_depth: (h, w) the rendered robot depth, m (NaN = no robot on the ray, or no robot poses).
         depth: (h, w) the sampled measurement, m (NaN = none or outside depth_range).
         robot_cover: (h, w) bool, what :meth:`keypoint_on_robot` looks up.
+        person_track: (N,) int32, the track id of the person whose fitted mesh explains each person point (-1:
+            none), or None before mesh recovery attributes them (``core.mesh_recovery.explain_by_meshes``).
     """
 
     labels: NDArray[np.int8]
@@ -789,6 +791,7 @@ class SceneSegmentation:
     robot_depth: NDArray[np.float64]
     depth: NDArray[np.float64]
     robot_cover: NDArray[np.bool_]
+    person_track: NDArray[np.int32] | None = None
 
     def refutes(self, uv: NDArray[np.float64], min_measured: int) -> bool:
         """Whether the depth refutes a detected person whose visible keypoints are at full-resolution pixels

@@ -123,6 +123,10 @@ def _primitive_distances(X, Y, Z, R, t, kind, par, pad_s, pad_v, out):  # pragma
                 o[i] = np.sqrt(x * x + y * y + dz * dz) - a0 - ps - pad_v[i]
 
 
+#: Meshes whose vertex reach (longest edge) is kept: one per person of a frame, up to this many people.
+REACH_CACHE = 8
+
+
 @njit(cache=True, nogil=True)
 def _vertex_reach(X, Y, Z, E0, E1, ve_ptr, ve_idx):  # pragma: no cover - compiled
     """Each vertex's longest incident edge (edge lengths first, then a max over each vertex's edges)."""
@@ -655,7 +659,8 @@ class RobotGeometry:
         # caches keyed on content (see distance): the last topology, and (topology key, vertices, reach)
         self._topo: _Topology | None = None
         self._topo_count = 0
-        self._reach_of: tuple[int, NDArray[np.float64], NDArray[np.float64]] | None = None
+        # (one per person of the frame: the monitor evaluates every person's mesh at each robot state)
+        self._reach_of: list[tuple[int, NDArray[np.float64], NDArray[np.float64]]] = []
 
     def distance(
         self,
@@ -677,7 +682,8 @@ class RobotGeometry:
         is ``vertices + translation`` (moved rigidly, e.g. predicted by the person's velocity). What depends
         only on the mesh is kept between calls, keyed on content (compared in full with a kept copy: a few
         tens of microseconds for the body model, against a distance of milliseconds): the topology for equal
-        ``faces``, each vertex's longest edge for equal faces and ``vertices`` (translated or not)."""
+        ``faces``, each vertex's longest edge for equal faces and ``vertices`` (translated or not; of the last
+        :data:`REACH_CACHE` meshes: one per person)."""
         V0 = np.asarray(vertices, dtype=np.float64)
         V = V0 if translation is None else V0 + np.asarray(translation, dtype=np.float64).reshape(1, 3)
         F = np.asarray(faces, dtype=np.int64)
@@ -715,13 +721,13 @@ class RobotGeometry:
         E0, E1 = topo.E0, topo.E1
         X, Y, Z = (np.ascontiguousarray(V[:, i]) for i in range(3))
         ve_ptr, ve_idx = topo.ve_ptr, topo.ve_idx
-        last_reach = self._reach_of
-        if last_reach is not None and last_reach[0] == topo.key and np.array_equal(last_reach[1], V0):
-            reach = last_reach[2]  # the same mesh (translated or not): its edge lengths are the same
+        hit = next((r for r in self._reach_of if r[0] == topo.key and np.array_equal(r[1], V0)), None)
+        if hit is not None:
+            reach = hit[2]  # the same mesh (translated or not): its edge lengths are the same
         else:
             X0, Y0, Z0 = (np.ascontiguousarray(V0[:, i]) for i in range(3))
             reach = _vertex_reach(X0, Y0, Z0, E0, E1, ve_ptr, ve_idx) * (1 + 1e-9) + 1e-12
-            self._reach_of = (topo.key, V0.copy(), reach)
+            self._reach_of = [*self._reach_of[-(REACH_CACHE - 1) :], (topo.key, V0.copy(), reach)]
         vdT = np.empty((S, len(V)))  # shape-major: each shape's column is contiguous
         _primitive_distances(
             X, Y, Z, T[:, :3, :3].copy(), T[:, :3, 3].copy(), self._kind, self._par, pad_s,

@@ -47,7 +47,7 @@ from .keypoint_depth import sample_keypoint_depth
 from .pose_network import BLAZEPOSE_LANDMARKS, PoseDetection, PoseNetwork
 from .shape_estimation import GirthConfig, GirthEstimator
 
-__all__ = ["HumanEstimate", "MeshRecovery", "MeshRecoveryConfig"]
+__all__ = ["HumanEstimate", "MeshRecovery", "MeshRecoveryConfig", "explain_by_meshes", "refuted_by_depth"]
 
 #: COCO keypoints (Anny's regressor) and the BlazePose landmark that measures each.
 COCO_FROM_BLAZEPOSE = {n: BLAZEPOSE_LANDMARKS.index(n) for n in COCO_KEYPOINTS[:17]}
@@ -181,6 +181,72 @@ class HumanEstimate:
 def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
     n = np.linalg.norm(v)
     return v / n if n > 1e-9 else v
+
+
+def refuted_by_depth(det: PoseDetection, seg: SceneSegmentation, cfg: MeshRecoveryConfig) -> bool:
+    """Whether the frame's depth refutes a detection as a new person (``cfg.refute_min_keypoints``: its visible
+    fit keypoints measured on the static background or the robot, :meth:`SceneSegmentation.refutes`; 0: never).
+    Only a detection that would start a track is ever checked (a track in progress is never refuted)."""
+    if cfg.refute_min_keypoints <= 0:
+        return False
+    bp = [COCO_FROM_BLAZEPOSE[n] for n in FIT_KEYPOINTS]
+    uv = det.keypoints_2d[bp]
+    vis = det.visibility[bp] >= cfg.min_visibility
+    return seg.refutes(uv[vis], cfg.refute_min_keypoints)
+
+
+def explain_by_meshes(
+    seg: SceneSegmentation,
+    meshes: list[tuple[int, NDArray[np.float64]]],
+    learned: bool,
+    mesh_explains: float,
+    mesh_gate: float,
+) -> SceneSegmentation:
+    """The fitted meshes and the measured clouds: unknown foreground within ``mesh_explains`` (m) of a person's
+    mesh is that person's (the mask missed it: an edge, a fast hand). Without a ``learned`` background (the
+    static cell unknown: a table, a wall inside the dilated mask would read as a person), a person point
+    farther than ``mesh_gate`` (m) from every mesh is dropped. The rest of the unknown stays unknown.
+
+    ``meshes``: (track id, (V, 3) world vertices) per person. Every person point is attributed to the person
+    whose mesh is nearest, within ``mesh_gate`` (else -1: a person's foreground no mesh explains), in the
+    result's ``person_track``. With no mesh the segmentation is returned as it is (``person_track`` None)."""
+    if not meshes:
+        return seg
+    from scipy.spatial import cKDTree
+
+    sub = [V[::4] for _, V in meshes]
+    owner = np.concatenate([np.full(len(v), tid, np.int32) for (tid, _), v in zip(meshes, sub, strict=True)])
+    tree = cKDTree(np.concatenate(sub))
+    cat = np.concatenate
+    gate = mesh_gate if mesh_gate > 0 else np.inf
+    d, k = tree.query(seg.person_points, distance_upper_bound=gate) if len(seg.person_points) else (np.zeros(0), [])
+    near_p = np.isfinite(d)
+    track = np.where(near_p, owner[np.minimum(np.asarray(k, dtype=np.int64), len(owner) - 1)], -1).astype(np.int32)
+    out = replace(seg, person_track=track)
+    if not learned and len(seg.person_points) and mesh_gate > 0:
+        out = replace(
+            out,
+            person_points=seg.person_points[near_p],
+            person_rays=seg.person_rays[near_p],
+            person_distance=seg.person_distance[near_p],
+            person_track=track[near_p],
+        )
+    if len(seg.unknown_points) and mesh_explains > 0:
+        d, k = tree.query(seg.unknown_points, distance_upper_bound=mesh_explains)
+        near = np.isfinite(d)
+        if near.any():
+            assert out.person_track is not None
+            out = replace(
+                out,
+                person_points=cat([out.person_points, seg.unknown_points[near]]),
+                person_rays=cat([out.person_rays, seg.unknown_rays[near]]),
+                person_distance=cat([out.person_distance, seg.unknown_distance[near]]),
+                person_track=cat([out.person_track, owner[np.asarray(k)[near]]]).astype(np.int32),
+                unknown_points=seg.unknown_points[~near],
+                unknown_rays=seg.unknown_rays[~near],
+                unknown_distance=seg.unknown_distance[~near],
+            )
+    return out
 
 
 BORDER_FRACTION = 0.02  # of the image width: a person last placed within this of the border may have left
@@ -562,27 +628,47 @@ class MeshRecovery:
         t0 = time.perf_counter()
         det = self.network.detect(rgb) if detection is False else detection
         t_net = (time.perf_counter() - t0) * 1e3
-        self._seg = None
+        seg, t_scene = None, 0.0
         if self.scene is not None:
             t1 = time.perf_counter()
             mask = det.mask > self.cfg.mask_threshold if det is not None and det.mask is not None else None
-            self._seg = self.scene.segment(depth_m, robot_poses, mask, robot_dt)
+            seg = self.scene.segment(depth_m, robot_poses, mask, robot_dt)
             t_scene = (time.perf_counter() - t1) * 1e3
+        est = self.process_person(depth_m, stamp_ns, det, seg)
+        est.timings_ms["network"] = t_net
+        est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + t_net
+        if seg is not None:
+            t1 = time.perf_counter()
+            est.scene = self._explained_by_mesh(seg, est.vertices)
+            t_seg = t_scene + (time.perf_counter() - t1) * 1e3
+            est.timings_ms["scene"] = est.timings_ms.get("scene", 0.0) + t_seg
+            est.timings_ms["total"] += t_seg
+        if est.scene is not None:
+            self._estimate_girth(est, est.scene.person_points, est.scene.person_rays)
+        est.withheld = self._unaccounted(est)
+        return est
+
+    def process_person(
+        self,
+        depth_m: NDArray[np.float32],
+        stamp_ns: int,
+        det: PoseDetection | None,
+        seg: SceneSegmentation | None,
+    ) -> HumanEstimate:
+        """This person's part of a frame, given the network's detection (None: not detected) and the frame's
+        segmentation (None: no depth scene): refutation of a new detection, depth, fit, filters, and the mesh's
+        surface support. ``est.scene``, the girth and ``est.withheld`` are the caller's (:meth:`process` for
+        one person, ``core.multi_recovery`` for several)."""
+        self._seg = seg
         refuted = self._refuted(det)
         est = self._process(depth_m, stamp_ns, None if refuted else det)
         est.refuted = refuted
-        est.timings_ms["network"] = t_net
-        est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + t_net
-        if self._seg is not None:
+        if seg is not None and est.vertices is not None:
+            assert self.scene is not None
             t1 = time.perf_counter()
-            est.scene = self._explained_by_mesh(self._seg, est.vertices)
-            if est.vertices is not None:
-                assert self.scene is not None
-                est.support = self.scene.surface_support(self._seg, est.vertices, self.cfg.support_tolerance)
-            est.timings_ms["scene"] = t_scene + (time.perf_counter() - t1) * 1e3
-            est.timings_ms["total"] += est.timings_ms["scene"]
-        self._estimate_girth(est)
-        est.withheld = self._unaccounted(est)
+            est.support = self.scene.surface_support(seg, est.vertices, self.cfg.support_tolerance)
+            est.timings_ms["scene"] = (time.perf_counter() - t1) * 1e3
+            est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + est.timings_ms["scene"]
         return est
 
     def _set_phenotype(self, ph: Phenotype) -> None:
@@ -590,13 +676,14 @@ class MeshRecovery:
             self.phenotype = ph
             self.__dict__.pop("_lengths", None)  # the segment lengths are the body's
 
-    def _estimate_girth(self, est: HumanEstimate) -> None:
-        """One observation of the body's girth from this frame's measured person points (a tracked frame with
-        the depth scene), and the change of body it asks for, which the next frame uses."""
-        if self.girth is None or est.status != "tracked" or est.vertices is None or est.scene is None:
+    def _estimate_girth(self, est: HumanEstimate, points: NDArray[np.float64], rays: NDArray[np.float64]) -> None:
+        """One observation of the body's girth from this frame's measured points of this person (N, 3) world
+        and their viewing rays (N, 3) (a tracked frame with the depth scene), and the change of body it asks
+        for, which the next frame uses."""
+        if self.girth is None or est.status != "tracked" or est.vertices is None:
             return
         t = time.perf_counter()
-        self.girth.observe(est.vertices, est.scene.person_points, est.scene.person_rays)
+        self.girth.observe(est.vertices, points, rays)
         ph = self.girth.update(float(self.kf_shape.position[0]))
         if ph is not None:
             self._set_phenotype(ph)
@@ -605,49 +692,15 @@ class MeshRecovery:
 
     def _refuted(self, det: PoseDetection | None) -> bool:
         """A new detection the frame's depth refutes (``refute_min_keypoints``; needs the depth scene)."""
-        c = self.cfg
-        if det is None or self._seg is None or c.refute_min_keypoints <= 0 or self.kf_pos.initialized:
+        if det is None or self._seg is None or self.kf_pos.initialized:
             return False
-        uv = det.keypoints_2d[self._bp_fit]
-        vis = det.visibility[self._bp_fit] >= c.min_visibility
-        return self._seg.refutes(uv[vis], c.refute_min_keypoints)
+        return refuted_by_depth(det, self._seg, self.cfg)
 
     def _explained_by_mesh(self, seg: SceneSegmentation, vertices: NDArray[np.float64] | None) -> SceneSegmentation:
-        """The fitted mesh and the measured clouds: unknown foreground within ``mesh_explains`` of the mesh is
-        the person's (the mask missed it: an edge, a fast hand). Without a learned background (the static
-        cell unknown: a table, a wall inside the dilated mask would read as the person), a person point
-        farther than ``mesh_gate`` from the mesh is dropped. The rest of the unknown stays unknown."""
-        if vertices is None:
-            return seg
-        from scipy.spatial import cKDTree
-
-        tree = cKDTree(vertices[::4])
-        cat = np.concatenate
-        out = seg
+        """The fitted mesh and the measured clouds (:func:`explain_by_meshes` for this one person, id 0)."""
         learned = self.scene is not None and self.scene.background.frames > 0
-        if not learned and len(seg.person_points) and self.cfg.mesh_gate > 0:
-            d, _ = tree.query(seg.person_points, distance_upper_bound=self.cfg.mesh_gate)
-            keep = np.isfinite(d)
-            out = replace(
-                out,
-                person_points=seg.person_points[keep],
-                person_rays=seg.person_rays[keep],
-                person_distance=seg.person_distance[keep],
-            )
-        if len(seg.unknown_points) and self.cfg.mesh_explains > 0:
-            d, _ = tree.query(seg.unknown_points, distance_upper_bound=self.cfg.mesh_explains)
-            near = np.isfinite(d)
-            if near.any():
-                out = replace(
-                    out,
-                    person_points=cat([out.person_points, seg.unknown_points[near]]),
-                    person_rays=cat([out.person_rays, seg.unknown_rays[near]]),
-                    person_distance=cat([out.person_distance, seg.unknown_distance[near]]),
-                    unknown_points=seg.unknown_points[~near],
-                    unknown_rays=seg.unknown_rays[~near],
-                    unknown_distance=seg.unknown_distance[~near],
-                )
-        return out
+        meshes = [] if vertices is None else [(0, vertices)]
+        return explain_by_meshes(seg, meshes, learned, self.cfg.mesh_explains, self.cfg.mesh_gate)
 
     def _unaccounted(self, est: HumanEstimate) -> str:
         """The rule of :meth:`process`'s docstring ("" = the estimate may go out)."""
@@ -851,6 +904,18 @@ class MeshRecovery:
         trusted = float(self.kf_pos.velocity_std.max()) <= self.cfg.velocity_trust_std
         vel = T[:3, :3] @ self.kf_pos.velocity if trusted else None
         return HumanEstimate(stamp_ns, status, V, kp, np.ones(len(kp), bool), pelvis, vel, s, timings_ms=timings)
+
+    def shape_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64], Phenotype]:
+        """The body's shape as estimated so far: the scale filter's state (x, P) and the phenotype (a copy, to
+        be given back by :meth:`restore_shape`)."""
+        assert self.kf_shape.x is not None and self.kf_shape.P is not None
+        return self.kf_shape.x.copy(), self.kf_shape.P.copy(), self.phenotype
+
+    def restore_shape(self, state: tuple[NDArray[np.float64], NDArray[np.float64], Phenotype]) -> None:
+        """Start from a shape of :meth:`shape_state` (the same person, re-identified after a gap)."""
+        x, P, ph = state
+        self.kf_shape.x, self.kf_shape.P, self.kf_shape.age = x.copy(), P.copy(), 0.0
+        self._set_phenotype(ph)
 
     def reset(self) -> None:
         for kf in (self.kf_pos, self.kf_pose, self.kf_shape):

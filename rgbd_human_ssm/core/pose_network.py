@@ -72,12 +72,18 @@ class PoseDetection:
         visibility: (33,) in [0, 1].
         landmarks_3d: (33, 3) metric, hip-centred, camera-aligned (x right, y down, z away), m.
         mask: (H, W) float32 person probability, or None.
+        score: the landmark model's pose presence in [0, 1] (:class:`~.multi_pose.BlazePoseMulti`; 1.0 where
+            the network does not say).
+        roi: the region the landmarks were taken from, ``(x_center, y_center, width, height, rotation)`` in px
+            and rad (image axes, rotation clockwise on the screen), or None.
     """
 
     keypoints_2d: NDArray[np.float64]
     visibility: NDArray[np.float64]
     landmarks_3d: NDArray[np.float64]
     mask: NDArray[np.float32] | None
+    score: float = 1.0
+    roi: tuple[float, ...] | None = None
 
 
 class PoseNetwork(Protocol):

@@ -1,13 +1,23 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""One separation-monitor evaluation (ROS-free): the person's mesh against the robot's posed shapes, the
+"""One separation-monitor evaluation (ROS-free): the people's meshes against the robot's posed shapes, the
 speeds toward each other, and the SSM state machine. The ``separation_monitor`` node and the offline
 ``rgbd-ssm evaluate`` both run this code.
 
 Inputs are in ``world``: shape poses ``T`` (S, 4, 4) at the robot stamp, the previous poses (for the robot's
-speed), the last mesh (:class:`HumanMesh`: (V, 3) vertices with its stamp, per-vertex body part and support),
-its triangles (:class:`MeshFaces`), the measured layers (:class:`PointLayer`), the person's velocity (3,)
-m/s. Between camera frames the mesh is moved by the velocity to the robot stamp and its age enters Z_d.
+speed), the last mesh (:class:`HumanMesh`: (V, 3) vertices with its stamp, per-vertex body part, support and
+person: every person's vertices one contiguous block that the triangles :class:`MeshFaces` index), the
+measured layers (:class:`PointLayer`, the person's points with their person), the people's velocities (3,)
+m/s by person id. Between camera frames each person's mesh is moved by its own velocity to the robot stamp
+and its age enters Z_d.
+
+**Several people.** Every person is a candidate of its own: its mesh's distance, its velocity, its closest
+body part's velocity from its own meshes' history, its support, its reuse cache; so is each person's share of
+``person_points`` (moved by that person's velocity; the unattributed points, ``-1``, by none: the margin of an
+unpredicted layer); ``unknown_points`` is one candidate as before. The candidate that allows the least robot
+speed is acted on (:attr:`Evaluation.person` names it). What is kept per person is keyed on its id and dropped
+when the id leaves the mesh, so no part velocity is measured across two people. A mesh without ``person`` is
+one person, id 0, and is evaluated exactly as before the people existed.
 
 **What is kept between evaluations, and why it is keyed on versions.** The monitor evaluates one camera
 frame's human data at every robot state (100 Hz against ~30 Hz), so the evaluator keeps what depends on the
@@ -28,13 +38,22 @@ across robot models (the node) builds each evaluator with its own long-lived mon
 from __future__ import annotations
 
 import itertools
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .contracts import BODY_PARTS, BodyPart, Support, decode_body_parts, decode_support
+from .contracts import (
+    BODY_PARTS,
+    UNATTRIBUTED,
+    BodyPart,
+    Support,
+    decode_body_parts,
+    decode_person,
+    decode_support,
+)
 from .distance import DistanceResult, RobotGeometry
 from .robot_model import CollisionShape
 from .ssm import SSMMonitor, SSMOutput, allowed_speed, human_speed
@@ -50,7 +69,11 @@ PART_VELOCITY_WINDOW = 0.3
 @dataclass
 class Evaluation:
     """One evaluation: the SSM output, the distance result (None without a person or on a fault), the
-    closest link and body part, the human estimate's age (s) and the speeds used (m/s)."""
+    closest link and body part, the human estimate's age (s), the layer and the person acted on.
+
+    ``detail``: ``layer_distance_m`` {layer: m} (each layer's nearest person's distance), ``person_distance_m``
+    {person id: m} (each person's nearest layer), ``mesh_seen`` (the nearest mesh's closest triangle was
+    measured: margin ``Z_d_seen``; absent without support)."""
 
     out: SSMOutput
     result: DistanceResult | None = None
@@ -59,6 +82,23 @@ class Evaluation:
     human_age_s: float = float("nan")
     layer: str = "mesh"  # the layer that was closest (mesh, person_points, unknown_points)
     detail: dict[str, Any] = field(default_factory=dict)
+    person: int | None = None  # the acted-on person's id; None: unknown occupancy, unattributed points, nobody
+
+
+class _Candidate(NamedTuple):
+    """One person's layer (or unknown occupancy) in an evaluation."""
+
+    allowed: float  # the robot speed it allows (m/s)
+    distance: float  # m
+    layer: str  # mesh, person_points, unknown_points
+    res: DistanceResult
+    v_h: float | None  # the human speed toward the robot (m/s; None: not measured)
+    v_r: float  # the robot's speed toward it (m/s)
+    age: float  # s
+    part: str  # the closest body part's label (measured, unknown for the points layers)
+    z_d: float  # its margin (m), v_h age included where no velocity predicts it
+    person: int | None  # its person's id (UNATTRIBUTED: a person's point no mesh explains; None: unknown)
+    seen: bool | None = None  # a mesh's closest triangle was measured (None: no support)
 
 
 #: The versions of the human inputs: unique in the process, increasing (``next`` is atomic under the GIL).
@@ -81,7 +121,7 @@ def _read_only(a: ArrayLike, dtype: Any, shape: tuple[int | None, ...], what: st
 
 @dataclass(frozen=True, eq=False)
 class HumanMesh:
-    """The person's mesh of one camera frame (``human/mesh``), immutable, with its own ``version``.
+    """The people's meshes of one camera frame (``human/mesh``), immutable, with its own ``version``.
 
     Attributes:
         stamp_ns: the camera frame's stamp, ns.
@@ -90,6 +130,8 @@ class HumanMesh:
             (``contracts.decode_body_parts``), or None: no body parts.
         support: (V,) int8 :class:`~rgbd_human_ssm.core.contracts.Support` values (what the frame's depth
             said of each vertex), or None: no support (every triangle has the mesh's margin ``Z_d``).
+        person: (V,) int32 track ids (``contracts.decode_person``: integers >= 0), each person's vertices one
+            contiguous block (ValueError otherwise), or None: one person, id 0.
         version: unique in the process, assigned at construction: what the evaluator's caches are keyed on.
     """
 
@@ -97,7 +139,11 @@ class HumanMesh:
     vertices: NDArray[np.float64]
     parts: NDArray[np.int8] | None = None
     support: NDArray[np.int8] | None = None
+    person: NDArray[np.int32] | None = None
     version: int = field(default_factory=_next_version, init=False)
+    #: (person id, first vertex, end) per block, in the mesh's order
+    _runs: tuple[tuple[int, int, int], ...] = field(default=(), init=False, repr=False)
+    _people: tuple[int, ...] = field(default=(), init=False, repr=False)
 
     def __post_init__(self) -> None:
         V = _read_only(self.vertices, np.float64, (None, 3), "vertices")
@@ -112,11 +158,44 @@ class HumanMesh:
                 except ValueError as exc:
                     raise ValueError(f"{name}: {exc}") from exc
                 object.__setattr__(self, name, _read_only(decoded, np.int8, (len(V),), name))
+        runs: tuple[tuple[int, int, int], ...] = ((0, 0, len(V)),) if len(V) else ()
+        if self.person is not None:
+            pid = _read_only(decode_person(self.person), np.int32, (len(V),), "person")  # (ValueError: "person: ")
+            object.__setattr__(self, "person", pid)
+            cut = np.flatnonzero(pid[1:] != pid[:-1]) + 1
+            starts, ends = np.concatenate([[0], cut]), np.concatenate([cut, [len(pid)]])
+            ids = pid[starts] if len(pid) else pid[:0]
+            uniq, counts = np.unique(ids, return_counts=True)
+            if (counts > 1).any():
+                dup = int(uniq[np.argmax(counts > 1)])
+                raise ValueError(f"person: the vertices of person {dup} are not one contiguous block")
+            runs = tuple((int(i), int(a), int(b)) for i, a, b in zip(ids, starts, ends, strict=True))
+        object.__setattr__(self, "_runs", runs)
+        object.__setattr__(self, "_people", tuple(r[0] for r in runs))
 
     @classmethod
     def nobody(cls, stamp_ns: int) -> HumanMesh:
         """An empty mesh: nobody in view at ``stamp_ns``."""
         return cls(stamp_ns, np.zeros((0, 3)))
+
+    @property
+    def people(self) -> tuple[int, ...]:
+        """The people's ids, in the mesh's order (``(0,)`` for a mesh without ``person``; ``()``: nobody)."""
+        return self._people
+
+    def blocks(self, n_vertices: int) -> tuple[tuple[int, slice], ...]:
+        """Each person's (id, slice of :attr:`vertices`), in the mesh's order, for triangles that index
+        ``n_vertices`` vertices of a person (``MeshFaces.n_vertices``).
+
+        Raises:
+            ValueError: a person's block has fewer vertices than that (the faces would index another person's
+                or beyond the mesh)."""
+        for pid, a, b in self._runs:
+            if b - a < n_vertices:
+                if self.person is None:
+                    raise ValueError(f"the faces index {n_vertices} vertices, the mesh has {b - a}")
+                raise ValueError(f"person {pid} has {b - a} vertices, the faces index {n_vertices}")
+        return tuple((pid, slice(a, b)) for pid, a, b in self._runs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,18 +228,30 @@ class PointLayer:
         stamp_ns: the camera frame's stamp, ns.
         points: (N, 3) float64, world, m (read-only copy).
         rays: (N, 3) float64 unit viewing directions camera -> point (read-only copy).
+        person: (N,) int32: the person whose mesh explains each point, or ``contracts.UNATTRIBUTED`` (-1; a
+            person's point no mesh explains), validated by ``contracts.decode_person``; None: the points of the
+            mesh's one person (unattributed when the mesh has several). Only ``person_points`` reads it.
         version: unique in the process, assigned at construction.
     """
 
     stamp_ns: int
     points: NDArray[np.float64]
     rays: NDArray[np.float64]
+    person: NDArray[np.int32] | None = None
     version: int = field(default_factory=_next_version, init=False)
 
     def __post_init__(self) -> None:
         P = _read_only(self.points, np.float64, (None, 3), "points")
         object.__setattr__(self, "points", P)
         object.__setattr__(self, "rays", _read_only(self.rays, np.float64, (len(P), 3), "rays"))
+        if self.person is not None:
+            pid = decode_person(self.person, allow_unattributed=True)
+            object.__setattr__(self, "person", _read_only(pid, np.int32, (len(P),), "person"))
+
+
+#: A cache slot: a layer's name (one candidate: unknown occupancy, a person_points layer without ``person``) or
+#: (layer, person id) for a person's own candidate.
+_Slot = str | tuple[str, int]
 
 
 class SeparationEvaluator:
@@ -188,21 +279,25 @@ class SeparationEvaluator:
         self.shape_pad = np.array([(link_padding or {}).get(link, 0.0) for link in self.links])
         self.part_pad = np.array([(part_padding or {}).get(part.label, 0.0) for part in BodyPart])  # (14,) m
         self.monitor = monitor
-        self._zd: dict[str, float] = {}  # the last evaluation's margin per layer (m)
-        self._meshes: list[tuple[int, NDArray[np.float64]]] = []  # (stamp ns, vertices) of the last 0.3 s
-        self._mesh_seen: bool | None = None  # the last mesh distance's triangle was measured (None: no support)
+        # per person id: (stamp ns, its vertices) of the last 0.3 s (the body parts' velocities)
+        self._meshes: dict[int, list[tuple[int, NDArray[np.float64]]]] = {}
+        self._people_of = 0  # the version of the mesh whose people the per-person state was last pruned to
         # a layer's last exact distance is reused, lowered by how far the robot (and the predicted person) can
         # have moved since, while that is at most reuse_tolerance (m; 0: every evaluation exact)
         self.reuse_tolerance = float(reuse_tolerance)
         self._radius = np.array([sh.bounding_radius() for sh in shapes], dtype=np.float64) * (1 + 1e-9) + 1e-12
-        self._exact: dict[str, tuple[Any, ...]] = {}  # layer -> (key, poses, shift, (result, extra))
-        self.reused = 0  # evaluations (per layer) answered from a bound rather than an exact distance
-        self._clouds: dict[str, list[tuple[Any, ...]]] = {}  # layer -> [(PointLayer, poses, d, v)] kept
+        self._exact: dict[_Slot, tuple[Any, ...]] = {}  # slot -> (key, poses, shift, (result, extra))
+        self.reused = 0  # evaluations (per candidate) answered from a bound rather than an exact distance
+        self._clouds: dict[_Slot, list[tuple[Any, ...]]] = {}  # slot -> [(PointLayer, poses, d, v)] kept
+        # person_points split by person, per layer name: (layer version, ((id, slot, its PointLayer), ...))
+        self._split: dict[str, tuple[int, tuple[tuple[int, _Slot, PointLayer], ...]]] = {}
         # (faces version, parts (V,) int8, (F,) m): the body parts' paddings per triangle
         self._face_pad: tuple[int, NDArray[np.int8], NDArray[np.float64]] | None = None
-        # ((mesh, faces) versions, (mask or None, seen)): the triangles that count and those measured
-        self._support_of: tuple[tuple[int, int], tuple[NDArray[np.bool_] | None, NDArray[np.bool_]]] | None = None
-        self._nearest_of: tuple[int, NDArray[np.float64], int, float] | None = None  # (mesh version, q, k, d2)
+        # per person: ((mesh, faces) versions, (mask or None, seen)): the triangles that count and those measured
+        self._support_of: dict[int, tuple[tuple[int, int], tuple[NDArray[np.bool_] | None, NDArray[np.bool_]]]] = {}
+        self._nearest_of: dict[int, tuple[int, NDArray[np.float64], int, float]] = {}  # id -> (mesh version, q, k, d2)
+        # ((mesh, faces) versions, the velocity object, {id: vertices}, {id: velocity}): the last mesh's people
+        self._people_in: tuple[tuple[int, int], Any, dict[int, slice], dict[int, NDArray[np.float64]]] | None = None
 
     def evaluate(
         self,
@@ -211,142 +306,277 @@ class SeparationEvaluator:
         prev_robot: tuple[int, NDArray[np.float64]] | None,
         mesh: HumanMesh | None,
         faces: MeshFaces | None,
-        velocity: tuple[int, NDArray[np.float64]] | None = None,
+        velocity: tuple[int, NDArray[np.float64] | Mapping[int, NDArray[np.float64]]] | None = None,
         fault: str | None = None,
         points: dict[str, PointLayer] | None = None,
     ) -> Evaluation:
         """Evaluate at ``now_s`` (the caller's monotonic or bag clock, s). ``robot`` / ``prev_robot``: (stamp
         ns, shape poses (S, 4, 4) world). ``mesh`` None or with no vertices: nobody in view (safe, unless a
-        points layer has points); ``faces``: its triangles; ``velocity``: (stamp ns, (3,) m/s world), used
-        when it is the mesh's frame's. ``fault``: stop with that reason.
+        points layer has points); ``faces``: the triangles of one person's block of it; ``velocity``: (stamp
+        ns, velocities m/s world), used when it is the mesh's frame's: ``{person id: (3,)}`` (a person absent
+        from it has no trusted velocity), or one (3,) for a mesh of one person (ValueError with more).
+        ``fault``: stop with that reason.
 
-        ``points``: the measured layers by name: ``person_points`` (the person's foreground pixels; they move
-        with the person's velocity) and ``unknown_points`` (foreground no person explains: a person at the
+        Every person of the mesh is a candidate (:meth:`HumanMesh.blocks`; ValueError for a block smaller than
+        the faces index), with its own velocity. ``points``: the measured layers by name: ``person_points``
+        (the people's foreground pixels; each person's share moves with that person's velocity, the
+        unattributed ones with none) and ``unknown_points`` (foreground no person explains: a person at the
         unknown speed). Each layer gives its distance (the points with ``body_thickness`` of occupied space
         behind each along its ray) and its own margin (``Z_d``, ``Z_d_points``, ``Z_d_unknown``, plus ``v_h
-        age`` where the layer is not predicted by a velocity); the layer that allows the least speed is the
-        one the monitor acts on.
+        age`` where the layer is not predicted by a velocity); the candidate (person and layer) that allows the
+        least speed is the one the monitor acts on (ties: the nearer).
 
         The mesh's ``support`` (what the depth said of each vertex, :class:`~.contracts.Support`): a triangle
-        the camera saw through at all three corners is not there and is left out (unless that is all of them);
-        one measured at all three corners has the measured surface's margin ``Z_d_seen``; the rest (hidden,
-        unmeasured) the mesh's ``Z_d``. None: every triangle ``Z_d``."""
+        the camera saw through at all three corners is not there and is left out (unless that is all of its
+        person's); one measured at all three corners has the measured surface's margin ``Z_d_seen``; the rest
+        (hidden, unmeasured) the mesh's ``Z_d``. None: every triangle ``Z_d``."""
         if fault is not None:
             return Evaluation(self.monitor.step(now_s, fault=fault))
         st_robot, T = robot
-        p = self.monitor.p
-        cands: list[tuple[float, float, str, DistanceResult, float | None, float, float, str]] = []
+        cands: list[_Candidate] = []
         has_mesh = mesh is not None and len(mesh.vertices) > 0
-        vel = None
+        if mesh is not None and mesh.version != self._people_of:
+            self._forget(mesh.people)  # the people who left the mesh take their history with them
+            self._people_of = mesh.version
+        blocks: dict[int, slice] = {}
+        vels: dict[int, NDArray[np.float64]] = {}
+        mesh_stamp: int | None = None  # the stamp of the mesh with people in it
         if has_mesh:
             assert mesh is not None
             if faces is None:
                 return Evaluation(self.monitor.step(now_s, fault="human/mesh without human/faces"))
-            if faces.n_vertices > len(mesh.vertices):
-                raise ValueError(f"the faces index {faces.n_vertices} vertices, the mesh has {len(mesh.vertices)}")
-            st_mesh, V, parts, support, F = mesh.stamp_ns, mesh.vertices, mesh.parts, mesh.support, faces.faces
-            age = max(0.0, (st_robot - st_mesh) * 1e-9)
-            shift = None
-            if velocity is not None and velocity[0] == st_mesh:  # this frame's (a new track has none yet)
-                vel = velocity[1]
-                shift = vel * age  # the mesh predicted to the robot state's time
-            part_face_pad = None  # (F,) the body parts' paddings per triangle (m)
-            if parts is not None and self.part_pad.any():
-                part_face_pad = self._part_face_pad(parts, faces)
-            rkey = ("mesh", mesh.version, faces.version)
-            shift_v = np.zeros(3) if shift is None else shift
-            hit = self._reusable(rkey, T, shift_v)
-            if hit is not None:
-                res, (z_d_mesh, part, self._mesh_seen) = hit
-            else:
-                face_pad, face_mask, seen, z_d_mesh = part_face_pad, None, None, p.Z_d
-                if support is not None:
-                    face_mask, seen_faces = self._support_faces(mesh, faces)
-                    if p.Z_d_seen < p.Z_d:  # measured triangles: the smaller margin, the rest padded by the gap
-                        seen, z_d_mesh = seen_faces, p.Z_d_seen
-                        extra = np.where(seen, 0.0, p.Z_d - p.Z_d_seen)
-                        face_pad = extra if face_pad is None else face_pad + extra
-                res = self.geometry.distance(V, F, T, self.shape_pad, face_pad, face_mask, shift)
-                self._mesh_seen = bool(seen[res.face_index]) if seen is not None and res.face_index >= 0 else None
-                if seen is not None and res.face_index >= 0 and not seen[res.face_index]:
-                    # a hidden triangle: its distance without the margin difference, and the mesh's own margin
-                    pad = self.shape_pad[res.shape_index] + (
-                        part_face_pad[res.face_index] if part_face_pad is not None else 0.0
-                    )
-                    gap = float(np.linalg.norm(res.point_human - res.point_robot))
-                    d = max(0.0, gap - pad) if res.distance > 0 else 0.0
-                    res = replace(res, distance=d)
-                    z_d_mesh = p.Z_d
-                # the closest triangle's body part (its first vertex's), decoded into a BodyPart
-                part = (
-                    BodyPart(int(parts[F[res.face_index, 0]])).label
-                    if parts is not None and res.face_index >= 0
-                    else "unknown"
+            blocks, vels = self._people_inputs(mesh, faces, velocity)
+            mesh_stamp = mesh.stamp_ns
+            age = max(0.0, (st_robot - mesh.stamp_ns) * 1e-9)
+            whole = len(blocks) == 1
+            for pid, sl in blocks.items():
+                cands.append(
+                    self._mesh_candidate(pid, sl, whole, mesh, faces, vels.get(pid), age, T, prev_robot, st_robot)
                 )
-                self._store(rkey, T, shift_v, res, (z_d_mesh, part, self._mesh_seen))
-            self._remember_mesh(st_mesh, V)
-            v_part = self._part_velocity(F[res.face_index]) if res.face_index >= 0 else None
-            cands.append(self._candidate("mesh", res, vel, age, z_d_mesh, T, prev_robot, st_robot, part, v_part))
         for name, layer in (points or {}).items():
-            st_pts, P, rays = layer.stamp_ns, layer.points, layer.rays
-            if len(P) == 0:
+            if len(layer.points) == 0:
                 continue
-            age = max(0.0, (st_robot - st_pts) * 1e-9)
-            # the person's points move with the person's velocity of the same frame
-            v = vel if name == "person_points" and mesh is not None and st_pts == mesh.stamp_ns else None
-            shift_p = v * age if v is not None else np.zeros(3)
-            rkey = (name, layer.version)
-            hit = self._reusable(rkey, T, shift_p)
-            unshifted = None  # this cloud's exact distance to the robot as it stands, when computed here
-            if hit is not None:
-                res, measured = hit
-            else:
-                r = self.geometry.points_distance(P + shift_p, T, self.shape_pad, rays, p.body_thickness)
-                res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
-                measured = P[r.point_index]  # the measured point whose hidden segment was closest (frame time)
-                self._store(rkey, T, shift_p, res, measured)
-                if not shift_p.any():
-                    unshifted = r.distance
-            v_meas = self._approach(name, layer, T, unshifted)
-            z_d = p.Z_d_points if name == "person_points" else p.Z_d_unknown
-            part = "unknown" if name == "unknown_points" else "measured"
-            v_part = None
-            if v is not None and mesh is not None:  # the body part nearest the measured point, its velocity
-                k, d2k = self._nearest_vertex(mesh, measured)
-                if d2k > p.points_explained**2:  # the mesh does not explain it: neither its velocity nor parts
-                    v = None
-                else:
-                    v_part = self._part_velocity(np.array([k]))
-            cands.append(self._candidate(name, res, v, age, z_d, T, prev_robot, st_robot, part, v_part, v_meas))
+            age = max(0.0, (st_robot - layer.stamp_ns) * 1e-9)
+            # the person's points move with that person's velocity of the same frame
+            same_frame = name == "person_points" and layer.stamp_ns == mesh_stamp
+            for pid, slot, share in self._shares(name, layer, mesh if has_mesh else None):
+                v = vels.get(pid) if same_frame and pid is not None else None
+                cands.append(
+                    self._points_candidate(name, slot, pid, share, v, age, T, prev_robot, st_robot, mesh, blocks)
+                )
         if not cands:
             return Evaluation(self.monitor.step(now_s, no_person=True))
-        # the layer that allows the least robot speed (ties: the nearer)
-        _, _, layer, res, v_h, v_r, age, part = min(cands, key=lambda c: (c[0], c[1]))
+        best = min(cands, key=lambda c: (c.allowed, c.distance))  # the least robot speed (ties: the nearer)
+        res = best.res
         out = self.monitor.step(
-            now_s, distance=res.distance, v_h_toward=v_h, v_r_toward=v_r, age=age, z_d=self._zd[layer]
+            now_s, distance=res.distance, v_h_toward=best.v_h, v_r_toward=best.v_r, age=best.age, z_d=best.z_d
         )
-        per_layer = {c[2]: c[1] for c in cands}  # each layer's own distance (m), for the accounting
-        detail: dict[str, Any] = {"layer_distance_m": per_layer}
-        if has_mesh and self._mesh_seen is not None:
-            detail["mesh_seen"] = self._mesh_seen  # the mesh's closest triangle was measured (Z_d_seen)
-        return Evaluation(out, res, self.links[res.shape_index], part, age, layer, detail)
+        per_layer: dict[str, float] = {}  # each layer's nearest person's distance (m), for the accounting
+        per_person: dict[int, float] = {}  # each person's nearest layer's distance (m)
+        nearest_mesh: _Candidate | None = None
+        for c in cands:
+            if c.layer not in per_layer or c.distance < per_layer[c.layer]:
+                per_layer[c.layer] = c.distance
+                if c.layer == "mesh":
+                    nearest_mesh = c
+            if (
+                c.person is not None
+                and c.person >= 0
+                and (c.person not in per_person or c.distance < per_person[c.person])
+            ):
+                per_person[c.person] = c.distance
+        detail: dict[str, Any] = {"layer_distance_m": per_layer, "person_distance_m": per_person}
+        if nearest_mesh is not None and nearest_mesh.seen is not None:
+            detail["mesh_seen"] = nearest_mesh.seen  # the mesh's closest triangle was measured (Z_d_seen)
+        person = best.person if best.person is not None and best.person >= 0 else None
+        return Evaluation(out, res, self.links[res.shape_index], best.part, best.age, best.layer, detail, person)
 
-    def _nearest_vertex(self, mesh: HumanMesh, q: NDArray[np.float64]) -> tuple[int, float]:
-        """The vertex of ``mesh`` nearest point ``q`` (3,) world m and its squared distance (m²), kept while
-        both stay the same (the mesh's version, ``q``'s value: the monitor evaluates one mesh and cloud at every
-        robot state)."""
-        last = self._nearest_of
+    def _people_inputs(
+        self,
+        mesh: HumanMesh,
+        faces: MeshFaces,
+        velocity: tuple[int, NDArray[np.float64] | Mapping[int, NDArray[np.float64]]] | None,
+    ) -> tuple[dict[int, slice], dict[int, NDArray[np.float64]]]:
+        """The mesh's people ({id: its vertices}, :meth:`HumanMesh.blocks`) and their trusted velocities ((3,)
+        m/s world by id, of the mesh's frame: none of another stamp, a new track has none yet), kept while the
+        mesh, the faces and the velocity object stay the same (the monitor evaluates them at every robot
+        state)."""
+        last = self._people_in
+        if last is not None and last[0] == (mesh.version, faces.version) and last[1] is velocity:
+            return last[2], last[3]
+        blocks = dict(mesh.blocks(faces.n_vertices))
+        vels: dict[int, NDArray[np.float64]] = {}
+        if velocity is not None:
+            st, v = velocity
+            if isinstance(v, np.ndarray) or not isinstance(v, Mapping):  # one (3,): the mesh's one person's
+                people = mesh.people
+                if len(people) != 1:
+                    raise ValueError(f"one velocity for a mesh of {len(people)} people: give {{person id: velocity}}")
+                v = {people[0]: v}
+            if st == mesh.stamp_ns:
+                vels = {int(k): np.asarray(x, dtype=np.float64).reshape(3) for k, x in v.items()}
+        self._people_in = ((mesh.version, faces.version), velocity, blocks, vels)
+        return blocks, vels
+
+    def _shares(
+        self, name: str, layer: PointLayer, mesh: HumanMesh | None
+    ) -> tuple[tuple[int | None, _Slot, PointLayer], ...]:
+        """A layer's candidates: (person id, cache slot, its points). ``person_points`` with a ``person`` field:
+        one per person (and one for the unattributed points, id -1), split once per message; without it: all
+        of them the mesh's one person's (unattributed with several or none). Any other layer: one, no person."""
+        if name != "person_points":
+            return ((None, name, layer),)
+        if layer.person is None:
+            people = mesh.people if mesh is not None else ()
+            return ((people[0] if len(people) == 1 else UNATTRIBUTED, name, layer),)
+        last = self._split.get(name)
+        if last is None or last[0] != layer.version:
+            ids = layer.person
+            shares = []
+            for pid in np.unique(ids).tolist():
+                m = ids == pid
+                shares.append((int(pid), (name, int(pid)), PointLayer(layer.stamp_ns, layer.points[m], layer.rays[m])))
+            last = self._split[name] = (layer.version, tuple(shares))
+        return last[1]
+
+    def _forget(self, people: tuple[int, ...]) -> None:
+        """Drop what is kept of the people not in ``people`` (their meshes, clouds, caches)."""
+        keep = set(people)
+
+        def gone(slot: _Slot) -> bool:
+            return isinstance(slot, tuple) and slot[1] >= 0 and slot[1] not in keep
+
+        for d in (self._meshes, self._support_of, self._nearest_of):
+            for pid in [k for k in d if k not in keep]:
+                del d[pid]
+        for slots in (self._exact, self._clouds):
+            for slot in [k for k in slots if gone(k)]:
+                del slots[slot]
+
+    def _mesh_candidate(
+        self,
+        pid: int,
+        sl: slice,
+        whole: bool,
+        mesh: HumanMesh,
+        faces: MeshFaces,
+        vel: NDArray[np.float64] | None,
+        age: float,
+        T: NDArray[np.float64],
+        prev_robot: tuple[int, NDArray[np.float64]] | None,
+        st_robot: int,
+    ) -> _Candidate:
+        """Person ``pid``'s mesh (vertices ``sl`` of ``mesh``; ``whole``: all of them) as a candidate: its exact
+        distance (or the reused bound), moved by its velocity ``vel`` (m/s, None: not predicted) over ``age``
+        s; its closest body part and that part's velocity from the person's kept meshes."""
+        p = self.monitor.p
+        V = mesh.vertices if whole else mesh.vertices[sl]
+        parts = mesh.parts if whole or mesh.parts is None else mesh.parts[sl]
+        F = faces.faces
+        shift = None if vel is None else vel * age  # the mesh predicted to the robot state's time
+        part_face_pad = None  # (F,) the body parts' paddings per triangle (m)
+        if parts is not None and self.part_pad.any():
+            part_face_pad = self._part_face_pad(parts, faces)
+        rkey = (("mesh", pid), mesh.version, faces.version)
+        shift_v = np.zeros(3) if shift is None else shift
+        hit = self._reusable(rkey, T, shift_v)
+        if hit is not None:
+            res, (z_d_mesh, part, seen_closest) = hit
+        else:
+            face_pad, face_mask, seen, z_d_mesh = part_face_pad, None, None, p.Z_d
+            if mesh.support is not None:
+                face_mask, seen_faces = self._support_faces(pid, sl, whole, mesh, faces)
+                if p.Z_d_seen < p.Z_d:  # measured triangles: the smaller margin, the rest padded by the gap
+                    seen, z_d_mesh = seen_faces, p.Z_d_seen
+                    extra = np.where(seen, 0.0, p.Z_d - p.Z_d_seen)
+                    face_pad = extra if face_pad is None else face_pad + extra
+            res = self.geometry.distance(V, F, T, self.shape_pad, face_pad, face_mask, shift)
+            seen_closest = bool(seen[res.face_index]) if seen is not None and res.face_index >= 0 else None
+            if seen is not None and res.face_index >= 0 and not seen[res.face_index]:
+                # a hidden triangle: its distance without the margin difference, and the mesh's own margin
+                pad = self.shape_pad[res.shape_index] + (
+                    part_face_pad[res.face_index] if part_face_pad is not None else 0.0
+                )
+                gap = float(np.linalg.norm(res.point_human - res.point_robot))
+                d = max(0.0, gap - pad) if res.distance > 0 else 0.0
+                res = replace(res, distance=d)
+                z_d_mesh = p.Z_d
+            # the closest triangle's body part (its first vertex's), decoded into a BodyPart
+            part = (
+                BodyPart(int(parts[F[res.face_index, 0]])).label
+                if parts is not None and res.face_index >= 0
+                else "unknown"
+            )
+            self._store(rkey, T, shift_v, res, (z_d_mesh, part, seen_closest))
+        self._remember_mesh(pid, mesh.stamp_ns, V)
+        v_part = self._part_velocity(pid, F[res.face_index]) if res.face_index >= 0 else None
+        return self._candidate(
+            "mesh", res, vel, age, z_d_mesh, T, prev_robot, st_robot, part, v_part, None, pid, seen_closest
+        )
+
+    def _points_candidate(
+        self,
+        name: str,
+        slot: _Slot,
+        pid: int | None,
+        layer: PointLayer,
+        v: NDArray[np.float64] | None,
+        age: float,
+        T: NDArray[np.float64],
+        prev_robot: tuple[int, NDArray[np.float64]] | None,
+        st_robot: int,
+        mesh: HumanMesh | None,
+        blocks: dict[int, slice],
+    ) -> _Candidate:
+        """A measured layer's candidate (its points ``layer``; person ``pid``'s share for ``person_points``),
+        moved by the person's velocity ``v`` while its own mesh explains its closest point."""
+        p = self.monitor.p
+        P, rays = layer.points, layer.rays
+        shift_p = v * age if v is not None else np.zeros(3)
+        rkey = (slot, layer.version)
+        hit = self._reusable(rkey, T, shift_p)
+        unshifted = None  # this cloud's exact distance to the robot as it stands, when computed here
+        if hit is not None:
+            res, measured = hit
+        else:
+            r = self.geometry.points_distance(P + shift_p, T, self.shape_pad, rays, p.body_thickness)
+            res = DistanceResult(r.distance, r.point, r.point_robot, r.shape_index, -1, 0)
+            measured = P[r.point_index]  # the measured point whose hidden segment was closest (frame time)
+            self._store(rkey, T, shift_p, res, measured)
+            if not shift_p.any():
+                unshifted = r.distance
+        v_meas = self._approach(slot, layer, T, unshifted)
+        z_d = p.Z_d_points if name == "person_points" else p.Z_d_unknown
+        part = "unknown" if name == "unknown_points" else "measured"
+        v_part = None
+        if v is not None:  # the body part of its person nearest the measured point, its velocity
+            sl = blocks.get(pid) if pid is not None else None
+            if sl is None or mesh is None or pid is None:  # no mesh of its own explains it
+                v = None
+            else:
+                k, d2k = self._nearest_vertex(pid, sl, mesh, measured)
+                if d2k > p.points_explained**2:  # its mesh does not explain it: neither its velocity nor parts
+                    v = None
+                else:
+                    v_part = self._part_velocity(pid, np.array([k]))
+        return self._candidate(name, res, v, age, z_d, T, prev_robot, st_robot, part, v_part, v_meas, pid)
+
+    def _nearest_vertex(self, pid: int, sl: slice, mesh: HumanMesh, q: NDArray[np.float64]) -> tuple[int, float]:
+        """The vertex of person ``pid``'s block ``sl`` of ``mesh`` nearest point ``q`` (3,) world m (its index in
+        the block) and its squared distance (m²), kept while both stay the same (the mesh's version, ``q``'s
+        value: the monitor evaluates one mesh and cloud at every robot state)."""
+        last = self._nearest_of.get(pid)
         if last is not None and last[0] == mesh.version and np.array_equal(last[1], q):
             return last[2], last[3]
-        d2 = np.sum((mesh.vertices - q) ** 2, axis=1)
+        d2 = np.sum((mesh.vertices[sl] - q) ** 2, axis=1)
         k = int(np.argmin(d2))
-        self._nearest_of = (mesh.version, q.copy(), k, float(d2[k]))
+        self._nearest_of[pid] = (mesh.version, q.copy(), k, float(d2[k]))
         return k, float(d2[k])
 
     def _part_face_pad(self, parts: NDArray[np.int8], faces: MeshFaces) -> NDArray[np.float64]:
         """(F,) m: each triangle's body-part padding (the largest of its corners' parts'), kept while the
         faces (their version) and the parts (their content: each message decodes its own, the same for one
-        body model) stay the same."""
+        body model and for every person of it) stay the same."""
         last = self._face_pad
         if last is None or last[0] != faces.version or not np.array_equal(last[1], parts):
             last = self._face_pad = (faces.version, parts, self.part_pad[parts][faces.faces].max(axis=1))
@@ -354,18 +584,19 @@ class SeparationEvaluator:
 
     def _approach(
         self,
-        name: str,
+        slot: _Slot,
         layer: PointLayer,
         T: NDArray[np.float64],
         d_now: float | None = None,
     ) -> float | None:
-        """The measured layer's own approach speed toward the robot (m/s, positive = closer), from its clouds
-        of the last ``PART_VELOCITY_WINDOW`` s: the oldest kept cloud's distance to the robot as it stood then,
-        minus this cloud's distance to that same robot pose, over the time between them (the robot's own
-        motion left out; measured, whatever the fitted mesh says). None without an older
-        cloud in the window. Computed once per cloud (two more distances, one when ``d_now``, the cloud's exact
-        distance at ``T``, is given), kept for its evaluations (keyed on the layer's version)."""
-        hist = self._clouds.setdefault(name, [])
+        """The measured cloud's own approach speed toward the robot (m/s, positive = closer), from the clouds
+        of its ``slot`` (its layer, or one person's share of it) of the last ``PART_VELOCITY_WINDOW`` s: the
+        oldest kept cloud's distance to the robot as it stood then, minus this cloud's distance to that same
+        robot pose, over the time between them (the robot's own motion left out; measured, whatever the
+        fitted mesh says). None without an older cloud in the window. Computed once per cloud (two more
+        distances, one when ``d_now``, the cloud's exact distance at ``T``, is given), kept for its
+        evaluations (keyed on the cloud's version)."""
+        hist = self._clouds.setdefault(slot, [])
         if hist and hist[-1][0].version == layer.version:
             return hist[-1][3]
         p = self.monitor.p
@@ -387,12 +618,12 @@ class SeparationEvaluator:
     def _reusable(
         self, key: tuple[Any, ...], T: NDArray[np.float64], shift: NDArray[np.float64]
     ) -> tuple[DistanceResult, Any] | None:
-        """The layer's last exact result for the same data (``key``), lowered by a bound on how far any robot
-        surface point and the predicted person have moved since: for a shape within radius r of its origin,
-        ``|t - t0| + ||R - R0||_F r``; the largest over the shapes plus ``|shift - shift0|``. Every distance
-        of the layer then is at least the old minimum minus that, so the result never exceeds the exact one
-        (its points follow: the robot point with its shape, the person point by the shift). None when the
-        data changed (``key``: the layer's name and its inputs' versions), the bound exceeds
+        """The candidate's last exact result for the same data (``key``), lowered by a bound on how far any
+        robot surface point and the predicted person have moved since: for a shape within radius r of its
+        origin, ``|t - t0| + ||R - R0||_F r``; the largest over the shapes plus ``|shift - shift0|``. Every
+        distance of the candidate then is at least the old minimum minus that, so the result never exceeds the
+        exact one (its points follow: the robot point with its shape, the person point by the shift). None when
+        the data changed (``key``: the candidate's slot and its inputs' versions), the bound exceeds
         ``reuse_tolerance``, or reuse is off."""
         if self.reuse_tolerance <= 0.0:
             return None
@@ -425,40 +656,45 @@ class SeparationEvaluator:
         res: DistanceResult,
         extra: Any,
     ) -> None:
-        """Remember a layer's exact result under ``key`` (the layer's name, then its inputs' versions)."""
+        """Remember a candidate's exact result under ``key`` (its slot, then its inputs' versions)."""
         if self.reuse_tolerance > 0.0:
             self._exact[key[0]] = (key, T.copy(), shift.copy(), (res, extra))
 
-    def _support_faces(self, mesh: HumanMesh, faces: MeshFaces) -> tuple[NDArray[np.bool_] | None, NDArray[np.bool_]]:
-        """The triangles that count ((F,) bool; None: all; those seen through at all three corners do not,
-        unless all are) and those measured at all three corners ((F,) bool), for this mesh (kept while its and
-        the faces' versions are: the monitor evaluates one mesh at every robot state)."""
+    def _support_faces(
+        self, pid: int, sl: slice, whole: bool, mesh: HumanMesh, faces: MeshFaces
+    ) -> tuple[NDArray[np.bool_] | None, NDArray[np.bool_]]:
+        """Person ``pid``'s (vertices ``sl``) triangles that count ((F,) bool; None: all; those seen through at
+        all three corners do not, unless all are) and those measured at all three corners ((F,) bool), for this
+        mesh (kept while its and the faces' versions are: the monitor evaluates one mesh at every robot
+        state)."""
         key = (mesh.version, faces.version)
-        last = self._support_of
+        last = self._support_of.get(pid)
         if last is None or last[0] != key:
             assert mesh.support is not None
-            sf = mesh.support[faces.faces]
+            sf = (mesh.support if whole else mesh.support[sl])[faces.faces]
             free = (sf == Support.FREE).all(axis=1)
             mask = None if free.all() or not free.any() else ~free
-            last = self._support_of = (key, (mask, (sf == Support.SEEN).all(axis=1)))
+            last = self._support_of[pid] = (key, (mask, (sf == Support.SEEN).all(axis=1)))
         return last[1]
 
-    def _remember_mesh(self, stamp_ns: int, V: NDArray[np.float64]) -> None:
-        """Keep the meshes of the last ``PART_VELOCITY_WINDOW`` s, one per stamp (as published)."""
-        if self._meshes and self._meshes[-1][0] == stamp_ns:
+    def _remember_mesh(self, pid: int, stamp_ns: int, V: NDArray[np.float64]) -> None:
+        """Keep person ``pid``'s meshes of the last ``PART_VELOCITY_WINDOW`` s, one per stamp (as published)."""
+        hist = self._meshes.setdefault(pid, [])
+        if hist and hist[-1][0] == stamp_ns:
             return
-        if self._meshes and (stamp_ns < self._meshes[-1][0] or V.shape != self._meshes[-1][1].shape):
-            self._meshes = []  # a clock reset, another body model
-        self._meshes.append((stamp_ns, V))
-        while len(self._meshes) > 2 and (stamp_ns - self._meshes[0][0]) * 1e-9 > PART_VELOCITY_WINDOW:
-            self._meshes.pop(0)
+        if hist and (stamp_ns < hist[-1][0] or V.shape != hist[-1][1].shape):
+            hist.clear()  # a clock reset, another body model
+        hist.append((stamp_ns, V))
+        while len(hist) > 2 and (stamp_ns - hist[0][0]) * 1e-9 > PART_VELOCITY_WINDOW:
+            hist.pop(0)
 
-    def _part_velocity(self, vertices: NDArray[np.int64]) -> NDArray[np.float64] | None:
-        """The mean velocity (m/s, world) of these mesh vertices from the oldest kept mesh (at most
-        ``PART_VELOCITY_WINDOW`` s old) to the newest; None without two such meshes."""
-        if len(self._meshes) < 2:
+    def _part_velocity(self, pid: int, vertices: NDArray[np.int64]) -> NDArray[np.float64] | None:
+        """The mean velocity (m/s, world) of these vertices of person ``pid``'s mesh from its oldest kept mesh
+        (at most ``PART_VELOCITY_WINDOW`` s old) to the newest; None without two such meshes."""
+        hist = self._meshes.get(pid)
+        if hist is None or len(hist) < 2:
             return None
-        (s0, V0), (s1, V1) = self._meshes[0], self._meshes[-1]
+        (s0, V0), (s1, V1) = hist[0], hist[-1]
         dt = (s1 - s0) * 1e-9
         if not (0 < dt <= PART_VELOCITY_WINDOW + 1e-6):
             return None
@@ -477,14 +713,16 @@ class SeparationEvaluator:
         part: str,
         v_part: NDArray[np.float64] | None = None,
         v_measured: float | None = None,
-    ) -> tuple[float, float, str, DistanceResult, float | None, float, float, str]:
-        """One layer's (allowed speed, distance, name, result, v_h toward, v_r toward, age, body part); its
-        margin (``z_d`` plus ``v_h age`` when no velocity predicts it) is kept in ``self._zd``. The human
-        speed is the person's velocity toward the robot, or the closest body part's (``v_part``, from the
-        last two meshes: a swinging hand moves faster than the body) when that is larger, or the measured
-        layer's own approach (``v_measured``, m/s) when that is larger still. Without a velocity (no trusted
-        track, or a measured point the mesh does not explain) the person's points move at their measured
-        approach alone, unknown occupancy at no less than the unknown speed; with neither, the unknown speed."""
+        person: int | None = None,
+        seen: bool | None = None,
+    ) -> _Candidate:
+        """One candidate (:class:`_Candidate`); its margin is ``z_d`` plus ``v_h age`` when no velocity predicts
+        it. The human speed is the person's velocity toward the robot, or the closest body part's (``v_part``,
+        from the person's kept meshes: a swinging hand moves faster than the body) when that is larger, or the
+        measured layer's own approach (``v_measured``, m/s) when that is larger still. Without a velocity (no
+        trusted track, or a measured point its mesh does not explain) the person's points move at their
+        measured approach alone, unknown occupancy at no less than the unknown speed; with neither, the
+        unknown speed."""
         p = self.monitor.p
         n = res.point_human - res.point_robot
         norm = float(np.linalg.norm(n))
@@ -502,7 +740,6 @@ class SeparationEvaluator:
         v_used = human_speed(v_h, p)
         if vel is None:
             z_d += v_used * age  # not predicted: the person may have come this much closer since the frame
-        self._zd[layer] = z_d
         v_r = 0.0
         if prev_robot is not None and norm > 1e-9:
             dt = (st_robot - prev_robot[0]) * 1e-9
@@ -512,4 +749,4 @@ class SeparationEvaluator:
                 prev = prev_robot[1][k] @ local
                 v_r = max(0.0, float(((res.point_robot - prev[:3]) / dt) @ n))
         allowed = allowed_speed(res.distance, v_used, p, age, z_d)
-        return allowed, res.distance, layer, res, v_h, v_r, age, part
+        return _Candidate(allowed, res.distance, layer, res, v_h, v_r, age, part, z_d, person, seen)

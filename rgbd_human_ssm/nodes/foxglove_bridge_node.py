@@ -10,7 +10,8 @@ in ``world_frame`` except the image:
     ``/camera/color/image_raw`` (foxglove.RawImage) <- ``camera/color/image_raw``, at most ``image_rate`` Hz;
     ``/camera/color/camera_calibration`` (foxglove.CameraCalibration) <- ``camera/color/camera_info``, 1 Hz;
     ``/tf`` (foxglove.FrameTransforms) <- ``camera/pose`` (latched): world -> the image's frame, re-sent 1 Hz;
-    ``/human/mesh`` (foxglove.SceneUpdate, entity ``human``: a triangle list coloured by ``support``)
+    ``/human/mesh`` (foxglove.SceneUpdate, entity ``human``: one triangle list of every person, coloured by
+        ``support``)
         <- ``human/mesh`` + ``human/faces`` (latched), at most ``mesh_rate`` Hz;
     ``/human/points``, ``/scene/unknown_points``, ``/human/joints`` (the valid ones) (foxglove.PointCloud, x y z)
         <- the same topics, at most ``points_rate`` Hz;
@@ -239,6 +240,8 @@ class FoxgloveBridge(Node):
         self._robot_meshes: dict[int, tuple[bytes, bytes]] = {}  # shape index -> encoded points, indices
         self.faces_idx: bytes | None = None  # the body mesh's encoded indices (human/faces)
         self.n_vertices = 0
+        self._faces = np.zeros((0, 3), np.int64)
+        self._faces_tiled: dict[int, bytes] = {}
         self.camera_pose: PoseStamped | None = None
         self.create_subscription(String, "robot_description", self._on_description, LATCHED_QOS)
         self.create_subscription(Mesh, "human/faces", self._on_faces, LATCHED_QOS)
@@ -358,6 +361,8 @@ class FoxgloveBridge(Node):
             return
         self.faces_idx = sx.encode_indices(F)
         self.n_vertices = int(F.max()) + 1
+        self._faces = F
+        self._faces_tiled: dict[int, bytes] = {1: self.faces_idx}  # people -> the indices of that many blocks
 
     def _on_camera_pose(self, msg: PoseStamped) -> None:
         self.camera_pose = msg
@@ -435,12 +440,20 @@ class FoxgloveBridge(Node):
             return
         support = SUPPORT_FIELD in names and self.p["mesh_color_mode"] == "support"
         cols = cloud_fields(msg, (*XYZ, SUPPORT_FIELD) if support else XYZ)
-        if len(cols) != self.n_vertices:
-            raise ValueError(f"{len(cols)} vertices, human/faces index {self.n_vertices}")
+        # every person's vertices are one block that human/faces index (human/mesh's person field): one
+        # triangle list for all of them, the faces repeated per block
+        people, rest = divmod(len(cols), self.n_vertices)
+        if rest or not people:
+            raise ValueError(f"{len(cols)} vertices, not a multiple of the {self.n_vertices} human/faces index")
         if not np.isfinite(cols[:, :3]).all():
             raise ValueError("NaN/inf vertices")
+        if people not in self._faces_tiled:
+            self._faces_tiled[people] = sx.encode_indices(
+                np.concatenate([self._faces + k * self.n_vertices for k in range(people)])
+            )
         colors = sx.mesh_vertex_colors(len(cols), cols[:, 3] if support else None, self.p["mesh_color_mode"])
-        data = sx.encode_triangle_update(stamp, frame, "human", cols[:, :3], self.faces_idx, self.mesh_color, colors)
+        faces = self._faces_tiled[people]
+        data = sx.encode_triangle_update(stamp, frame, "human", cols[:, :3], faces, self.mesh_color, colors)
         self._log(self.ch_mesh, data, "human")
 
     def _cloud(self, header: Header, pts: np.ndarray) -> Any:

@@ -1,29 +1,42 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""``mesh_recovery``: the person's body mesh in ``world`` from the camera contract.
+"""``mesh_recovery``: every person's body mesh in ``world`` from the camera contract.
 
 Subscribes (sensor-data QoS): ``camera/color/image_raw``, ``camera/aligned_depth_to_color/image_raw``,
 ``camera/color/camera_info``, and (latched) ``camera/pose`` unless ``camera_pose_topic`` is empty.
-Publishes, stamped with the image stamp, in ``world_frame``:
-    ``human/mesh`` (sensor_msgs/PointCloud2): the 13,718 body vertices (x, y, z float32), Anny's vertex order,
-        and ``part`` (float32, the vertex's ``core.contracts.BodyPart`` value: head, torso, ..., hand_left, ...);
-        with the depth scene also ``support`` (float32, what the frame's depth says of the vertex:
-        0 hidden or unmeasured, 1 measured there, 2 seen through; ``core.contracts.Support``). The field
-        layouts of all the clouds are ``core.contracts``' (MESH_FIELDS, JOINTS_FIELDS, RAY_FIELDS).
-    ``human/faces`` (shape_msgs/Mesh, latched): the triangles over those vertices (published once).
-    ``human/joints`` (sensor_msgs/PointCloud2): the 23 keypoints in COCO(+feet) order (README) with fields
-        x, y, z and ``valid`` (1.0 / 0.0).
-    ``human/velocity`` (geometry_msgs/TwistStamped): the person's linear velocity, m/s (mesh mode), stamped
-    with the frame, published just before its mesh, and only once the track's velocity is trusted (its
-    standard deviation at most ``velocity_trust_std``): until then the monitor uses the unknown speed.
+Every person in view is tracked (``core/multi_recovery.py``: detections assigned to tracks by the Hungarian
+algorithm, one set of filters per track; ``core/tracking.py`` states a track's birth, death and
+re-identification rules) and every person of a frame goes out in ONE message per topic, each point naming its
+person's track id in a float32 field ``person`` (one message, not one per person: the monitor evaluates a
+frame's people together, and a frame's message either holds everyone or is withheld). Publishes, stamped with
+the image stamp, in ``world_frame``:
+    ``human/mesh`` (sensor_msgs/PointCloud2): per person, the 13,718 body vertices (x, y, z float32) in Anny's
+        vertex order, the people one after the other in id order, with ``part`` (float32, the vertex's
+        ``core.contracts.BodyPart`` value: head, torso, ..., hand_left, ...), with the depth scene also
+        ``support`` (float32, what the frame's depth says of the vertex: 0 hidden or unmeasured, 1 measured
+        there, 2 seen through; ``core.contracts.Support``), and ``person``. The field layouts of all the clouds
+        are ``core.contracts``' (MESH_FIELDS, JOINTS_FIELDS, RAY_FIELDS, PERSON_POINTS_FIELDS, VELOCITY_FIELDS).
+    ``human/faces`` (shape_msgs/Mesh, latched): the triangles over one person's vertices (published once; they
+        index each person's block).
+    ``human/joints`` (sensor_msgs/PointCloud2): per person the 23 keypoints in COCO(+feet) order (README) with
+        fields x, y, z, ``valid`` (1.0 / 0.0) and ``person``.
+    ``human/velocities`` (sensor_msgs/PointCloud2): one point per person whose velocity is trusted (its
+        standard deviation at most ``velocity_trust_std``), x, y, z = the velocity in world, m/s, and
+        ``person``; published just before the mesh (mesh mode). A person absent from it has none yet: the
+        monitor uses the unknown speed for them.
     ``human/markers`` (visualization_msgs/MarkerArray): the mesh (triangle list) and joints, at most
         ``marker_rate`` Hz and only while subscribed.
-    ``/diagnostics``: detection state, depth-valid joints, fit residual, latency.
+    ``human/points`` (the measured person points) also carries ``person``: the track whose mesh explains the
+        point, or -1.
+    ``/diagnostics``: people, track ids, detection state, depth-valid joints, fit residual, latency, and the
+        floor check (the floor measured from the background's depth and the people's feet against the camera
+        pose: a calibration whose height or tilt disagree is a WARN naming the error).
 No person in view publishes an empty ``human/mesh`` (which the monitor takes as safe), so it is published
-only when the camera can account for the person: a person detected but not placed (status ``lost``: no usable
-depth on the body) or a tracked person who vanished inside the image (hidden behind something, or missed by
-the network, for longer than ``max_gap``; last placed clear of the image border, so not seen leaving)
-publishes nothing until placed again: the monitor's human data goes stale and it stops (``human_timeout``).
+only when the camera can account for every person: a person detected but not placed (status ``lost``: no
+usable depth on the body) or a tracked person who vanished inside the image (hidden behind something, or
+missed by the network, for longer than ``max_gap``; last placed clear of the image border, so not seen
+leaving; until re-identified) withholds the whole frame: the monitor's human data goes stale and it stops
+(``human_timeout``).
 In ``mode: skeleton`` (the baseline, which has no volume to measure a distance to) a person in view never
 gives a ``human/mesh`` either: only nobody in view does, so a monitor on a skeleton graph stops whenever a
 person is seen.
@@ -46,7 +59,7 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseArray, PoseStamped, TwistStamped
+from geometry_msgs.msg import Point, PoseArray, PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from shape_msgs.msg import Mesh, MeshTriangle
@@ -55,9 +68,11 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError, StampPairer
-from ..core.contracts import PART_FIELD, RAY_FIELDS, SUPPORT_FIELD, VALID_FIELD
+from ..core.contracts import PART_FIELD, PERSON_FIELD, RAY_FIELDS, SUPPORT_FIELD, VALID_FIELD
 from ..core.depth_scene import BackgroundModel, DepthScene, SceneConfig
-from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
+from ..core.floor import FloorCheck, FloorMonitor
+from ..core.mesh_recovery import MeshRecoveryConfig
+from ..core.multi_recovery import FrameEstimate, MultiMeshRecovery
 from ..core.pipeline import LatestFramePipeline
 from ..core.pose_network import BlazePose, NetworkUnavailable, PoseDetection
 from ..core.robot_model import CollisionShape, URDFError, load_robot_model
@@ -80,13 +95,12 @@ from ..ros.throttle import PerReasonThrottle
 
 NODE_NAME = "mesh_recovery"
 #: a frame on its way through the pipeline: (stamp ns, rgb (H, W, 3) uint8, depth (H, W) float32 m, the
-#: MeshRecovery of its camera)
-_Frame = tuple[int, np.ndarray, np.ndarray, MeshRecovery]
+#: MultiMeshRecovery of its camera)
+_Frame = tuple[int, np.ndarray, np.ndarray, MultiMeshRecovery]
 #: Input stamps further ahead of the node clock are dropped, ns (camera_ingest's default max_future).
 MAX_FUTURE_NS = 1_000_000_000
 #: A pair more than this before the last processed one is a clock reset, not an out-of-order pair, ns.
 STAMP_RESET_NS = 1_000_000_000
-#: A person placed this close to the image border (a fraction of its width) may leave the view unseen.
 
 PARAMS = (
     ParamSpec(
@@ -184,6 +198,29 @@ PARAMS = (
         "meshes a second where the node has two cores of its own; on two shared cores it raised the latency by "
         "half); false: one frame at a time in the executor.",
     ),
+    ParamSpec(
+        "max_people",
+        4,
+        "People detected per frame (BlazePose's detector and landmark models run directly, ~15 ms a person; 1: "
+        "mediapipe's single-person solution, one person only).",
+        minimum=1,
+        maximum=10,
+    ),
+    ParamSpec("floor_height", 0.0, "The floor's height in world, m (the floor check's).", minimum=-10.0, maximum=10.0),
+    ParamSpec(
+        "floor_height_tolerance",
+        0.05,
+        "The floor check flags a camera height (calibration vs the measured floor) off by more than this, m.",
+        minimum=0.001,
+        maximum=1.0,
+    ),
+    ParamSpec(
+        "floor_tilt_tolerance",
+        2.0,
+        "The floor check flags a measured floor tilted from the calibration's by more than this, deg.",
+        minimum=0.01,
+        maximum=45.0,
+    ),
     ParamSpec("marker_rate", 5.0, "Highest rate of human/markers, Hz (0: never).", minimum=0.0, maximum=100.0),
     ParamSpec(
         "niceness",
@@ -236,16 +273,21 @@ class MeshRecoveryNode(Node):
         )
         self.body = body if body is not None or p["mode"] == "skeleton" else AnnyBody(threads=1)
         try:
-            self.network = BlazePose(tracking=True)
+            if p["max_people"] == 1:
+                self.network: Any = BlazePose(tracking=True)
+            else:
+                from ..core.multi_pose import BlazePoseMulti
+
+                self.network = BlazePoseMulti(max_people=p["max_people"], tracking=True)
         except NetworkUnavailable as exc:  # one line and exit 1, as a bad parameter
             raise ParameterError(str(exc)) from exc
-        self.recovery: MeshRecovery | None = None
+        self.recovery: MultiMeshRecovery | None = None
         self.camera: CameraIntrinsics | None = None
         self.pairer: StampPairer[Image] = StampPairer(int(p["pairing_tolerance"] * 1e9), max_buffer=5)
         self.pub_mesh = self.create_publisher(PointCloud2, "human/mesh", ROBOT_STATE_QOS)
         self.pub_faces = self.create_publisher(Mesh, "human/faces", LATCHED_QOS)
         self.pub_joints = self.create_publisher(PointCloud2, "human/joints", ROBOT_STATE_QOS)
-        self.pub_vel = self.create_publisher(TwistStamped, "human/velocity", ROBOT_STATE_QOS)
+        self.pub_vel = self.create_publisher(PointCloud2, "human/velocities", ROBOT_STATE_QOS)
         self.pub_markers = self.create_publisher(MarkerArray, "human/markers", MARKERS_QOS)
         # the measured layers (reliable, as the mesh: safety inputs of the monitor)
         self.pub_points = self.create_publisher(PointCloud2, "human/points", ROBOT_STATE_QOS)
@@ -282,12 +324,15 @@ class MeshRecoveryNode(Node):
             )
         self._parts = self.body.part_of_vertex.astype(np.float64) if self.body is not None else np.zeros(0)
         self._unknown_ok = False  # a background fits the camera: unknown occupancy can be told from the cell
+        # the floor measured (the background's depth, the people's feet) against the camera pose
+        self.floor_check = FloorCheck(p["floor_height"], p["floor_height_tolerance"], p["floor_tilt_tolerance"])
+        self.floor = FloorMonitor(self.T_world_camera, self.floor_check)
         self.processed = 0
         self.drops: Counter[str] = Counter()  # dropped input, by reason
         self.last_error = ""
         self._log_throttle = PerReasonThrottle(1.0)
         self._last_stamp_ns: int | None = None  # of the last processed pair
-        self.last: HumanEstimate | None = None
+        self.last: FrameEstimate | None = None
         self.withheld = 0  # frames with no output: a person the camera cannot account for (see the docstring)
         self.withheld_reason = ""
         self.refuted = 0  # detections the depth refuted (MeshRecoveryConfig.refute_min_keypoints)
@@ -313,6 +358,9 @@ class MeshRecoveryNode(Node):
             self.recovery.T_world_camera = T
             self.T_world_camera = T
             self._make_scene()
+        elif not np.allclose(T, self.T_world_camera):
+            self.T_world_camera = T
+            self._make_floor()
         self.T_world_camera = T
 
     def _on_description(self, msg: String) -> None:
@@ -364,6 +412,14 @@ class MeshRecoveryNode(Node):
             scene = DepthScene(self.shapes, self.recovery.camera, self.T_world_camera, bg, cfg)
             self._unknown_ok = bg is not None
         self.recovery.scene = scene
+        self._make_floor()
+
+    def _make_floor(self) -> None:
+        """The floor check for the current camera pose (and background, when it fits the camera)."""
+        bg = self.background if self._unknown_ok else None
+        self.floor = FloorMonitor(self.T_world_camera, self.floor_check, bg)
+        for r in self.floor.flagged:
+            self.get_logger().error(f"the camera pose disagrees with the floor ({r.source}): {'; '.join(r.reasons)}")
 
     def _on_info(self, msg: CameraInfo) -> None:
         try:
@@ -373,7 +429,7 @@ class MeshRecoveryNode(Node):
             return
         if cam != self.camera:
             self.camera = cam
-            self.recovery = MeshRecovery(cam, self.T_world_camera, self.network, self.body, self.cfg)
+            self.recovery = MultiMeshRecovery(cam, self.T_world_camera, self.network, self.body, self.cfg)
             self._make_scene()
 
     def _on_color(self, msg: Image, info: dict[str, Any]) -> None:
@@ -468,37 +524,41 @@ class MeshRecoveryNode(Node):
             return
         self._fit(frame, det)
 
-    def _detect(self, frame: _Frame) -> tuple[PoseDetection | None, float]:
-        """Stage 1: the pose network on the frame's colour image; (detection, its time in ms)."""
+    def _detect(self, frame: _Frame) -> tuple[list[PoseDetection], float]:
+        """Stage 1: the pose network on the frame's colour image; (every person's detection, its time in ms)."""
         t0 = time.perf_counter()
-        det = self.network.detect(frame[1])
-        return det, (time.perf_counter() - t0) * 1e3
+        dets = frame[3].detect(frame[1])
+        return dets, (time.perf_counter() - t0) * 1e3
 
     def _stage_failed(self, stage: int, frame: _Frame, exc: BaseException) -> None:
         """Fail safe: nothing is published for this frame (the monitor sees stale data)."""
         self._drop("internal_error", f"{'network' if stage == 1 else 'fit'}: {type(exc).__name__}: {exc}")
         self.get_logger().error("".join(traceback.format_exception(exc)), throttle_duration_sec=5.0)
 
-    def _fit(self, frame: _Frame, detected: tuple[PoseDetection | None, float]) -> None:
+    def _fit(self, frame: _Frame, detected: tuple[list[PoseDetection], float]) -> None:
         """Stage 2: depth, fit and filters of the frame with its network result, then its outputs."""
         stamp, rgb, depth, recovery = frame
         det, t_net = detected
         t0 = time.perf_counter()
         try:
             poses, dt = self._robot_at(stamp)
-            est = recovery.process(rgb, depth, stamp, detection=det, robot_poses=poses, robot_dt=dt)
+            est = recovery.process(rgb, depth, stamp, detections=det, robot_poses=poses, robot_dt=dt)
         except Exception as exc:  # fail safe: nothing published for this frame (the monitor sees stale data)
             self._stage_failed(2, frame, exc)
             return
         est.timings_ms["network"] = t_net
         est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + t_net
         self.processed += 1
-        self.refuted += int(est.refuted)
+        self.refuted += est.refuted
         self.last = est
+        self.floor.add_people(
+            stamp * 1e-9, {i: e.keypoints for i, e in est.placed if e.keypoints is not None and e.status == "tracked"}
+        )
         if est.scene is not None:  # the measured layers go out before the mesh (the monitor acts on the mesh)
             header = Header(stamp=ns_to_stamp(stamp), frame_id=self.p["world_frame"])
             sc = est.scene
-            self.pub_points.publish(_ray_cloud(sc.person_points, sc.person_rays, header))
+            who = sc.person_track if sc.person_track is not None else np.full(len(sc.person_points), -1)
+            self.pub_points.publish(_ray_cloud(sc.person_points, sc.person_rays, header, who))
             if self._unknown_ok:
                 self.pub_unknown.publish(_ray_cloud(sc.unknown_points, sc.unknown_rays, header))
         why = est.withheld  # the rule of the module docstring (core: MeshRecovery.process)
@@ -514,55 +574,96 @@ class MeshRecoveryNode(Node):
         self._stage_ms.append((t_net, t_fit))
 
     # ------------------------------------------------------------------ outputs
-    def _publish(self, est: HumanEstimate, mesh: bool = True) -> None:
-        header = Header(stamp=ns_to_stamp(est.stamp_ns), frame_id=self.p["world_frame"])
-        if est.velocity is not None:  # before the mesh: the monitor evaluates on the mesh's arrival
-            tw = TwistStamped(header=header)
-            tw.twist.linear.x, tw.twist.linear.y, tw.twist.linear.z = (float(v) for v in est.velocity)
-            self.pub_vel.publish(tw)
-        if not mesh:
-            pass
-        elif est.vertices is not None and self.body is not None:
-            fields = {PART_FIELD: self._parts}
-            if est.support is not None:
-                fields[SUPPORT_FIELD] = est.support.astype(np.float64)
-            self.pub_mesh.publish(point_cloud(est.vertices, header, fields))
-        else:
-            self.pub_mesh.publish(point_cloud(np.zeros((0, 3)), header, {PART_FIELD: np.zeros(0)}))
-        if est.keypoints is not None and est.keypoint_valid is not None:
-            self.pub_joints.publish(
+    def _publish(self, frame: FrameEstimate, mesh: bool = True) -> None:
+        """Every placed person of the frame in one message per topic (the module docstring)."""
+        header = Header(stamp=ns_to_stamp(frame.stamp_ns), frame_id=self.p["world_frame"])
+        placed = frame.placed
+        meshes = [(i, e) for i, e in placed if e.vertices is not None]
+        if mesh and self.body is not None:  # velocities before the mesh: the monitor evaluates on the mesh's arrival
+            moving = [(i, e.velocity) for i, e in meshes if e.velocity is not None]
+            self.pub_vel.publish(
                 point_cloud(
-                    np.nan_to_num(est.keypoints, nan=0.0), header, {VALID_FIELD: est.keypoint_valid.astype(np.float64)}
+                    np.array([v for _, v in moving]).reshape(-1, 3),
+                    header,
+                    {PERSON_FIELD: np.array([i for i, _ in moving], dtype=np.float64)},
                 )
             )
+        if not mesh:
+            pass
+        elif meshes and self.body is not None:
+            n = len(self._parts)
+            fields = {PART_FIELD: np.tile(self._parts, len(meshes))}
+            if all(e.support is not None for _, e in meshes):
+                fields[SUPPORT_FIELD] = np.concatenate([e.support for _, e in meshes]).astype(np.float64)  # type: ignore[misc]
+            fields[PERSON_FIELD] = np.repeat(np.array([i for i, _ in meshes], dtype=np.float64), n)
+            V = np.concatenate([e.vertices for _, e in meshes])  # type: ignore[misc]
+            self.pub_mesh.publish(point_cloud(V, header, fields))
+        else:
+            self.pub_mesh.publish(
+                point_cloud(np.zeros((0, 3)), header, {PART_FIELD: np.zeros(0), PERSON_FIELD: np.zeros(0)})
+            )
+        joints = [(i, e) for i, e in placed if e.keypoints is not None and e.keypoint_valid is not None]
+        kp = np.concatenate([e.keypoints for _, e in joints]) if joints else np.zeros((0, 3))  # type: ignore[misc]
+        valid = np.concatenate([e.keypoint_valid for _, e in joints]) if joints else np.zeros(0)  # type: ignore[misc]
+        who = np.concatenate([np.full(len(e.keypoints), i) for i, e in joints]) if joints else np.zeros(0)  # type: ignore[arg-type]
+        self.pub_joints.publish(
+            point_cloud(
+                np.nan_to_num(kp, nan=0.0),
+                header,
+                {VALID_FIELD: np.asarray(valid, dtype=np.float64), PERSON_FIELD: np.asarray(who, dtype=np.float64)},
+            )
+        )
         now = time.monotonic()
         rate = self.p["marker_rate"]
         if (
             rate > 0
             and now - self._last_marker >= 1.0 / rate
             and self.pub_markers.get_subscription_count() > 0
-            and est.vertices is not None
+            and meshes
             and self.body is not None
         ):
             self._last_marker = now
-            m = Marker(header=header, ns="human", id=0, type=Marker.TRIANGLE_LIST, action=Marker.ADD)
-            m.scale.x = m.scale.y = m.scale.z = 1.0
-            m.color = ColorRGBA(r=0.2, g=0.6, b=0.9, a=0.8)
-            m.points = [Point(x=x, y=y, z=z) for x, y, z in est.vertices[self.body.faces].reshape(-1, 3).tolist()]
-            self.pub_markers.publish(MarkerArray(markers=[m]))
+            markers = []
+            for i, e in meshes:
+                m = Marker(header=header, ns="human", id=int(i), type=Marker.TRIANGLE_LIST, action=Marker.ADD)
+                m.scale.x = m.scale.y = m.scale.z = 1.0
+                m.color = _person_color(i)
+                m.points = [Point(x=x, y=y, z=z) for x, y, z in e.vertices[self.body.faces].reshape(-1, 3).tolist()]  # type: ignore[index]
+                markers.append(m)
+            # the people who left: their markers are deleted (DELETEALL first, then this frame's)
+            self.pub_markers.publish(
+                MarkerArray(markers=[Marker(header=header, ns="human", action=Marker.DELETEALL), *markers])
+            )
 
     def _publish_diagnostics(self) -> None:
-        est = self.last
+        frame = self.last
         stages = list(self._stage_ms)
         lat = np.asarray([a + b for a, b in stages])  # a frame's latency in the node: the two stages
-        state = est.status if est is not None else "no_frames"
+        people = frame.people if frame is not None else []
+        # the frame's state: no_frames, no_person, withheld (someone cannot be accounted for), else the least
+        # settled of the people's (predicted / tracked_2d / lost before tracked)
+        order = ("lost", "predicted", "tracked_2d", "tracked")
+        states = [e.status for _, e in people]
+        if frame is None:
+            state = "no_frames"
+        elif frame.withheld:
+            state = "withheld"
+        elif not states:
+            state = "no_person"
+        else:
+            state = min(states, key=lambda x: order.index(x) if x in order else 0)
         level = DiagnosticStatus.OK if state in ("tracked", "no_person") else DiagnosticStatus.WARN
+        residuals = [e.fit_residual for _, e in people if np.isfinite(e.fit_residual)]
+        rec0 = next((t.state for t in self.recovery.tracks), None) if self.recovery is not None else None
         values = {
             "state": state,
+            "people": str(len(people)),
+            "track_ids": " ".join(str(i) for i, _ in people),
+            "track_states": " ".join(f"{i}:{e.status}" for i, e in people),
             "processed": str(self.processed),
             "dropped": str(self.dropped),
-            "depth_valid_joints": str(est.valid_depth_joints if est else 0),
-            "fit_residual_m": f"{est.fit_residual:.4f}" if est else "nan",
+            "depth_valid_joints": str(sum(e.valid_depth_joints for _, e in people)),
+            "fit_residual_m": f"{max(residuals):.4f}" if residuals else "nan",  # the worst person's
             "latency_median_ms": f"{np.median(lat):.1f}" if lat.size else "nan",  # none processed yet
             "latency_p95_ms": f"{np.percentile(lat, 95):.1f}" if lat.size else "nan",
             # the two stages (pipelined: a frame's latency is their sum, the throughput set by the longer)
@@ -572,9 +673,10 @@ class MeshRecoveryNode(Node):
             "withheld_frames": str(self.withheld),
             "withheld_reason": self.withheld_reason,
             "refuted_detections": str(self.refuted),  # detections the depth refuted (refute_min_keypoints)
-            # the body's phenotype in use (with shape_estimation it follows the person's girth)
-            "body_build": f"{self.recovery.phenotype.build:.2f}" if self.recovery is not None else "",
-            "body_muscle": f"{self.recovery.phenotype.muscle:.2f}" if self.recovery is not None else "",
+            "tracks_born": str(self.recovery.registry.next_id) if self.recovery is not None else "0",
+            # the first track's body phenotype in use (with shape_estimation it follows the person's girth)
+            "body_build": f"{rec0.phenotype.build:.2f}" if rec0 is not None else "",
+            "body_muscle": f"{rec0.phenotype.muscle:.2f}" if rec0 is not None else "",
             # colour frames never taken: replaced in the keep-last-1 queue while the node was busy (or lost)
             **self.color_gaps.diagnostics("frames", self.count_publishers(self.sub_color.topic_name)),
         } | {f"dropped_{k}": str(v) for k, v in sorted(self.drop_counts.items())}
@@ -585,9 +687,34 @@ class MeshRecoveryNode(Node):
             hardware_id="camera",
             values=[KeyValue(key=k, value=v) for k, v in values.items()],
         )
-        msg = DiagnosticArray(status=[st])
+        msg = DiagnosticArray(status=[st, self._floor_status()])
         msg.header.stamp = self.get_clock().now().to_msg()
         self.pub_diag.publish(msg)
+
+    def _floor_status(self) -> DiagnosticStatus:
+        """The floor check: WARN when the floor measured in the background's depth or under the people's feet
+        disagrees with the camera pose (height or tilt beyond the tolerances: every distance is shifted)."""
+        rep = self.floor.report()
+        flagged = self.floor.flagged
+        found = [k for k in ("background", "feet") if rep[k].get("floor_found")]
+        if flagged:
+            level, message = DiagnosticStatus.WARN, "; ".join(f"{r.source}: {' '.join(r.reasons)}" for r in flagged)
+        elif found:
+            level, message = DiagnosticStatus.OK, f"the floor agrees with the camera pose ({', '.join(found)})"
+        else:
+            level, message = DiagnosticStatus.OK, "no floor measured yet (no background, too few still feet)"
+        values = {"flagged": str(bool(flagged)).lower()}
+        for src in ("background", "feet"):
+            for k, v in rep[src].items():
+                if k in ("floor_found", "height_error_m", "tilt_deg", "camera_height_measured_m", "error"):
+                    values[f"{src}_{k}"] = str(v)
+        return DiagnosticStatus(
+            level=level,
+            name=f"{self.get_name()}: floor",
+            message=message,
+            hardware_id="camera",
+            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        )
 
     def destroy_node(self) -> None:
         if self.pipeline is not None:
@@ -596,10 +723,22 @@ class MeshRecoveryNode(Node):
         super().destroy_node()
 
 
-def _ray_cloud(points: np.ndarray, rays: np.ndarray, header: Header) -> PointCloud2:
-    """A measured layer: x, y, z (world, m) and vx, vy, vz (the unit viewing direction camera -> point)."""
+def _ray_cloud(points: np.ndarray, rays: np.ndarray, header: Header, person: np.ndarray | None = None) -> PointCloud2:
+    """A measured layer: x, y, z (world, m) and vx, vy, vz (the unit viewing direction camera -> point), and
+    with ``person`` (N,) the track id that explains each point (-1: none)."""
     r = np.asarray(rays, dtype=np.float64).reshape(-1, 3)
-    return point_cloud(points, header, dict(zip(RAY_FIELDS[3:], r.T, strict=True)))
+    fields = dict(zip(RAY_FIELDS[3:], r.T, strict=True))
+    if person is not None:
+        fields[PERSON_FIELD] = np.asarray(person, dtype=np.float64)
+    return point_cloud(points, header, fields)
+
+
+def _person_color(track_id: int) -> ColorRGBA:
+    """A marker colour per track id (the golden-angle hue walk: neighbouring ids look different)."""
+    import colorsys
+
+    r, g, b = colorsys.hsv_to_rgb((0.58 + 0.618 * track_id) % 1.0, 0.7, 0.9)
+    return ColorRGBA(r=r, g=g, b=b, a=0.8)
 
 
 def main(args: list[str] | None = None) -> int:

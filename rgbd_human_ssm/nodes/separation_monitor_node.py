@@ -3,14 +3,20 @@
 """``separation_monitor``: minimum human-robot distance and ISO/TS 15066 speed-and-separation monitoring.
 
 Subscribes: ``robot_description`` (std_msgs/String, latched: the shapes' order), ``robot/collision_poses``
-(PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part] [, support], reliable; empty = no
-person; ``part``: the vertex's ``core.contracts.BodyPart``, a mesh with any other value is malformed;
-``support``: what the depth said of each vertex, ``core.contracts.Support``, ignored unless every value is
-one), ``human/faces`` (shape_msgs/Mesh, latched), ``human/velocity`` (TwistStamped), and the measured layers
-``human/points`` and ``scene/unknown_points`` (PointCloud2 x, y, z, vx, vy, vz: the person's foreground
-points and foreground no person explains, each with its viewing direction; reliable). The field layouts are
-``core.contracts``' (the process imports no torch: test_contracts). The monitor takes the
-minimum over the layers (core/separation.py): each has its margin, unknown occupancy the unknown speed.
+(PoseArray, reliable), ``human/mesh`` (PointCloud2 x, y, z [, part] [, support] [, person], reliable; every
+person of the camera frame in one message, empty = nobody; ``part``: the vertex's ``core.contracts.BodyPart``,
+a mesh with any other value is malformed; ``support``: what the depth said of each vertex,
+``core.contracts.Support``, ignored unless every value is one; ``person``: the vertex's track id, each
+person's vertices one contiguous block of the faces' vertex count, anything else malformed; without it one
+person, id 0), ``human/faces`` (shape_msgs/Mesh, latched: one person's triangles), ``human/velocities``
+(PointCloud2 x, y, z = a person's velocity in m/s, person: one point per person whose velocity is trusted,
+stamped with its frame's stamp; reliable), and the measured layers ``human/points`` and
+``scene/unknown_points`` (PointCloud2 x, y, z, vx, vy, vz: the people's foreground points, with ``person``
+the track whose mesh explains each or -1, and foreground no person explains, each with its viewing
+direction; reliable). The field layouts are ``core.contracts``' (the process imports no torch:
+test_contracts). The monitor takes the minimum over the people and the layers (core/separation.py): each
+person's mesh and points with that person's velocity, each layer with its margin, unknown occupancy at the
+unknown speed; ``ssm/status`` names the person acted on (``closest_person``).
 Publishes (reliable, depth 10, offering the QoS deadline ``output_deadline``) on every new human data (mesh,
 layers), on a new robot state (at most ``max_rate`` Hz: a robot state within 1/max_rate of the last
 evaluation is held, and evaluated, as the newest robot state, within 1.5 periods of it), and from a ``rate``
@@ -22,8 +28,8 @@ Hz timer whenever nothing was evaluated within the last period (so never slower 
     ``/diagnostics``.
 Service: ``ssm/restart`` (std_srvs/Trigger), the manual restart.
 
-Between camera frames the last mesh is moved by the person's velocity to the evaluation time and its age
-enters Z_d (core/ssm.py). Fail safe: robot state older than ``robot_timeout``, human data older than
+Between camera frames each person's last mesh is moved by that person's velocity to the evaluation time and
+its age enters Z_d (core/ssm.py). Fail safe: robot state older than ``robot_timeout``, human data older than
 ``human_timeout`` while ``camera_expected``, NaN/inf or malformed input, a clock jump, or an exception in the
 evaluation give a protective stop with the reason in ``ssm/status``; only the restart rule clears it. The
 timer never stops publishing.
@@ -38,7 +44,7 @@ from typing import Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseArray, TwistStamped
+from geometry_msgs.msg import Point, PoseArray
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -54,11 +60,14 @@ from ..core.contracts import (
     BODY_PARTS,
     MESH_OPTIONAL_FIELDS,
     PART_FIELD,
+    PERSON_FIELD,
     RAY_FIELDS,
     SUPPORT_FIELD,
+    VELOCITY_FIELDS,
     XYZ,
     SsmState,
     decode_body_parts,
+    decode_person,
     decode_support,
 )
 from ..core.distance import RobotGeometry, compile_kernels
@@ -248,7 +257,8 @@ class SeparationMonitorNode(Node):
         self.prev_poses: tuple[int, np.ndarray] | None = None
         self.mesh: HumanMesh | None = None  # the last human/mesh: (V, 3) world, its body parts and support
         self.faces: MeshFaces | None = None
-        self.velocity: tuple[int, np.ndarray] | None = None
+        # the last human/velocities: (stamp ns, {person id: (3,) m/s world})
+        self.velocity: tuple[int, dict[int, np.ndarray]] | None = None
         # the measured layers by name: stamp ns, points (N, 3), unit rays (N, 3), world
         self.points: dict[str, PointLayer] = {}
         # layers newer than the mesh, with their arrival (monotonic s): taken with their frame's mesh, or after
@@ -280,7 +290,7 @@ class SeparationMonitorNode(Node):
         self.create_subscription(PoseArray, "robot/collision_poses", self._on_poses, ROBOT_STATE_QOS)
         self.create_subscription(PointCloud2, "human/mesh", self._on_mesh, ROBOT_STATE_QOS)
         self.create_subscription(Mesh, "human/faces", self._on_faces, LATCHED_QOS)
-        self.create_subscription(TwistStamped, "human/velocity", self._on_velocity, ROBOT_STATE_QOS)
+        self.create_subscription(PointCloud2, "human/velocities", self._on_velocities, ROBOT_STATE_QOS)
         for topic, layer in (("human/points", "person_points"), ("scene/unknown_points", "unknown_points")):
             self.create_subscription(
                 PointCloud2, topic, lambda m, layer=layer: self._on_points(m, layer), ROBOT_STATE_QOS
@@ -396,12 +406,14 @@ class SeparationMonitorNode(Node):
             bad = int((~np.isfinite(V).all(axis=1)).sum())
             self._bad("mesh", f"human/mesh: NaN/inf vertices ({bad} of {len(V)})")
             return
-        if self.faces is not None and self.faces.n_vertices != len(V):
+        if PERSON_FIELD not in extra and self.faces is not None and self.faces.n_vertices != len(V):
             # fewer: the faces index beyond the mesh; more: points no face covers, left out of the distance
             self._bad("mesh", f"human/mesh has {len(V)} points, the faces index {self.faces.n_vertices}")
             return
         try:  # the body parts, decoded once: a value that is no BodyPart makes the whole mesh untrustworthy
             parts = decode_body_parts(cols[:, 3 + extra.index(PART_FIELD)]) if PART_FIELD in extra else None
+            # the people (track ids, each person's vertices one block): any other value, the same
+            person = decode_person(cols[:, 3 + extra.index(PERSON_FIELD)]) if PERSON_FIELD in extra else None
         except ValueError as exc:
             self._bad("mesh", f"human/mesh: {exc}")
             return
@@ -409,8 +421,18 @@ class SeparationMonitorNode(Node):
             support = decode_support(cols[:, 3 + extra.index(SUPPORT_FIELD)]) if SUPPORT_FIELD in extra else None
         except ValueError:
             support = None  # (every triangle then has the mesh's own margin Z_d: the conservative one)
+        try:
+            mesh = HumanMesh(st, V, parts, support, person)  # (ValueError: a person's vertices in two blocks)
+            if person is not None and self.faces is not None:
+                n = self.faces.n_vertices
+                for pid, sl in mesh.blocks(n):  # (ValueError: a block shorter than the faces index)
+                    if sl.stop - sl.start != n:  # longer: points no face covers, another body model's mesh
+                        raise ValueError(f"person {pid} has {sl.stop - sl.start} points, the faces index {n}")
+        except ValueError as exc:
+            self._bad("mesh", f"human/mesh: {exc}")
+            return
         self.input_faults.pop("mesh", None)
-        self.mesh = HumanMesh(st, V, parts, support)
+        self.mesh = mesh
         self.fresh.human(st, time.monotonic())
         self._take_pending(mesh_ns=st)
         self.evaluate()  # a new person estimate is acted on at once, not at the next robot state or tick
@@ -429,20 +451,27 @@ class SeparationMonitorNode(Node):
                 del self.pending[layer]
 
     def _on_points(self, msg: PointCloud2, layer: str) -> None:
-        """A measured layer (x, y, z and the viewing direction vx, vy, vz): kept with its stamp; it ages with
-        the robot clock (its margin grows by the unknown speed times its age), so a silent layer stops."""
+        """A measured layer (x, y, z and the viewing direction vx, vy, vz; ``human/points`` also ``person``, the
+        track whose mesh explains the point or -1): kept with its stamp; it ages with the robot clock (its margin
+        grows by the unknown speed times its age), so a silent layer stops."""
+        with_person = layer == "person_points" and any(f.name == PERSON_FIELD for f in msg.fields)
         try:
-            cols = cloud_fields(msg, RAY_FIELDS).astype(np.float64)
+            cols = cloud_fields(msg, (*RAY_FIELDS, PERSON_FIELD) if with_person else RAY_FIELDS).astype(np.float64)
         except Exception as exc:
             self._bad(layer, f"{layer}: {exc}")
             return
-        if not np.isfinite(cols).all():
-            self._bad(layer, f"{layer}: NaN/inf points ({int((~np.isfinite(cols).all(axis=1)).sum())})")
+        if not np.isfinite(cols[:, :6]).all():
+            self._bad(layer, f"{layer}: NaN/inf points ({int((~np.isfinite(cols[:, :6]).all(axis=1)).sum())})")
+            return
+        try:
+            person = decode_person(cols[:, 6], allow_unattributed=True) if with_person else None
+        except ValueError as exc:
+            self._bad(layer, f"{layer}: {exc}")
             return
         self.input_faults.pop(layer, None)
         st = stamp_to_ns(msg.header.stamp)
         last = self.points.get(layer)
-        data = PointLayer(st, cols[:, :3], cols[:, 3:])
+        data = PointLayer(st, cols[:, :3], cols[:, 3:6], person)
         if self.mesh is not None and st > self.mesh.stamp_ns:
             # the camera frame's mesh is still to come (mesh_recovery publishes the layers first, and the topics
             # arrive in no fixed order): held until it does, so that each evaluation uses one frame's mesh and
@@ -471,13 +500,21 @@ class SeparationMonitorNode(Node):
         if self.evaluator is not None and self.faces is not None:
             self.evaluator.geometry.prepare(self.faces.faces, self.faces.n_vertices)
 
-    def _on_velocity(self, msg: TwistStamped) -> None:
-        v = np.array([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])
-        if not np.isfinite(v).all():
-            self._bad("velocity", "human/velocity: NaN/inf")
+    def _on_velocities(self, msg: PointCloud2) -> None:
+        """``human/velocities``: one point per person whose velocity is trusted (x, y, z m/s world, person),
+        of the frame its stamp names (used with that frame's mesh only). An empty cloud: no velocity trusted."""
+        try:
+            cols = cloud_fields(msg, VELOCITY_FIELDS).astype(np.float64)
+            if not np.isfinite(cols[:, :3]).all():
+                raise ValueError(f"NaN/inf velocities ({int((~np.isfinite(cols[:, :3]).all(axis=1)).sum())})")
+            person = decode_person(cols[:, 3])
+            if len(np.unique(person)) != len(person):
+                raise ValueError("a person with two velocities")
+        except Exception as exc:
+            self._bad("velocity", f"human/velocities: {exc}")
             return
         self.input_faults.pop("velocity", None)
-        self.velocity = (stamp_to_ns(msg.header.stamp), v)
+        self.velocity = (stamp_to_ns(msg.header.stamp), {int(k): v for k, v in zip(person, cols[:, :3], strict=True)})
 
     def _on_restart(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         ok, why = self.monitor.request_restart()
@@ -573,6 +610,7 @@ class SeparationMonitorNode(Node):
                     "closest_layer": ev.layer,
                     "closest_link": ev.closest_link,
                     "closest_body_part": ev.closest_body_part,
+                    "closest_person": "" if ev.person is None else str(ev.person),
                     "human_age_s": f"{ev.human_age_s:.3f}",
                 }
         values["robot_stamp_ns"] = str(self.poses[0]) if self.poses else ""

@@ -22,19 +22,22 @@ topic                                type                             content
 /ground_truth/closest_points         visualization_msgs/Marker        the closest-point line (LINE_LIST)
 ==================================== ================================ ==========================================
 
-``/ground_truth/human/*`` is always the first person, ``person0`` (in ``two_people`` the one standing in full
-view away from the robot; in ``carry_box`` the one carrying the box). ``/ground_truth/separation`` is the
-minimum over every *entity* of the scene (the people ``person0``, ``person1`` and the carried box
-``object0``), with the keys ``min_distance`` (m, the exact distance between the closest entity's surface and
-the robot's collision geometry, :mod:`rgbd_human_ssm.core.distance`), ``entity`` (which one), ``body_part``
-(of that entity's closest point: a :data:`BODY_PARTS` name, ``box`` for the box), ``robot_link``,
-``shape_index``, ``point_human`` (the closest point on that entity, world), ``point_robot``,
-``speed_toward`` (m/s, that entity's walking velocity, the box's is its carrier's, along the direction from
-the robot point to the entity's point: toward the robot positive, away negative), and, always of
-``person0``: ``visible_fraction`` (of the body's pixels not hidden), ``in_view_fraction`` (of its vertices
-inside the image), ``person_speed`` (walking speed). The keys of the earlier bags keep their order, ``entity``
-and ``speed_toward`` come last. Scenes with more than one entity (``two_people``, ``carry_box``) also
-publish, per frame:
+``/ground_truth/human/*`` is always the first person of the scene, ``person0`` (in ``two_people`` the one standing
+in full view away from the robot; in ``carry_box`` the one carrying the box), or, when :attr:`SynthConfig.people`
+drops ``person0``, the first person kept (``--people 1,2``: ``person1``). ``/ground_truth/separation`` is the
+minimum over every *entity* of the scene (the people ``person0``, ``person1``, ``person2`` and the carried box
+``object0``; only the kept ones), with the keys ``min_distance`` (m, the exact distance between the closest
+entity's surface and the robot's collision geometry, :mod:`rgbd_human_ssm.core.distance`), ``entity`` (which one),
+``body_part`` (of that entity's closest point: a :data:`BODY_PARTS` name, ``box`` for the box), ``robot_link``,
+``shape_index``, ``point_human`` (the closest point on that entity, world), ``point_robot``, ``speed_toward``
+(m/s, that entity's walking velocity, the box's is its carrier's, along the direction from the robot point to the
+entity's point: toward the robot positive, away negative), and, always of the ``/ground_truth/human/*`` person:
+``visible_fraction`` (of the body's pixels not hidden: each person has its own render label,
+:func:`person_label`), ``in_view_fraction`` (of its vertices inside the image), ``person_speed`` (walking speed).
+The keys of the earlier bags keep their order, ``entity`` and ``speed_toward`` come last. Scenes with more than
+one entity (``two_people``, ``carry_box``, ``crossing``, ``three_people``, ``side_by_side``), and any scene whose
+``people`` drop ``person0``, also publish, per frame (each person but ``person0`` under its own name, whichever
+others are kept, so that a bag without some of the people compares topic for topic with the full one):
 
 ==================================== ================================ ==========================================
 /ground_truth/entities/separation    diagnostic_msgs/DiagnosticArray  one status per entity (``name`` = entity,
@@ -44,6 +47,9 @@ publish, per frame:
 /ground_truth/person1/mesh           sensor_msgs/PointCloud2          the second body's vertices (faces: above)
 /ground_truth/person1/keypoints      sensor_msgs/PointCloud2          its 23 keypoints
 /ground_truth/person1/pelvis         geometry_msgs/PointStamped       its pelvis
+/ground_truth/person2/mesh           sensor_msgs/PointCloud2          the third body's (``three_people``), and
+/ground_truth/person2/keypoints      sensor_msgs/PointCloud2          so on for more people: person1's topics
+/ground_truth/person2/pelvis         geometry_msgs/PointStamped       for that person
 /ground_truth/object0/box            visualization_msgs/Marker        the box: a CUBE, its pose and size
 ==================================== ================================ ==========================================
 
@@ -81,12 +87,34 @@ the default config (seed 0); the robot moves regardless of the people, so it can
 * ``carry_box`` (16 s): the person holds a box (:data:`BOX_SIZE`: 0.4 m wide, 0.3 m deep and high, between
   the palms in front of the belly) and carries it from (-1, 2.6), after waiting 3 s, to (0.8, 0.85), the
   box 0.4 m from the robot, waits 4 s, turns (the arm touches the person once) and carries it back.
+* ``crossing`` (14 s): ``person0`` waits at (0.3, 2.7), ``person1`` (:data:`PERSON1_PHENOTYPE`) at (-2, -1.4),
+  both facing the robot; then they walk across in front of it in opposite directions at 1 m/s, on two lines
+  parallel to the image plane (pelvis 0.87 m from the base at the closest on person0's, 1.30 m on person1's,
+  the one nearer the camera), timed to pass the image's centre together: at 7.4 s their pelvises are in the
+  same image column and person1 hides most of person0 (its visible fraction down to 0.32, below 0.8 for
+  0.23 s); they walk on to where the other waited and stand. The arm touches person0 (0 m at 7.8 s);
+  person1 comes to 0.31 m.
+* ``three_people`` (16 s; its own camera, :data:`THREE_PEOPLE_CAMERA`: low, at (1.9, -0.35, 0.17) in front of
+  the table looking slightly up at (-3, 0.5, 1); a 7 m room): ``person0`` stands at (-2.5, -2) facing the
+  robot all the time, 2.9 m from it; ``person1`` (:data:`PERSON1_PHENOTYPE`) waits at (-1.8, 2.9), walks up
+  to (0.2, 1.05), reaches toward the robot for 5 s (0.23-0.46 m; 0.18 m as it turns away) and walks back;
+  ``person2`` (:data:`PERSON2_PHENOTYPE`, a 1.82 m man in a green shirt) waits at (-1.5, -1.15) and from
+  6.2 s walks at 1.1 m/s along x = -1.5 behind the robot to (-1.5, 1.6) (1.09 m from it): the table and the
+  robot hide it, ``visible_fraction`` < 0.2 for 1.2 s (7.0-8.1 s; 1.3 s at 424x240), down to 0.06, while
+  the other two stay in view (visible fraction >= 0.78 all the time). The default camera cannot do that: its
+  view over the table hides at most the legs and a strip of a person behind it (``occluded``: 0.47).
+* ``side_by_side`` (14 s): two people wait side by side 0.6 m apart at 2.7 m from the robot, walk in
+  together and stand 1.0 m from it (pelvis), facing it, where the camera sees them side by side
+  (partly overlapping: person0's visible fraction 0.81); ``person0`` (on the pair's right, farther from the
+  camera) reaches toward the robot with the right hand, the outer one, for 4.6 s (0.53-0.56 m), while
+  ``person1`` (:data:`PERSON1_PHENOTYPE`) stands still (0.62-0.65 m); both turn and walk back (the arm
+  swings to 0.23 m of person0 as they turn).
 * ``empty`` (10 s): the cell with the robot moving and nobody in it.
 
 **Warm-up**: every safety scenario (:data:`SAFETY_SCENARIOS`: all but ``walk_poses``) starts with every
 person standing in view (>= 90 % of the vertices inside the image, not in its left and right 5 %, facing the
 robot: BlazePose misses a far person at the image's side or seen from the side) and more than 1.5 m from
-the robot for at least 3 s (3.4-4.6 s with the default cameras, also the reach from above with the Indy RP2)
+the robot for at least 3 s (3.4-5.0 s with the default cameras, also the reach from above with the Indy RP2)
 before anyone comes within 1.5 m, so that a monitor's start-up stop latch is released before the approach
 (:func:`approach_profile` and :func:`warmup_seconds` compute it from the motions without rendering). That
 lengthened ``walk_past`` (10 to 14 s) and ``reach`` (10 to 18.5 s) and changed their start;
@@ -99,8 +127,10 @@ on the +y side (``--camera-height``'s default azimuth is +20 deg) mirrors the sc
 the people still start in view. ``--seed`` changes the depth noise and, scaled by ``variation``, the
 people's starts (+-0.15 m), the path offsets and stopping points (+-0.03..0.1 m), the walking speed (+-5 %)
 and the times of waiting and staying (+0..0.5 s) (``walk_poses``, :func:`legacy_motion` and a given
-``motion`` are not varied). ``start`` skips into a scene (the motions and the robot trajectory run on scene
-time; the bag's clock starts at 0).
+``motion`` are not varied; ``crossing`` and ``side_by_side`` keep their people in step, one speed and one
+wait for all). ``people`` keeps some of the scene's people (the scene and its variation are the full one's,
+then the others are left out; the box goes with its carrier ``person0``). ``start`` skips into a scene (the
+motions and the robot trajectory run on scene time; the bag's clock starts at 0).
 """
 
 from __future__ import annotations
@@ -129,6 +159,17 @@ from .trajectory import scripted_trajectory
 
 LABEL_ROOM, LABEL_PERSON, LABEL_ROBOT = 0, 1, 2
 LABEL_PERSON1, LABEL_OBJECT = 3, 4  # the second person, the carried box (render labels)
+LABEL_PERSON2 = 5  # the third person (a fourth one would be 6, ...: :func:`person_label`)
+
+
+def person_label(index: int) -> int:
+    """The render label of ``person{index}``: :data:`LABEL_PERSON`, :data:`LABEL_PERSON1`, :data:`LABEL_PERSON2`,
+    then 6, 7, ... (a person keeps its label when :attr:`SynthConfig.people` drops others)."""
+    if index < 0:
+        raise ValueError(f"a person's index is >= 0, got {index}")
+    return (LABEL_PERSON, LABEL_PERSON1)[index] if index < 2 else LABEL_PERSON2 + index - 2
+
+
 #: D455 colour stream at 640x480 (typical factory calibration: fx = fy ~ 385 px, principal point at the centre)
 D455_640x480 = CameraIntrinsics(640, 480, 385.0, 385.0, 319.5, 239.5)
 #: D455 colour stream at 424x240 (the 1280x720 calibration, fx ~ 640 px, scaled by 1/3)
@@ -144,6 +185,9 @@ SCENARIOS = (
     "occluded",
     "two_people",
     "carry_box",
+    "crossing",
+    "three_people",
+    "side_by_side",
     "empty",
 )
 #: The scenarios for the safety evaluation (the warm-up rule holds for them).
@@ -154,6 +198,10 @@ SAFETY_SCENARIOS = tuple(s for s in SCENARIOS if s != "walk_poses")
 WARMUP_SECONDS, WARMUP_NEAR, WARMUP_IN_VIEW, WARMUP_MARGIN = 3.0, 1.5, 0.9, 0.05
 
 CAMERA_POSITION, CAMERA_TARGET = (3.0, -1.0, 1.6), (0.0, 0.2, 0.9)  # the default camera
+#: three_people's camera: low (0.32 m, below the table top) in front of the table, looking slightly up across
+#: the robot, so that the table and the robot hide a whole person walking behind them (the default camera's
+#: view over the table hides at most the legs and a strip: ``occluded``'s visible fraction stays >= 0.47)
+THREE_PEOPLE_CAMERA = ((1.9, -0.35, 0.17), (-3.0, 0.5, 1.0))
 
 
 @dataclass(frozen=True)
@@ -175,11 +223,18 @@ SCENARIO_DEFAULTS: dict[str, ScenarioDefaults] = {
     "occluded": ScenarioDefaults(16.0),
     "two_people": ScenarioDefaults(14.0),
     "carry_box": ScenarioDefaults(16.0),
+    "crossing": ScenarioDefaults(14.0),
+    "three_people": ScenarioDefaults(16.0, THREE_PEOPLE_CAMERA[0], THREE_PEOPLE_CAMERA[1], room=7.0),
+    "side_by_side": ScenarioDefaults(14.0),
     "empty": ScenarioDefaults(10.0),
 }
 
 #: The second person of ``two_people``: a shorter woman in a red shirt.
 PERSON1_PHENOTYPE = Phenotype(height_m=1.65, build=0.35, gender=1.0, age_years=40.0)
+PERSON1_SHIRT = (0.70, 0.18, 0.15)
+#: The third person of ``three_people``: a taller, heavier, older man in a green shirt.
+PERSON2_PHENOTYPE = Phenotype(height_m=1.82, build=0.65, gender=0.0, age_years=55.0)
+PERSON2_SHIRT = (0.20, 0.50, 0.22)
 BOX_SIZE = (0.3, 0.4, 0.3)  # m: depth (along the carrier's facing), width (across), height
 
 Targets = dict[str, tuple[str, list[float]]]
@@ -458,13 +513,32 @@ class Person:
 
 @dataclass(frozen=True)
 class Scene:
-    """What moves in a scenario: the people (``person0`` first) and an optional box carried by ``person0``."""
+    """What moves in a scenario: the people (``person0`` first) and an optional box carried by ``person0``.
+
+    ``ids``: each person's index in the full scenario (its name is ``person{id}``), None: 0, 1, ... (all of
+    them); :meth:`select` keeps some of them under their names."""
 
     people: tuple[Person, ...]
     box: tuple[float, float, float] | None = None  # size (depth, width, height) m
+    ids: tuple[int, ...] | None = None
+
+    def person_ids(self) -> tuple[int, ...]:
+        """The people's indices in the full scenario (``person{id}``), in the scene's order."""
+        return tuple(range(len(self.people))) if self.ids is None else self.ids
 
     def entities(self) -> list[str]:
-        return [f"person{i}" for i in range(len(self.people))] + (["object0"] if self.box is not None else [])
+        return [f"person{i}" for i in self.person_ids()] + (["object0"] if self.box is not None else [])
+
+    def select(self, keep: Sequence[int]) -> Scene:
+        """The scene with only the people whose ids are in ``keep`` (in the scene's order, names kept); the
+        box goes with its carrier ``person0``. ValueError for an id the scene does not have."""
+        ids = self.person_ids()
+        missing = sorted(set(keep) - set(ids))
+        if missing:
+            raise ValueError(f"the scene has no person {missing} (it has {', '.join(map(str, ids))})")
+        kept = [(i, p) for i, p in zip(ids, self.people, strict=True) if i in keep]
+        box = self.box if 0 in keep else None
+        return Scene(tuple(p for _, p in kept), box, tuple(i for i, _ in kept))
 
 
 class _Layout:
@@ -569,7 +643,7 @@ def _scene_two_people(cfg: SynthConfig, L: _Layout) -> Scene:
     start = L.p(0.3 + L.j(0.15), 2.7 + L.j(0.1))
     spot = L.p(0.3 + L.j(0.05), 1.0 + L.j(0.05))
     m = _approach_and_back(start, spot, L.p(0, 0), 0.9 * (1 + L.j(0.05)), 3.0 + L.later(0.5), 5.0, "reach")
-    return Scene((Person(still, cfg.phenotype), Person(m, PERSON1_PHENOTYPE, (0.70, 0.18, 0.15))))
+    return Scene((Person(still, cfg.phenotype), Person(m, PERSON1_PHENOTYPE, PERSON1_SHIRT)))
 
 
 def _scene_carry_box(cfg: SynthConfig, L: _Layout) -> Scene:
@@ -580,6 +654,93 @@ def _scene_carry_box(cfg: SynthConfig, L: _Layout) -> Scene:
     return Scene((Person(m, cfg.phenotype),), box=BOX_SIZE)
 
 
+def _route(
+    start: tuple[float, float],
+    points: Sequence[tuple[float, float]],
+    speed: float,
+    wait: float,
+    face: tuple[float, float],
+    end_face: tuple[float, float] | None = None,
+) -> ScriptMotion:
+    """Wait ``wait`` s at ``start`` facing ``face``, walk the polyline ``points`` at ``speed``, then turn to
+    ``end_face`` (default ``face``) and stand."""
+    pts = [start, *points]
+    legs = [Leg(wait, start, face=face)] + [_walk(a, b, speed) for a, b in zip(pts[:-1], pts[1:], strict=True)]
+    return ScriptMotion((*legs, Leg(1.0, pts[-1], face=end_face or face)))
+
+
+def _polyline_length(points: Sequence[tuple[float, float]]) -> float:
+    return sum(math.dist(a, b) for a, b in zip(points[:-1], points[1:], strict=True))
+
+
+#: The default camera's horizontal image direction (to the image's left, +y side) and the direction toward it,
+#: from its target (unit, world xy).
+_IMAGE_U, _TOWARD_CAMERA = (0.371, 0.928), (0.928, -0.371)
+
+
+def _scene_crossing(cfg: SynthConfig, L: _Layout) -> Scene:
+    # two lines parallel to the image plane in front of the robot, person0 on the far one (from the camera),
+    # person1 on the near one; they walk them in opposite directions and pass the image's centre at the same
+    # time (the near one hides part of the far one), then walk on to where the other started and stand
+    u, w = _IMAGE_U, _TOWARD_CAMERA
+    c = (0.0, 0.2)  # the default camera's target
+
+    def q(r: float, s: float) -> tuple[float, float]:
+        return L.p(c[0] + r * w[0] + s * u[0], c[1] + r * w[1] + s * u[1])
+
+    v = 1.0 * (1 + L.j(0.05))
+    r0, r1 = 0.9 + L.j(0.05), 1.35 + L.j(0.05)
+    w0 = L.p(0.3 + L.j(0.1), 2.7 + L.j(0.1))  # person0 waits on the +y side, person1 far back on the -y side
+    w1 = L.p(-2.0 + L.j(0.1), -1.4 + L.j(0.1))
+    a0, b0 = q(r0, 1.2), q(r0, -1.2)
+    a1, b1 = q(r1, -1.0), q(r1, 1.0)
+    to_mid0, to_mid1 = _polyline_length([w0, a0]) + 1.2, _polyline_length([w1, a1]) + 1.0
+    t_cross = 3.0 + L.later(0.5) + max(to_mid0, to_mid1) / v
+    face = L.p(0, 0)
+    m0 = _route(w0, [a0, b0, w1], v, t_cross - to_mid0 / v, face)
+    m1 = _route(w1, [a1, b1, w0], v, t_cross - to_mid1 / v, face)
+    return Scene((Person(m0, cfg.phenotype), Person(m1, PERSON1_PHENOTYPE, PERSON1_SHIRT)))
+
+
+def _scene_three_people(cfg: SynthConfig, L: _Layout) -> Scene:
+    # person0 stands far away (3 m) in full view, person1 comes near the robot and reaches toward it,
+    # person2 walks behind the robot on the camera's line of sight (the table and the robot hide it)
+    face = L.p(0, 0)
+    p0 = L.p(-2.5 + L.j(0.1), -2.0 + L.j(0.1))
+    m0 = ScriptMotion((Leg(1.0, p0, face=face),))
+    start1, spot1 = L.p(-1.8 + L.j(0.1), 2.9 + L.j(0.1)), L.p(0.2 + L.j(0.05), 1.05 + L.j(0.05))
+    m1 = _approach_and_back(start1, spot1, face, 0.9 * (1 + L.j(0.05)), 3.0 + L.later(0.5), 5.0, "reach")
+    x2 = -1.52 + L.j(0.05)
+    start2, end2 = L.p(x2, -1.15 + L.j(0.05)), L.p(x2, 1.6 + L.j(0.05))
+    m2 = _route(start2, [end2], 1.1 * (1 + L.j(0.05)), 6.0 + L.later(0.5), face)
+    return Scene(
+        (
+            Person(m0, cfg.phenotype),
+            Person(m1, PERSON1_PHENOTYPE, PERSON1_SHIRT),
+            Person(m2, PERSON2_PHENOTYPE, PERSON2_SHIRT),
+        )
+    )
+
+
+def _scene_side_by_side(cfg: SynthConfig, L: _Layout) -> Scene:
+    # two people walk in side by side, stand 0.6 m apart about 1 m from the robot facing it; person0 (on the
+    # pair's right, the farther from the camera) reaches toward the robot with the right hand (the outer one:
+    # the arm does not cross person1), person1 stands still; both turn and walk back together
+    th = math.radians(100.0 + L.j(3.0))  # the pair's direction from the robot (the camera sees them side by side)
+    r = 0.92 + L.j(0.05)
+    d, side = (math.cos(th), math.sin(th)), (math.sin(th), -math.cos(th))  # toward the pair, to the pair's left
+    half = 0.3 + L.j(0.02)
+    far = 2.7 + L.j(0.1)
+    v, wait, stay = 0.9 * (1 + L.j(0.05)), 3.0 + L.later(0.5), 4.5 + L.later(0.5)
+    face = L.p(0, 0)
+    people = []
+    for k, sign in enumerate((-1.0, 1.0)):  # person0 on the pair's right, person1 on its left (toward the camera)
+        start = L.p(far * d[0] + sign * half * side[0], far * d[1] + sign * half * side[1])
+        spot = L.p(r * d[0] + sign * half * side[0], r * d[1] + sign * half * side[1])
+        people.append(_approach_and_back(start, spot, face, v, wait, stay, "reach" if k == 0 else ""))
+    return Scene((Person(people[0], cfg.phenotype), Person(people[1], PERSON1_PHENOTYPE, PERSON1_SHIRT)))
+
+
 _SCENES: dict[str, Callable[[SynthConfig, _Layout], Scene]] = {
     "walk_past": _scene_walk_past,
     "reach": _scene_reach,
@@ -588,6 +749,9 @@ _SCENES: dict[str, Callable[[SynthConfig, _Layout], Scene]] = {
     "occluded": _scene_occluded,
     "two_people": _scene_two_people,
     "carry_box": _scene_carry_box,
+    "crossing": _scene_crossing,
+    "three_people": _scene_three_people,
+    "side_by_side": _scene_side_by_side,
 }
 
 
@@ -598,7 +762,9 @@ class SynthConfig:
     ``room`` left None take the scenario's (:data:`SCENARIO_DEFAULTS`; resolved at construction, so a
     ``dataclasses.replace(cfg, scenario="empty")`` is the same cell empty). ``motion`` replaces ``person0``'s scripted
     motion; ``start`` is the scene time of the first frame (the bag's clock still starts at 0); ``variation``
-    scales the seed's variation of the scripted motions (0: the nominal scene)."""
+    scales the seed's variation of the scripted motions (0: the nominal scene). ``people`` keeps only those of
+    the scene's people (their indices: ``person{i}``; None: all of them) under their names, so that a bag of
+    the scene without some of them compares with the full one (the seed's variation is the full scene's)."""
 
     scenario: str = "walk_past"
     duration: float | None = None
@@ -622,10 +788,18 @@ class SynthConfig:
     start: float = 0.0
     variation: float = 1.0
     room: float | None = None  # m: the back wall at x = -room / 2, the side walls at y = +-(room / 2 + 0.5)
+    people: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.scenario not in SCENARIOS:
             raise ValueError(f"unknown scenario {self.scenario!r} (use one of {', '.join(SCENARIOS)})")
+        if self.people is not None:
+            keep = tuple(int(i) for i in self.people)
+            if not keep or min(keep) < 0 or len(set(keep)) != len(keep):
+                raise ValueError(f"people: distinct person indices >= 0, at least one, got {self.people}")
+            if self.scenario == "empty":
+                raise ValueError("the empty scenario has nobody to keep")
+            object.__setattr__(self, "people", keep)
         d = SCENARIO_DEFAULTS[self.scenario]
         # resolved here, so that dataclasses.replace(cfg, scenario="empty") keeps the camera and the room
         for name in ("duration", "camera_position", "camera_target", "room"):
@@ -635,7 +809,9 @@ class SynthConfig:
             raise ValueError("the empty scenario has nobody to move")
 
     def resolved_scene(self) -> Scene:
-        """The people and objects of the scenario (``motion``, if given, moves ``person0``)."""
+        """The people and objects of the scenario (``motion``, if given, moves ``person0``; ``people``, if
+        given, keeps those: ValueError for an index the scenario does not have, or for dropping ``person0``
+        while ``motion`` moves it)."""
         if self.scenario == "empty":
             return Scene(())
         if self.scenario == "walk_poses":
@@ -645,10 +821,14 @@ class SynthConfig:
         if self.motion is not None:
             p0 = scene.people[0]
             scene = Scene((Person(self.motion, p0.phenotype, p0.shirt), *scene.people[1:]), scene.box)
+        if self.people is not None:
+            if self.motion is not None and 0 not in self.people:
+                raise ValueError("motion moves person0, which people= drops")
+            scene = scene.select(self.people)
         return scene
 
     def resolved_motion(self) -> Motion | None:
-        """``person0``'s motion (None in the empty scenario)."""
+        """The first person's motion: ``person0``'s unless ``people`` drops it (None in the empty scenario)."""
         scene = self.resolved_scene()
         return scene.people[0].motion if scene.people else None
 
@@ -745,10 +925,10 @@ class _Scenario:
         return self.T_world_robot @ self.kin.shape_transforms(q)
 
     def entities(self, t: float) -> list[EntityState]:
-        """Every entity of the scene at scene time t (``person0`` first)."""
+        """Every entity of the scene at scene time t (the people in the scene's order, ``person0`` first)."""
         body = self.body
         out = []
-        for i, person in enumerate(self.scene.people):
+        for i, (pid, person) in enumerate(zip(self.scene.person_ids(), self.scene.people, strict=True)):
             pos, yaw, targets, speed = person.motion.state(t)
             ph = person.phenotype
             key = (float(pos[0]), float(pos[1]), float(yaw), targets, ph)
@@ -760,9 +940,9 @@ class _Scenario:
                 self._posed[i] = (key, posed)
             out.append(
                 EntityState(
-                    f"person{i}",
+                    f"person{pid}",
                     "person",
-                    LABEL_PERSON if i == 0 else LABEL_PERSON1,
+                    person_label(pid),
                     posed["vertices"],
                     body.faces,
                     posed["joints"][0],
@@ -771,7 +951,7 @@ class _Scenario:
                     posed,
                 )
             )
-            if i == 0 and self.scene.box is not None:
+            if pid == 0 and self.scene.box is not None:
                 out.append(self._box(posed, yaw, out[0].velocity))
         return out
 
@@ -834,9 +1014,10 @@ class _FrameRenderer(_Scenario):
             for sh in self.model.collision_shapes
         ]
         self.colors = part_colors()[self.body.part_of_vertex[self.body.faces[:, 0]]]
-        self._colors = [
-            part_colors(shirt=p.shirt)[self.body.part_of_vertex[self.body.faces[:, 0]]] for p in self.scene.people
-        ]
+        self._colors = {
+            f"person{i}": part_colors(shirt=p.shirt)[self.body.part_of_vertex[self.body.faces[:, 0]]]
+            for i, p in zip(self.scene.person_ids(), self.scene.people, strict=True)
+        }
         self.static = self.renderer.background(self.T_world_cam, self.planes, [self.table])
 
     def render(self, t: float) -> tuple[Any, list[EntityState], NDArray[np.float64]]:
@@ -850,7 +1031,7 @@ class _FrameRenderer(_Scenario):
         objs = []
         for e in ents:
             if e.kind == "person":
-                objs.append(MeshObject(e.vertices, e.faces, self._colors[int(e.name[6:])], e.label, smooth=True))
+                objs.append(MeshObject(e.vertices, e.faces, self._colors[e.name], e.label, smooth=True))
             else:
                 objs.append(MeshObject(e.vertices, e.faces, np.tile([0.66, 0.49, 0.30], (len(e.faces), 1)), e.label))
         t_r = time.perf_counter()
@@ -920,8 +1101,10 @@ class _FrameRenderer(_Scenario):
             ]
             best = min(truths, key=lambda tr: tr.result.distance)
             main = values(best, *fractions[0], ents[0].speed)
-            if len(ents) > 1:
-                for e in ents[1:]:
+            if _per_entity([e.name for e in ents]):
+                for e in ents:
+                    if e.name == "person0":
+                        continue
                     if e.kind == "person":
                         person_topics(f"/ground_truth/{e.name}", e)
                     else:
@@ -960,6 +1143,12 @@ class _FrameRenderer(_Scenario):
             out.append(("/ground_truth/closest_points", line))
         dist = best.result.distance if best is not None else math.inf
         return [(topic, stamp_ns, serialize_message(m)) for topic, m in out], render_ms, dist
+
+
+def _per_entity(entities: Sequence[str]) -> bool:
+    """Whether a scene with these entities publishes the per-entity truth (``/ground_truth/entities/separation``
+    and each entity's own topics): all but a scene of ``person0`` alone (or of nobody)."""
+    return len(entities) > 1 or (len(entities) == 1 and entities[0] != "person0")
 
 
 def _box_marker(world: Any, T: NDArray[np.float64], size: Sequence[float] | None) -> Any:
@@ -1024,9 +1213,11 @@ def generate(
         types["/ground_truth/separation"] = "diagnostic_msgs/msg/DiagnosticArray"
         if entities:
             types["/ground_truth/closest_points"] = "visualization_msgs/msg/Marker"
-        if len(entities) > 1:
+        if _per_entity(entities):
             types["/ground_truth/entities/separation"] = "diagnostic_msgs/msg/DiagnosticArray"
-            for name in entities[1:]:
+            for name in entities:
+                if name == "person0":
+                    continue
                 if name.startswith("person"):
                     types[f"/ground_truth/{name}/mesh"] = "sensor_msgs/msg/PointCloud2"
                     types[f"/ground_truth/{name}/keypoints"] = "sensor_msgs/msg/PointCloud2"

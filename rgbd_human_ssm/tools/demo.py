@@ -40,7 +40,7 @@ RECORDED = (
     "/ssm/closest_points",
     "/human/mesh",
     "/human/joints",
-    "/human/velocity",
+    "/human/velocities",
     "/human/points",
     "/scene/unknown_points",
     "/robot/collision_poses",

@@ -83,9 +83,11 @@ from numpy.typing import NDArray
 from ..core.body_model import AnnyBody
 from ..core.camera import CameraIntrinsics, ImageError
 from ..core.depth_scene import BackgroundModel, DepthScene, SceneConfig
+from ..core.floor import FloorCheck, FloorMonitor
 from ..core.freshness import FreshnessLimits, InputFreshness
 from ..core.joint_state import JointStateRejected
-from ..core.mesh_recovery import MeshRecovery, MeshRecoveryConfig
+from ..core.mesh_recovery import HumanEstimate, MeshRecovery, MeshRecoveryConfig
+from ..core.multi_recovery import FrameEstimate, MultiMeshRecovery
 from ..core.pose_network import BlazePose, PoseDetection
 from ..core.robot_model import RobotModel, load_robot_model
 from ..core.robot_twin import RobotTwin
@@ -193,6 +195,9 @@ TIMELINE_COLUMNS: dict[str, str] = {
 #: and foreground no person explains (unknown occupancy, needs a background model of the empty cell).
 LAYERS = ("mesh", "person_points", "unknown_points")
 
+#: The generated bags' people with their own truth topics are person0 .. person<MAX_TRUTH_PEOPLE - 1>.
+MAX_TRUTH_PEOPLE = 10
+
 #: A published scale above the true safe scale by more than this is unsafe (rounding only).
 UNSAFE_TOLERANCE = 1e-9
 
@@ -202,6 +207,9 @@ class RunConfig:
     """What to run: the mesh-recovery and SSM parameters, paddings (m), and an optional frame limit."""
 
     mesh: MeshRecoveryConfig = field(default_factory=MeshRecoveryConfig)
+    # people detected per frame, as the mesh_recovery node's max_people: every one tracked and meshed
+    # (core/multi_recovery.py, BlazePose's models run directly); 1: mediapipe's single-person solution
+    max_people: int = 4
     ssm: SSMParams = field(default_factory=SSMParams)
     link_padding: dict[str, float] = field(default_factory=dict)
     part_padding: dict[str, float] = field(default_factory=lambda: {"hand_left": 0.05, "hand_right": 0.05})
@@ -249,6 +257,8 @@ class RunConfig:
             raise ValueError(f"human_timeout must be within [0.01, 10] s, got {self.human_timeout}")
         if not (math.isfinite(self.distance_reuse_tolerance) and 0.0 <= self.distance_reuse_tolerance <= 0.2):
             raise ValueError(f"distance_reuse_tolerance must be within [0, 0.2] m, got {self.distance_reuse_tolerance}")
+        if not 1 <= self.max_people <= 10:
+            raise ValueError(f"max_people must be within [1, 10], got {self.max_people}")
         if not (math.isfinite(self.max_rate) and 0.0 <= self.max_rate <= 10000.0):
             raise ValueError(f"max_rate must be within [0, 10000] Hz, got {self.max_rate}")
         if not (math.isfinite(self.robot_timeout) and 0.005 <= self.robot_timeout <= 10.0):
@@ -288,6 +298,15 @@ class RunResult:
     bag_s: float = 0.0
     rejected_joint_states: int = 0
     withheld_frames: Counter[str] = field(default_factory=Counter)  # reason -> frames with no human/mesh
+    people: list[int] = field(default_factory=list)  # per camera frame, the people placed (with a mesh)
+    frame_stamp_ns: list[int] = field(default_factory=list)  # per camera frame, its stamp
+    # per camera frame, each placed person's 23 keypoints in world (track id -> (23, 3) m, NaN where not placed):
+    # what the multi-person figures (benchmarks/multi_person.py) compare with every person's truth
+    person_keypoints: list[dict[int, NDArray[np.float64]]] = field(default_factory=list)
+    tracks_born: int = 0  # person tracks started (ids handed out)
+    # the floor check (core/floor.py: the background's floor and the people's feet against the calibration):
+    # {"background": floor_report(), "feet": floor_report(), "flagged": bool}; the summary prints it
+    floor: dict[str, Any] = field(default_factory=dict)
     refuted: int = 0  # detections the depth refuted (MeshRecoveryConfig.refute_min_keypoints): nobody
     layers: list[str] = field(default_factory=list)  # the layers evaluated (unknown_points needs a background)
     background: str = ""  # the background model used ("" = the floor only)
@@ -455,7 +474,7 @@ class _Skips:
 
 def _decode_truth(part: str, msg: Any) -> Any:
     """A ground-truth message decoded, with the separation record's numbers checked (ValueError if not)."""
-    out = decode_part("keypoints" if part == "person1_keypoints" else part, msg)
+    out = decode_part("keypoints" if part.endswith("_keypoints") else part, msg)
     if part == "separation":
         assert isinstance(out, dict)
         if "min_distance" in out:
@@ -470,11 +489,12 @@ def _stderr(line: str) -> None:
     print(f"warning: {line}", file=sys.stderr)
 
 
-def _view(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: float, true_d: float, why: str) -> dict:
-    """One frame's scene for the report's views and 3D scenes (world frame, m): the body mesh's vertices
-    (V, 3) float32 (``RunResult.faces`` index them; None: no mesh), the measured layers' points (each at most
-    3,000, float32), the robot's collision-shape poses (K, 4, 4) T_world_shape, the closest-point line
-    (human point, robot point) or None, and the estimated and true distances (m; inf: nobody)."""
+def _view(res: RunResult, state: dict[str, Any], ev: Any, V: Any, t: float, true_d: float, why: str) -> dict:
+    """One frame's scene for the report's views and 3D scenes (world frame, m): the people's mesh vertices
+    (P V, 3) float32 (each person's block of V indexed by ``RunResult.faces``; None: no mesh), the measured
+    layers' points (each at most 3,000, float32), the robot's collision-shape poses (K, 4, 4) T_world_shape,
+    the closest-point line (human point, robot point) or None, and the estimated and true distances (m; inf:
+    nobody)."""
     points = {}
     for k, layer in (state.get("points") or {}).items():
         P = np.asarray(layer.points, dtype=np.float32)
@@ -485,7 +505,7 @@ def _view(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: float, tr
     return {
         "t": t,
         "why": why,
-        "vertices": est.vertices.astype(np.float32) if est.vertices is not None else None,
+        "vertices": V.astype(np.float32) if V is not None else None,
         "points": points,
         "shape_poses": state["robot"][1].copy(),
         "line": line,
@@ -499,17 +519,17 @@ def _view(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: float, tr
     }
 
 
-def _keep_views(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: float, true_d: float, due: bool) -> None:
+def _keep_views(res: RunResult, state: dict[str, Any], ev: Any, V: Any, t: float, true_d: float, due: bool) -> None:
     """Keep the report's views: the evenly spaced frames (``due``), the frames asked for
     (``RunConfig.scene_at``), and the frames of the closest true and the closest estimated approach so far
     (each replaced when a closer one comes; ``why`` = "closest true approach" / "closest estimated
     approach")."""
     if due and sum(v["why"] == "sampled" for v in res.views) < res.n_views:
-        res.views.append(_view(res, state, ev, est, t, true_d, "sampled"))
+        res.views.append(_view(res, state, ev, V, t, true_d, "sampled"))
     for want in res.config.scene_at if res.config is not None else ():  # the first frame at or after each
         why = f"asked for t = {want:g} s"
         if t >= want - 1e-9 and not any(v["why"] == why for v in res.views):
-            res.views.append(_view(res, state, ev, est, t, true_d, why))
+            res.views.append(_view(res, state, ev, V, t, true_d, why))
     for why, d in (("closest true approach", true_d), ("closest estimated approach", res.frame_est_distance[-1])):
         if not math.isfinite(d):
             continue
@@ -518,7 +538,7 @@ def _keep_views(res: RunResult, state: dict[str, Any], ev: Any, est: Any, t: flo
         if old is None or d < res.views[old][key]:
             if old is not None:
                 res.views.pop(old)
-            res.views.append(_view(res, state, ev, est, t, true_d, why))
+            res.views.append(_view(res, state, ev, V, t, true_d, why))
 
 
 def run_bag(
@@ -579,7 +599,10 @@ def run_bag(
     truth: dict[int, dict[str, Any]] = {}
     cam: CameraIntrinsics | None = None
     gt_parts = GT_PARTS if mode == "ssm" else tuple(p for p in GT_PARTS if p != "separation")
-    gt_topics = {TOPICS[p]: p for p in gt_parts} | {"/ground_truth/person1/keypoints": "person1_keypoints"}
+    # the other people's keypoints (person1, person2, ...: the true speed of whoever is closest)
+    gt_topics = {TOPICS[p]: p for p in gt_parts} | {
+        f"/ground_truth/person{k}/keypoints": f"person{k}_keypoints" for k in range(1, MAX_TRUTH_PEOPLE)
+    }
     if mode != "ssm":
         counts = info.counts
         if counts.get(TOPICS["separation"], 0):
@@ -618,7 +641,12 @@ def run_bag(
     res.faces = body.faces
     faces = MeshFaces(body.faces)  # (the evaluator's input: immutable, versioned)
     parts = body.part_of_vertex  # (V,) int8 BodyPart values
-    net = BlazePose(tracking=True)
+    if cfg.max_people == 1:
+        net: Any = BlazePose(tracking=True)
+    else:
+        from ..core.multi_pose import BlazePoseMulti
+
+        net = BlazePoseMulti(max_people=cfg.max_people, tracking=True)
     skel_m = MeshRecovery(
         cam, calib.T_world_camera, net, body, MeshRecoveryConfig(**{**cfg.mesh.__dict__, "mode": "skeleton"})
     )
@@ -646,7 +674,8 @@ def run_bag(
         res.layers = []
     # perception only: no robot explains its pixels (a robot in view is foreground)
     scene = DepthScene(model.collision_shapes if model else [], cam, calib.T_world_camera, background, cfg.scene)
-    mesh_m = MeshRecovery(cam, calib.T_world_camera, net, body, cfg.mesh, scene)
+    mesh_m = MultiMeshRecovery(cam, calib.T_world_camera, net, body, cfg.mesh, scene)
+    floor = FloorMonitor(calib.T_world_camera, FloorCheck(), background)
     mev = MeshEvaluation(0, [], np.zeros(0), MethodErrors(), MethodErrors(), [], [])
     vis: list[float] = []
     in_view: list[float] = []
@@ -788,7 +817,7 @@ def run_bag(
             n += 1
             yield st, d
 
-    def process_frame(st: int, d: dict[str, Any], det: PoseDetection | None, net_ms: float) -> None:
+    def process_frame(st: int, d: dict[str, Any], dets: list[PoseDetection], net_ms: float) -> None:
         """One camera frame through mesh recovery, the monitor and the judging (its network result given)."""
         nonlocal t0_ns
         if t0_ns is None:
@@ -802,28 +831,41 @@ def run_bag(
         res.ms_network.append(net_ms)
         poses = state["robot"][1] if state["robot"] is not None else None
         dt = max(0.0, (st - state["robot"][0]) * 1e-9) if state["robot"] is not None else 0.0
-        est = mesh_m.process(d["rgb"], d["depth"], st, det, poses, dt)
-        seg = est.scene
+        frame = mesh_m.process(d["rgb"], d["depth"], st, dets, poses, dt)
+        seg = frame.scene
         if seg is not None:  # the measured layers of the frame (the robot explained its own pixels)
-            res.ms_scene.append(est.timings_ms.get("scene", math.nan))
-            layers = {
-                "person_points": (seg.person_points, seg.person_rays),
-                "unknown_points": (seg.unknown_points, seg.unknown_rays),
-            }
-            state["points"] = {k: PointLayer(st, P, R) for k, (P, R) in layers.items() if k in res.layers}
-        sk = skel_m.process(d["rgb"], d["depth"], st, det)
-        res.ms_mesh.append(est.timings_ms.get("total", math.nan) - est.timings_ms.get("network", 0.0))
+            res.ms_scene.append(frame.timings_ms.get("scene", math.nan))
+            who = seg.person_track
+            state["points"] = {}
+            if "person_points" in res.layers:
+                state["points"]["person_points"] = PointLayer(st, seg.person_points, seg.person_rays, who)
+            if "unknown_points" in res.layers:
+                state["points"]["unknown_points"] = PointLayer(st, seg.unknown_points, seg.unknown_rays)
+        # the skeleton baseline: one person, the network's first (as mediapipe's single-person solution)
+        sk = skel_m.process(d["rgb"], d["depth"], st, dets[0] if dets else None)
+        res.ms_mesh.append(frame.timings_ms.get("total", math.nan) - frame.timings_ms.get("network", 0.0))
         res.frames += 1
-        res.detected += int(det is not None)
-        res.refuted += int(est.refuted)
-        if est.withheld:  # no human/mesh goes out: the monitor keeps its last one, which ages
-            res.withheld_frames[est.withheld] += 1
+        res.detected += int(bool(dets))
+        res.refuted += frame.refuted
+        res.people.append(len(frame.placed))
+        floor.add_people(st * 1e-9, {i: e.keypoints for i, e in frame.placed if e.status == "tracked"})
+        res.frame_stamp_ns.append(st)
+        res.person_keypoints.append(
+            {
+                i: np.where(e.keypoint_valid[:, None], e.keypoints, np.nan)
+                for i, e in frame.placed
+                if e.keypoints is not None and e.keypoint_valid is not None
+            }
+        )
+        meshes = [(i, e) for i, e in frame.placed if e.vertices is not None]
+        if frame.withheld:  # no human/mesh goes out: the monitor keeps its last one, which ages
+            res.withheld_frames[frame.withheld] += 1
         else:
-            found = est.vertices is not None
-            support = est.support if cfg.mesh_support else None
-            state["mesh"] = HumanMesh(st, est.vertices, parts, support) if found else HumanMesh.nobody(st)
-            state["vel"] = (st, est.velocity) if found and est.velocity is not None else None
+            state["mesh"] = _frame_mesh(st, meshes, parts, cfg.mesh_support)
+            vel = {i: e.velocity for i, e in meshes if e.velocity is not None}
+            state["vel"] = (st, vel) if vel else None
             fresh.human(st, st * 1e-9)
+        est = _person_for_truth(frame, truth.get(st, {}), skel_m.T_world_camera)
         ev = eval_at(st, "frame") if state["robot"] is not None else None
         gt = truth.get(st, {})
         sepd = gt.get("separation", {})
@@ -833,7 +875,7 @@ def run_bag(
             gt["_visible"] = _point_visible(sepd["point_human"], d["depth"], cam, calib.T_world_camera)
         judged.append((st, gt, len(res.timeline) - 1 if ev is not None else -1, v_r))
         res.frame_t.append((st - t0_ns) * 1e-9)
-        res.frame_status.append(est.status)
+        res.frame_status.append(_frame_status(frame))
         res.frame_true_distance.append(true_d)
         if mode != "perception_only":  # (no SSM: these stay empty)
             res.frame_est_distance.append(ev.result.distance if ev is not None and ev.result is not None else math.inf)
@@ -841,7 +883,8 @@ def run_bag(
             res.frame_stop.append(ev.out.protective_stop if ev is not None else True)
         if state["robot"] is not None:
             due = (res.frames - 1) % view_every == 0
-            _keep_views(res, state, ev, est, t=(st - t0_ns) * 1e-9, true_d=true_d, due=due)
+            V_all = np.concatenate([e.vertices for _, e in meshes]) if meshes else None  # type: ignore[misc]
+            _keep_views(res, state, ev, V_all, t=(st - t0_ns) * 1e-9, true_d=true_d, due=due)
         if "keypoints" in gt:  # accuracy against the ground truth, as rgbd-ssm evaluate-mesh
             record_frame(mev, est, sk, gt, st, calib.T_world_camera, vis, in_view, with_v2v=False)
         if progress is not None:
@@ -872,7 +915,7 @@ def run_bag(
             last = exc
         hand_over(last)
 
-    def read_and_detect() -> tuple[int, dict[str, Any], PoseDetection | None, float] | None:
+    def read_and_detect() -> tuple[int, dict[str, Any], list[PoseDetection], float] | None:
         """The next frame and its network result (ms); None at the end. Runs on the network thread."""
         item = ahead.get()
         if isinstance(item, BaseException):
@@ -880,8 +923,8 @@ def run_bag(
         if item is None:
             return None
         t = time.perf_counter()
-        det = net.detect(item[1]["rgb"])
-        return item[0], item[1], det, (time.perf_counter() - t) * 1e3
+        dets = mesh_m.detect(item[1]["rgb"])
+        return item[0], item[1], dets, (time.perf_counter() - t) * 1e3
 
     # the next frame is read and its network run in a thread while this one is fitted, its depth explained
     # and the monitor evaluated (mediapipe releases the GIL): both cores; each frame still sees only its own
@@ -917,12 +960,51 @@ def run_bag(
     if t0_ns is not None:
         advance_joints(t0_ns + int((res.frame_t[-1] if res.frame_t else 0.0) * 1e9))
     _judge(res, judged, cfg.ssm)
+    res.tracks_born = mesh_m.registry.next_id
+    res.floor = floor.report()
     mev.visible = np.array(vis)
     mev.in_view = np.array(in_view)
     res.mesh_eval = mev if mev.frames else None
     res.wall_s = time.perf_counter() - wall0
     res.bag_s = res.frame_t[-1] if res.frame_t else 0.0
     return res
+
+
+def _frame_mesh(
+    stamp_ns: int, meshes: list[tuple[int, HumanEstimate]], parts: NDArray[np.int8], with_support: bool
+) -> HumanMesh:
+    """The frame's people as the mesh_recovery node publishes them (``human/mesh``): every person's vertices
+    one block in id order, with its body parts, support (when every person has it and ``with_support``) and
+    person ids; nobody: an empty mesh."""
+    if not meshes:
+        return HumanMesh.nobody(stamp_ns)
+    V = np.concatenate([e.vertices for _, e in meshes])  # type: ignore[misc]
+    sup = None
+    if with_support and all(e.support is not None for _, e in meshes):
+        sup = np.concatenate([e.support for _, e in meshes])  # type: ignore[misc]
+    who = np.repeat(np.array([i for i, _ in meshes], dtype=np.int32), len(parts))
+    return HumanMesh(stamp_ns, V, np.tile(parts, len(meshes)), sup, who)
+
+
+def _frame_status(frame: FrameEstimate) -> str:
+    """One word per frame for the report: the least settled person's status (lost, predicted, tracked_2d,
+    tracked), or no_person (the withheld frames are counted apart: ``RunResult.withheld_frames``)."""
+    order = ("lost", "predicted", "tracked_2d", "tracked")
+    states = [e.status for _, e in frame.people]
+    return min(states, key=lambda x: order.index(x) if x in order else 0) if states else "no_person"
+
+
+def _person_for_truth(frame: FrameEstimate, gt: dict[str, Any], T_world_camera: NDArray[np.float64]) -> HumanEstimate:
+    """The person whose estimate the accuracy figures compare with the truth's first person (``person0``):
+    the placed person whose pelvis is nearest the true pelvis (without a true pelvis, the first placed);
+    nobody placed: an empty estimate (no keypoints)."""
+    placed = [e for _, e in frame.placed if e.pelvis is not None]
+    if not placed:
+        return HumanEstimate(frame.stamp_ns, "no_person", timings_ms=dict(frame.timings_ms))
+    if "pelvis" in gt:
+        p = np.asarray(gt["pelvis"], dtype=np.float64)
+        placed.sort(key=lambda e: float(np.linalg.norm(np.nan_to_num(e.pelvis - p, nan=1e9))))  # type: ignore[operator]
+    return placed[0]
 
 
 def _true_speed_toward(
@@ -932,7 +1014,7 @@ def _true_speed_toward(
     the true keypoint nearest the true closest point (the pelvis when the bag has no keypoints) along the true
     closest-point direction, averaged over the next ``horizon_s`` (T_r + T_s: the travel S_h stands for; up to
     the last frame near the end, the previous frame at the last), of the closest entity: the first person, the
-    second (``/ground_truth/person1/keypoints``), or for a carried object its carrier's walking speed
+    others' (``/ground_truth/person<k>/keypoints``), or for a carried object its carrier's walking speed
     (``speed_toward``). The unknown speed (1.6 m/s) when the speed cannot be formed.
 
     ``past``: over the last ``horizon_s`` instead (up to frame ``i``; the unknown speed at the first frame):
@@ -947,8 +1029,8 @@ def _true_speed_toward(
             return float(sepd["speed_toward"])
         except (KeyError, ValueError):
             return ISO13855_WALKING_SPEED
-    keys = {"person0": ("keypoints", "pelvis"), "person1": ("person1_keypoints",)}.get(entity)
-    if keys is None:
+    keys = {"person0": ("keypoints", "pelvis")}.get(entity, (f"{entity}_keypoints",))
+    if not entity.startswith("person"):
         return ISO13855_WALKING_SPEED
     ph = np.array([float(v) for v in sepd["point_human"].split()])
     n = ph - np.array([float(v) for v in sepd["point_robot"].split()])

@@ -17,6 +17,7 @@ from __future__ import annotations
 import html
 import json
 import math
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +69,13 @@ def run_metrics(r: RunResult) -> dict[str, Any]:
         "background": r.background,
         "closest_layer_counts": dict(r.layer_counts),
         "withheld_reasons": dict(r.withheld_frames),
+        # every person tracked (core/multi_recovery.py): frames by the people placed in them, the tracks started
+        "people": {
+            "frames_by_count": {str(n): int(c) for n, c in sorted(Counter(r.people).items())},
+            "max_in_a_frame": max(r.people, default=0),
+            "tracks": r.tracks_born,
+        },
+        "floor": r.floor,  # the floor check against the calibration (core/floor.py)
         "safety": safety_metrics(r),
     }
     if r.mesh_eval is not None:
@@ -124,6 +132,21 @@ def format_run_summary(m: dict[str, Any]) -> str:
             "stops once its human data is older than human_timeout): "
             + "; ".join(f"{n} x {why}" for why, n in m.get("withheld_reasons", {}).items())
         )
+    ppl = m.get("people", {})
+    if ppl.get("tracks"):
+        lines.append(
+            f"people: {ppl['tracks']} track(s), at most {ppl['max_in_a_frame']} in a frame; frames by people placed: "
+            + ", ".join(f"{n}: {c}" for n, c in ppl.get("frames_by_count", {}).items())
+        )
+    for src in ("background", "feet"):
+        f = (m.get("floor") or {}).get(src) or {}
+        if f.get("floor_found"):
+            lines.append(
+                f"floor check ({f['source']}): camera height {f['camera_height_measured_m']:.3f} m measured, "
+                f"{f['camera_height_calibrated_m']:.3f} m calibrated ({100 * f['height_error_m']:+.1f} cm), tilt "
+                f"{f['tilt_deg']:.2f} deg: "
+                + ("FLAGGED: " + "; ".join(f["reasons"]) if f["flagged"] else "agrees with the calibration")
+            )
     if m.get("refuted_detections"):
         lines.append(
             f"detections refuted by the depth: {m['refuted_detections']} (every measured keypoint on the empty "
@@ -468,8 +491,12 @@ def _scenes(r: RunResult, model: RobotModel | None, out: Path) -> tuple[str, lis
             f"t = {v['t']:.2f} s ({v.get('why', 'sampled')}): estimated {_cm(v['distance'])}, "
             f"true {_cm(v['true_distance'])}"
         )
-        sc = Scene(label, v["vertices"], r.faces if v["vertices"] is not None else None,
-                   robot_triangles(model, v["shape_poses"]), dict(v.get("points") or {}), v["line"])  # fmt: skip
+        V = v["vertices"]
+        faces = None
+        if V is not None and r.faces is not None:  # every person's block indexed by the body's triangles
+            nv = int(r.faces.max()) + 1
+            faces = np.concatenate([r.faces + j * nv for j in range(max(1, len(V) // nv))])
+        sc = Scene(label, V, faces, robot_triangles(model, v["shape_poses"]), dict(v.get("points") or {}), v["line"])
         scenes.append(sc)
         name = f"scene_{k}_t{v['t']:.2f}.glb"
         (out / name).write_bytes(scene_glb(sc))

@@ -1,0 +1,299 @@
+# Copyright 2026 The rgbd_human_ssm authors
+# SPDX-License-Identifier: Apache-2.0
+"""Mesh recovery of every person in view (ROS-free): detections, tracks, one :class:`MeshRecovery` per track.
+
+Per frame:
+
+1. The pose network finds every person (``detect_all``: :class:`~.multi_pose.BlazePoseMulti`; a single-person
+   network, ``detect`` only, gives at most one).
+2. With a :class:`~.depth_scene.DepthScene`, the frame's depth is explained once, with the union of the people's
+   masks (the robot's pixels, the learned background, the foreground).
+3. Each detection gets a rough 3D position (camera optical frame, m: the median of its fit keypoints' depth,
+   back-projected, inside its own mask) and a 2D box (its visible keypoints); they are assigned to the live
+   tracks by the Hungarian algorithm on 3D distance and image overlap (:mod:`.tracking`, which states the
+   rules of a track's birth, death and re-identification).
+4. Each live track runs its own :class:`~.mesh_recovery.MeshRecovery` on its detection (or none: it coasts
+   up to ``max_gap``, then dies): its own filters (position, pose, shape), gap handling, velocity, girth and
+   the single-person rules (a new detection the depth refutes is nobody; a detected person who cannot be
+   placed is withheld).
+5. The measured clouds are explained by all the meshes at once (:func:`~.mesh_recovery.explain_by_meshes`):
+   unknown foreground near a person's mesh is that person's, and every person point is attributed to the
+   nearest person (``SceneSegmentation.person_track``).
+6. The frame is withheld (nothing may go out: the monitor's human data goes stale and it stops) when any live
+   track is withheld, or when a track died inside the image and has not been re-identified (a person hidden
+   or missed, not seen leaving), or in skeleton mode with anyone in view.
+
+Frames: camera optical frame (x right, y down, z forward) and ``world``; metres, seconds, nanosecond stamps.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .body_model import AnnyBody
+from .camera import CameraIntrinsics
+from .depth_scene import DepthScene, SceneSegmentation
+from .keypoint_depth import sample_keypoint_depth
+from .mesh_recovery import (
+    COCO_FROM_BLAZEPOSE,
+    FIT_KEYPOINTS,
+    HumanEstimate,
+    MeshRecovery,
+    MeshRecoveryConfig,
+    explain_by_meshes,
+    refuted_by_depth,
+)
+from .pose_network import PoseDetection, PoseNetwork
+from .tracking import Track, TrackerConfig, TrackRegistry
+
+__all__ = ["FrameEstimate", "MultiMeshRecovery", "MultiPoseNetwork", "detection_anchor"]
+
+
+class MultiPoseNetwork(Protocol):
+    """A pose estimator that finds every person of an (H, W, 3) uint8 RGB image."""
+
+    def detect_all(self, rgb: NDArray[np.uint8]) -> list[PoseDetection]: ...
+
+    def close(self) -> None: ...
+
+
+@dataclass
+class FrameEstimate:
+    """One frame's people.
+
+    Attributes:
+        stamp_ns: the frame's stamp.
+        people: (track id, estimate) of every live track, in id order; those with ``est.vertices`` (mesh
+            mode) or ``est.keypoints`` are placed (tracked, tracked_2d or predicted).
+        scene: the measured layers explained by all the meshes (with a depth scene), else None.
+        withheld: why nothing may go out for this frame ("" = it may); names the person.
+        detections: people the network found; refuted: of them, new ones the depth refuted.
+        born, died, reidentified: track ids that started, ended, or came back this frame.
+        timings_ms: network, scene, fit (all people), total.
+    """
+
+    stamp_ns: int
+    people: list[tuple[int, HumanEstimate]] = field(default_factory=list)
+    scene: SceneSegmentation | None = None
+    withheld: str = ""
+    detections: int = 0
+    refuted: int = 0
+    born: list[int] = field(default_factory=list)
+    died: list[int] = field(default_factory=list)
+    reidentified: list[int] = field(default_factory=list)
+    timings_ms: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def placed(self) -> list[tuple[int, HumanEstimate]]:
+        """The people with a mesh (mesh mode) or keypoints (skeleton mode) this frame, in id order."""
+        return [(i, e) for i, e in self.people if e.vertices is not None or e.keypoints is not None]
+
+
+_FIT_BP = [COCO_FROM_BLAZEPOSE[n] for n in FIT_KEYPOINTS]
+
+
+def detection_anchor(
+    det: PoseDetection,
+    depth_m: NDArray[np.float32],
+    camera: CameraIntrinsics,
+    cfg: MeshRecoveryConfig,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A detection's rough 3D position (3,) in the camera optical frame, m (the median of its visible fit
+    keypoints' depth points, sampled inside its own mask; NaN without any) and its 2D box (u0, v0, u1, v1)
+    pixels (of the visible keypoints; all of them when none is visible)."""
+    uv = det.keypoints_2d[_FIT_BP]
+    vis = det.visibility[_FIT_BP] >= cfg.min_visibility
+    mask = det.mask > cfg.mask_threshold if det.mask is not None else None
+    kd = sample_keypoint_depth(depth_m, uv, camera, mask, cfg.window, cfg.depth_range, keypoint_valid=vis)
+    ok = kd.valid & vis
+    pos = np.median(kd.points[ok], axis=0) if ok.any() else np.full(3, np.nan)
+    pts = det.keypoints_2d[det.visibility >= cfg.min_visibility]
+    if len(pts) < 2:
+        pts = det.keypoints_2d
+    box = np.array([pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max(), pts[:, 1].max()], dtype=np.float64)
+    return pos.astype(np.float64), box
+
+
+class MultiMeshRecovery:
+    """Every person's mesh (the module docstring). ``network``: :class:`MultiPoseNetwork` (or a single-person
+    :class:`~.pose_network.PoseNetwork`); ``config``: each track's :class:`MeshRecoveryConfig`; ``tracker``:
+    the assignment gates and the re-identification rules."""
+
+    def __init__(
+        self,
+        camera: CameraIntrinsics,
+        T_world_camera: NDArray[np.float64],
+        network: MultiPoseNetwork | PoseNetwork,
+        body: AnnyBody | None = None,
+        config: MeshRecoveryConfig | None = None,
+        scene: DepthScene | None = None,
+        tracker: TrackerConfig | None = None,
+    ) -> None:
+        self.camera = camera
+        self.network = network
+        self.cfg = config or MeshRecoveryConfig()
+        if self.cfg.mode not in ("mesh", "skeleton"):
+            raise ValueError(f"mode must be mesh or skeleton, got {self.cfg.mode!r}")
+        self.body = body if body is not None or self.cfg.mode == "skeleton" else AnnyBody()
+        self._T = np.asarray(T_world_camera, dtype=np.float64)
+        self._scene = scene
+        self.registry: TrackRegistry[MeshRecovery] = TrackRegistry(tracker or TrackerConfig())
+        self._shapes: dict[int, tuple[object, ...]] = {}  # track id -> its body's last shape (persists across re-id)
+
+    # the camera pose and the depth scene reach every track's recovery (the node updates them)
+    @property
+    def T_world_camera(self) -> NDArray[np.float64]:
+        return self._T
+
+    @T_world_camera.setter
+    def T_world_camera(self, T: NDArray[np.float64]) -> None:
+        self._T = np.asarray(T, dtype=np.float64)
+        for rec in self._recoveries():
+            rec.T_world_camera = self._T
+
+    @property
+    def scene(self) -> DepthScene | None:
+        return self._scene
+
+    @scene.setter
+    def scene(self, scene: DepthScene | None) -> None:
+        self._scene = scene
+        for rec in self._recoveries():
+            rec.scene = scene
+
+    def _recoveries(self) -> list[MeshRecovery]:
+        return [t.state for t in self.registry.tracks] + [g.state for g in self.registry.ghosts]
+
+    def _new_recovery(self) -> MeshRecovery:
+        return MeshRecovery(self.camera, self._T, self.network, self.body, self.cfg, self._scene)  # type: ignore[arg-type]
+
+    def detect(self, rgb: NDArray[np.uint8]) -> list[PoseDetection]:
+        """Every person the network finds in the image."""
+        if hasattr(self.network, "detect_all"):
+            return list(self.network.detect_all(rgb))
+        det = self.network.detect(rgb)  # type: ignore[union-attr]
+        return [] if det is None else [det]
+
+    def reset(self) -> None:
+        """Forget every track and ghost (ids keep counting)."""
+        self.registry.tracks.clear()
+        self.registry.ghosts.clear()
+        self.registry.last_ns = None
+        self._shapes.clear()
+
+    @staticmethod
+    def _predicted(track: Track[MeshRecovery], stamp_ns: int) -> NDArray[np.float64]:
+        """The track's position predicted to ``stamp_ns`` (camera frame, m): its position filter moved by its
+        velocity, or its last detection's position when it has no filter state."""
+        kf = track.state.kf_pos
+        if not kf.initialized or track.state._last_ns is None:
+            return track.position
+        dt = max(0.0, (stamp_ns - track.state._last_ns) * 1e-9)
+        return kf.position + kf.velocity * dt
+
+    def process(
+        self,
+        rgb: NDArray[np.uint8],
+        depth_m: NDArray[np.float32],
+        stamp_ns: int,
+        detections: list[PoseDetection] | None | bool = False,
+        robot_poses: NDArray[np.float64] | None = None,
+        robot_dt: float = 0.0,
+    ) -> FrameEstimate:
+        """Run one frame (the module docstring). ``detections``: the network's result computed elsewhere (a
+        list, None = nobody), or False to run the network here; ``robot_poses`` (S, 4, 4) ``T_world_shape`` near
+        the frame's stamp, ``robot_dt`` (s) the stamp difference (see :meth:`MeshRecovery.process`)."""
+        t0 = time.perf_counter()
+        dets = self.detect(rgb) if detections is False else list(detections or [])
+        out = FrameEstimate(stamp_ns, detections=len(dets))
+        out.timings_ms["network"] = (time.perf_counter() - t0) * 1e3
+        reg, c = self.registry, self.cfg
+        if reg.clock(stamp_ns):  # the clock went back (a bag loop): every track and ghost ended
+            self._shapes.clear()
+        seg = None
+        t1 = time.perf_counter()
+        if self._scene is not None:
+            masks = [d.mask > c.mask_threshold for d in dets if d.mask is not None]
+            union = np.logical_or.reduce(masks) if masks and len(masks) == len(dets) else None
+            seg = self._scene.segment(depth_m, robot_poses, union, robot_dt)
+        t_scene = (time.perf_counter() - t1) * 1e3
+        t2 = time.perf_counter()
+        anchors = [detection_anchor(d, depth_m, self.camera, c) for d in dets]
+        det_pos = np.array([a[0] for a in anchors]).reshape(-1, 3)
+        det_box = np.array([a[1] for a in anchors]).reshape(-1, 4)
+        live = list(reg.tracks)
+        pred = np.array([self._predicted(t, stamp_ns) for t in live]).reshape(-1, 3)
+        asg = reg.match(pred, det_pos, det_box)
+        work: list[tuple[Track[MeshRecovery], PoseDetection | None, int]] = [
+            (live[i], dets[j], j) for i, j in asg.pairs
+        ]
+        work += [(live[i], None, -1) for i in asg.unmatched_rows]
+        for j in asg.unmatched_cols:  # birth: a ghost taken back, or a new person (unless the depth refutes it)
+            if seg is not None and refuted_by_depth(dets[j], seg, c):
+                out.refuted += 1
+                continue
+            ghost = reg.reidentify(det_pos[j], det_box[j], stamp_ns)
+            if ghost is not None:  # its filters ended with it; its body's shape is the person's and persists
+                track = reg.revive(ghost, det_pos[j], det_box[j], stamp_ns)
+                if track.id in self._shapes:
+                    ghost.state.restore_shape(self._shapes[track.id])
+                out.reidentified.append(track.id)
+            else:
+                track = reg.birth(self._new_recovery(), det_pos[j], det_box[j], stamp_ns)
+                out.born.append(track.id)
+            work.append((track, dets[j], j))
+        ests: dict[int, HumanEstimate] = {}
+        for track, det, j in work:
+            rec = track.state
+            est = rec.process_person(depth_m, stamp_ns, det, seg)
+            if rec.kf_shape.initialized:
+                self._shapes[track.id] = rec.shape_state()
+            if det is not None:
+                reg.seen(track, det_pos[j], det_box[j], stamp_ns)
+                ests[track.id] = est
+            elif not rec.kf_pos.initialized:
+                # no detection and no filter state left: it coasted for max_gap (its filters gave up), or it was
+                # never placed; it dies, unaccounted for when last placed clear of the image border
+                reg.kill(track, unaccounted=rec._last_inside)
+                out.died.append(track.id)
+            else:
+                ests[track.id] = est  # coasting (predicted)
+        t_fit = (time.perf_counter() - t2) * 1e3
+        t3 = time.perf_counter()
+        people = sorted(ests.items())
+        if seg is not None:
+            learned = self._scene is not None and self._scene.background.frames > 0
+            meshes = [(i, e.vertices) for i, e in people if e.vertices is not None]
+            out.scene = explain_by_meshes(seg, meshes, learned, c.mesh_explains, c.mesh_gate)  # type: ignore[arg-type]
+            track_of = out.scene.person_track
+            for i, e in people:
+                rec = next(t.state for t in reg.tracks if t.id == i)
+                if track_of is not None:
+                    mine = track_of == i
+                    rec._estimate_girth(e, out.scene.person_points[mine], out.scene.person_rays[mine])
+                e.scene = out.scene
+        t_scene += (time.perf_counter() - t3) * 1e3
+        reasons = []
+        for i, e in people:
+            rec = next(t.state for t in reg.tracks if t.id == i)
+            e.withheld = rec._unaccounted(e)
+            if e.withheld:
+                reasons.append(f"person {i}: {e.withheld}")
+        for g in reg.unaccounted:
+            reasons.append(f"person {g.id} was lost inside the image (hidden or missed), not seen leaving it")
+        out.withheld = "; ".join(reasons)
+        out.people = people
+        out.timings_ms["scene"] = t_scene
+        out.timings_ms["fit"] = t_fit
+        out.timings_ms["total"] = (time.perf_counter() - t0) * 1e3
+        return out
+
+    @property
+    def tracks(self) -> list[Track[MeshRecovery]]:
+        """The live tracks."""
+        return list(self.registry.tracks)

@@ -1,0 +1,245 @@
+# Copyright 2026 The rgbd_human_ssm authors
+# SPDX-License-Identifier: Apache-2.0
+"""Multi-person tracking: the Hungarian assignment against brute force and hand-built cost matrices, the
+cost's gates, and the rules of a track's birth, death and re-identification (core/tracking.py); the
+multi-person recovery's tracks on a depth image of two people (core/multi_recovery.py)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from rgbd_human_ssm.core.camera import CameraIntrinsics
+from rgbd_human_ssm.core.mesh_recovery import MeshRecoveryConfig
+from rgbd_human_ssm.core.multi_recovery import MultiMeshRecovery
+from rgbd_human_ssm.core.pose_network import PoseDetection
+from rgbd_human_ssm.core.tracking import (
+    INFEASIBLE,
+    TrackerConfig,
+    TrackRegistry,
+    assign,
+    assignment_cost,
+    box_iou,
+)
+
+pytestmark = pytest.mark.unit
+
+
+def brute_force(cost):
+    """The minimum total cost over every one-to-one matching of min(R, C) pairs (then the infeasible ones
+    dropped), and its pairs."""
+    R, C = cost.shape
+    best, best_pairs = np.inf, []
+    if R <= C:
+        for cols in itertools.permutations(range(C), R):
+            total = sum(cost[r, c] for r, c in enumerate(cols))
+            if total < best:
+                best, best_pairs = total, list(enumerate(cols))
+    else:
+        for rows in itertools.permutations(range(R), C):
+            total = sum(cost[r, c] for c, r in enumerate(rows))
+            if total < best:
+                best, best_pairs = total, [(r, c) for c, r in enumerate(rows)]
+    return best, sorted((r, c) for r, c in best_pairs if cost[r, c] < INFEASIBLE)
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (2, 2), (3, 3), (2, 4), (4, 2), (5, 5)])
+def test_assignment_is_the_brute_force_minimum(shape):
+    rng = np.random.default_rng(sum(shape))
+    for _ in range(30):
+        cost = rng.uniform(0, 2, shape)
+        cost[rng.uniform(size=shape) < 0.25] = INFEASIBLE
+        a = assign(cost)
+        best, pairs = brute_force(cost)
+        got = sum(cost[r, c] for r, c in a.pairs) + INFEASIBLE * (min(shape) - len(a.pairs))
+        assert got == pytest.approx(best)
+        assert sorted(a.pairs) == pairs
+        assert sorted(a.unmatched_rows + [r for r, _ in a.pairs]) == list(range(shape[0]))
+        assert sorted(a.unmatched_cols + [c for _, c in a.pairs]) == list(range(shape[1]))
+
+
+def test_hand_built_cost_matrices():
+    # the greedy choice (row 0 takes its cheapest, 0.1) is not the optimum (0.2 + 0.3 < 0.1 + 5)
+    a = assign(np.array([[0.1, 0.2], [0.3, 5.0]]))
+    assert sorted(a.pairs) == [(0, 1), (1, 0)]
+    # a detection no track may take is left for birth; a track with no feasible detection coasts
+    a = assign(np.array([[0.5, INFEASIBLE], [INFEASIBLE, INFEASIBLE]]))
+    assert a.pairs == [(0, 0)] and a.unmatched_rows == [1] and a.unmatched_cols == [1]
+    a = assign(np.zeros((0, 3)))
+    assert a.pairs == [] and a.unmatched_cols == [0, 1, 2]
+    a = assign(np.zeros((2, 0)))
+    assert a.unmatched_rows == [0, 1]
+    with pytest.raises(ValueError, match="finite"):
+        assign(np.array([[np.inf]]))
+
+
+def test_box_iou_analytic():
+    a = np.array([0.0, 0.0, 2.0, 2.0])
+    assert box_iou(a, a) == pytest.approx(1.0)
+    assert box_iou(a, np.array([1.0, 0.0, 3.0, 2.0])) == pytest.approx(2.0 / 6.0)
+    assert box_iou(a, np.array([5.0, 5.0, 6.0, 6.0])) == 0.0
+    assert box_iou(np.zeros(4), np.zeros(4)) == 0.0
+
+
+def test_cost_gates_and_ranks_by_distance_and_overlap():
+    cfg = TrackerConfig(gate=0.8, min_iou=0.3)
+    box = np.array([[0.0, 0.0, 10.0, 20.0]])
+    tp = np.array([[0.0, 0.0, 3.0]])
+    dets = np.array([[0.2, 0.0, 3.0], [2.0, 0.0, 3.0], [2.0, 0.0, 3.0], [np.nan] * 3])
+    dboxes = np.array([[50.0, 0, 60, 20], [50.0, 0, 60, 20], [1.0, 0, 11, 20], [0.0, 0, 10, 20]])
+    c = assignment_cost(tp, box, dets, dboxes, cfg)
+    # near in 3D, no overlap: 0.2/0.8 + 1
+    assert c[0, 0] == pytest.approx(0.25 + 1.0)
+    # far and no overlap: not allowed
+    assert c[0, 1] == INFEASIBLE
+    # far but overlapping: allowed at the full distance cost
+    assert c[0, 2] == pytest.approx(1.0 + (1 - box_iou(box[0], dboxes[2])))
+    # no 3D position (no depth on it): the overlap alone, at the full distance cost
+    assert c[0, 3] == pytest.approx(1.0)
+
+
+def test_two_people_crossing_keep_their_ids_by_position():
+    """Two tracks whose boxes swap sides in the image (the people cross) while their 3D positions stay
+    apart in depth: the 3D term keeps each id on its person."""
+    reg = TrackRegistry[str](TrackerConfig())
+    a = reg.birth("a", np.array([0.0, 0.0, 2.0]), np.array([0.0, 0, 10, 20]), 0)
+    b = reg.birth("b", np.array([0.3, 0.0, 3.5]), np.array([8.0, 0, 18, 20]), 0)
+    assert (a.id, b.id) == (0, 1)
+    # next frame: the boxes overlap the other track's more than their own, the depths say who is who
+    det_pos = np.array([[0.35, 0.0, 3.5], [0.05, 0.0, 2.0]])
+    det_box = np.array([[1.0, 0, 11, 20], [7.0, 0, 17, 20]])
+    m = reg.match(np.array([a.position, b.position]), det_pos, det_box)
+    assert sorted(m.pairs) == [(0, 1), (1, 0)]
+
+
+def test_birth_death_and_reidentification_rules():
+    cfg = TrackerConfig(reid_window=3.0, reid_gate=1.0, reid_speed=1.6)
+    reg = TrackRegistry[str](cfg)
+    box = np.array([0.0, 0, 10, 20])
+    s = 1_000_000_000
+    t0 = reg.birth("p0", np.array([0.0, 0.0, 2.0]), box, 0)
+    t1 = reg.birth("p1", np.array([2.0, 0.0, 3.0]), box, 0)
+    # death: t0 hidden inside the image (unaccounted), t1 seen leaving (accounted)
+    reg.clock(1 * s)
+    g0 = reg.kill(t0, unaccounted=True)
+    reg.kill(t1, unaccounted=False)
+    assert [g.id for g in reg.unaccounted] == [0] and not reg.tracks
+    # a detection 3.7 m from the hidden one's last place (3.4 m from the other's), 1 s after both were last
+    # seen: beyond 1 + 1.6 * 1 = 2.6 m of either, a new person
+    assert reg.reidentify(np.array([0.0, 0.0, 5.7]), box, 1 * s) is None
+    born = reg.birth("p2", np.array([0.0, 0.0, 5.7]), box, 1 * s)
+    assert born.id == 2  # ids are never reused
+    # 2.5 m away 1 s later: feasible; the unaccounted ghost is taken first, though the other is nearer
+    back = reg.reidentify(np.array([1.5, 0.0, 2.5]), box, 2 * s)
+    assert back is g0
+    revived = reg.revive(back, np.array([1.5, 0.0, 2.5]), box, 2 * s)
+    assert revived.id == 0 and revived.state == "p0" and not reg.unaccounted
+    # the accounted ghost is forgotten after reid_window; an unaccounted one never is
+    reg.kill(revived, unaccounted=True)
+    reg.clock(int(4.5 * s))
+    assert [g.id for g in reg.ghosts] == [0]
+    reg.clock(100 * s)
+    assert [g.id for g in reg.ghosts] == [0]
+    # without a 3D position (no depth on the detection) only an overlapping box re-identifies
+    assert reg.reidentify(np.full(3, np.nan), np.array([50.0, 0, 60, 20]), 100 * s) is None
+    assert reg.reidentify(np.full(3, np.nan), box, 100 * s) is not None
+    # a clock that goes back ends everything
+    reg.birth("p3", np.zeros(3), box, 100 * s)
+    assert reg.clock(5 * s) and not reg.tracks and not reg.ghosts
+    assert reg.next_id == 4
+
+
+# ------------------------------------------------------------------------------ the multi-person recovery
+CAM = CameraIntrinsics(160, 120, 120.0, 120.0, 79.5, 59.5)
+
+
+def two_people_depth():
+    """A wall at 6 m and two flat people: A at 2 m (u 20..60), B at 3.5 m (u 100..140)."""
+    d = np.full((CAM.height, CAM.width), 6.0, np.float32)
+    d[10:110, 20:60] = 2.0
+    d[10:110, 100:140] = 3.5
+    return d
+
+
+def person_detection(u0, u1):
+    """33 landmarks spread over the columns u0..u1, rows 15..105, all visible; no mask."""
+    rng = np.random.default_rng(int(u0))
+    uv = np.stack([rng.uniform(u0 + 3, u1 - 3, 33), rng.uniform(15, 105, 33)], axis=1)
+    return PoseDetection(uv, np.ones(33), np.zeros((33, 3)), None)
+
+
+def test_multi_recovery_tracks_ids_deaths_and_the_withheld_rule():
+    """Skeleton mode (no body model): two people get ids 0 and 1, keep them when the network lists them in
+    the other order, the one no longer detected dies after max_gap and, last placed inside the image, holds
+    the frame back (naming it) until it is detected again and re-identified with its id."""
+    cfg = MeshRecoveryConfig(mode="skeleton", max_gap=0.2)
+    mr = MultiMeshRecovery(CAM, np.eye(4), network=None, body=None, config=cfg)  # type: ignore[arg-type]
+    rgb = np.zeros((CAM.height, CAM.width, 3), np.uint8)
+    depth = two_people_depth()
+    a, b = person_detection(20, 60), person_detection(100, 140)
+    ms = 1_000_000
+    f = mr.process(rgb, depth, 0, [a, b])
+    assert f.born == [0, 1] and [i for i, _ in f.people] == [0, 1]
+    za = {i: np.nanmedian(e.keypoints[:, 2]) for i, e in f.people}
+    assert za[0] == pytest.approx(2.0, abs=0.01) and za[1] == pytest.approx(3.5, abs=0.01)
+    f = mr.process(rgb, depth, 33 * ms, [b, a])  # listed the other way round
+    zb = {i: np.nanmedian(e.keypoints[:, 2]) for i, e in f.people}
+    assert zb == pytest.approx(za, abs=0.01) and not f.born
+    # B is no longer detected: skeleton tracks do not coast, it dies at once; it was inside the image
+    f = mr.process(rgb, depth, 66 * ms, [a])
+    assert f.died == [1] and "person 1 was lost inside the image" in f.withheld
+    assert [i for i, _ in f.people] == [0]
+    f = mr.process(rgb, depth, 500 * ms, [a])
+    assert "person 1 was lost" in f.withheld
+    # B detected again 0.43 s later, where it was: re-identified, id 1, the frame accounted for again
+    f = mr.process(rgb, depth, 533 * ms, [a, b])
+    assert f.reidentified == [1] and not f.born
+    assert "lost inside" not in f.withheld
+    # a clock reset ends every track; new ones are born with new ids
+    f = mr.process(rgb, depth, 1 * ms, [a])
+    assert f.born == [2]
+
+
+# ------------------------------------------------------------------------------------- the layer removal
+def segmentation(person_points, unknown_points):
+    from rgbd_human_ssm.core.depth_scene import SceneSegmentation
+
+    P, U = np.asarray(person_points, float).reshape(-1, 3), np.asarray(unknown_points, float).reshape(-1, 3)
+    ray = np.tile([1.0, 0.0, 0.0], (1, 1))
+    z = np.zeros((1, 1))
+    return SceneSegmentation(
+        np.zeros((1, 1), np.int8), P, np.repeat(ray, len(P), 0), np.full(len(P), np.inf),
+        U, np.repeat(ray, len(U), 0), np.full(len(U), np.inf), 1, 1, {}, {}, None, z, z, np.zeros((1, 1), bool),
+    )  # fmt: skip
+
+
+def ball(centre, r=0.2, n=400, seed=0):
+    """n points on a sphere of radius r about centre (a stand-in body surface, 4x denser than the KD-tree's
+    every-fourth-vertex subsample needs)."""
+    v = np.random.default_rng(seed).normal(size=(n, 3))
+    return np.asarray(centre) + r * v / np.linalg.norm(v, axis=1, keepdims=True)
+
+
+def test_people_with_a_mesh_leave_the_unknown_layer():
+    """Unknown foreground within mesh_explains of a person's mesh becomes that person's points (with its id);
+    unknown far from every mesh stays unknown; every person point is attributed to the nearest mesh within
+    mesh_gate, else -1; without a learned background the unattributed person points are dropped."""
+    from rgbd_human_ssm.core.mesh_recovery import explain_by_meshes
+
+    A, B = np.array([0.0, 0.0, 2.0]), np.array([1.5, 0.0, 3.0])
+    meshes = [(3, ball(A)), (7, ball(B, seed=1))]
+    # unknown: 5 cm outside A's surface, 5 cm outside B's, and one 1 m from both
+    unknown = [A + [0.25, 0, 0], B + [0, 0.25, 0], [0.7, 2.0, 2.5]]
+    person = [A + [0, 0, -0.22], B + [0.21, 0, 0], [-2.0, 0.0, 2.0]]
+    seg = segmentation(person, unknown)
+    out = explain_by_meshes(seg, meshes, learned=True, mesh_explains=0.1, mesh_gate=0.3)
+    assert out.unknown_points.tolist() == [[0.7, 2.0, 2.5]]
+    assert out.person_track.tolist() == [3, 7, -1, 3, 7]
+    assert len(out.person_points) == len(out.person_rays) == len(out.person_distance) == 5
+    # without a learned background: the person point far from every mesh is dropped (it may be the cell)
+    out = explain_by_meshes(seg, meshes, learned=False, mesh_explains=0.1, mesh_gate=0.3)
+    assert out.person_track.tolist() == [3, 7, 3, 7] and len(out.person_points) == 4
+    # nobody meshed: nothing changes, no attribution
+    assert explain_by_meshes(seg, [], True, 0.1, 0.3) is seg
