@@ -342,7 +342,10 @@ def test_a_detection_is_refuted_only_by_the_empty_cell_and_the_robot(room_backgr
     assert not seg.refutes(pick(on_person, 12), 6)
     assert not seg.refutes(pick(on_wall & away, 5), 6)  # too few measured
     assert not seg.refutes(np.concatenate([pick(on_wall & away, 5), pick(unmeasured, 9)]), 6)  # no evidence
-    assert seg.refutes(np.concatenate([pick(on_wall & away, 6), pick(unmeasured, 9), [[-50.0, 10.0]]]), 6)
+    # most keypoints without depth: a body the sensor does not measure (its edge keypoints see the wall beside
+    # it), not evidence of nobody; with the measured cells the majority, it is
+    assert not seg.refutes(np.concatenate([pick(on_wall & away, 6), pick(unmeasured, 9), [[-50.0, 10.0]]]), 6)
+    assert seg.refutes(np.concatenate([pick(on_wall & away, 8), pick(unmeasured, 6), [[-50.0, 10.0]]]), 6)
     assert not seg.refutes(robot_and_wall, 0)  # 0: never
     # keypoints on the robot and the wall up to just short of the person: the widened box takes in the person's
     # foreground (more than min_measured cells of it), so the robot may be hiding a body

@@ -243,3 +243,20 @@ def test_people_with_a_mesh_leave_the_unknown_layer():
     assert out.person_track.tolist() == [3, 7, 3, 7] and len(out.person_points) == 4
     # nobody meshed: nothing changes, no attribution
     assert explain_by_meshes(seg, [], True, 0.1, 0.3) is seg
+
+
+def test_a_track_born_within_walking_reach_accounts_for_a_vanished_one():
+    """A person who vanished inside the image (unaccounted) while a new track was born elsewhere: once the new
+    track is within the vanished one's walking reach (1 m + 1.6 m/s x the time since last seen), the vanished
+    person may be it, and the ghost no longer withholds; a track born before the ghost vanished never does."""
+    reg = TrackRegistry[str](TrackerConfig(reid_gate=1.0, reid_speed=1.6))
+    box = np.array([0.0, 0, 10, 20])
+    s = 1_000_000_000
+    old = reg.birth("old", np.array([5.0, 0.0, 2.0]), box, 0)  # born before: never accounts for it
+    gone = reg.birth("gone", np.array([0.0, 0.0, 2.0]), box, 0)
+    reg.seen(gone, np.array([0.0, 0.0, 2.0]), box, 1 * s)
+    new = reg.birth("new", np.array([2.0, 0.0, 2.0]), box, int(1.1 * s))  # 2 m away, 0.1 s after
+    reg.kill(gone, unaccounted=True)
+    assert reg.account_for_ghosts(int(1.2 * s)) == [] and reg.unaccounted  # reach 1.32 m < 2 m
+    assert reg.account_for_ghosts(int(1.7 * s)) == [(1, new.id)] and not reg.unaccounted  # reach 2.12 m
+    assert old.id == 0 and [g.id for g in reg.ghosts] == [1]  # kept for re-identification

@@ -801,12 +801,17 @@ class SceneSegmentation:
         ``min_measured`` foreground cells (PERSON, UNKNOWN, OCCLUDER) in the keypoints' box, widened by a
         quarter of its size each way (a person behind the robot, keypoints on the robot that hides them, still
         shows foreground around it: their head, legs or an arm). A cell without depth, noise or outside the
-        image is no evidence either way; one foreground keypoint cell keeps the detection."""
+        image is no evidence either way; one foreground keypoint cell keeps the detection, and so do keypoints
+        most of whose cells have no depth (a body the sensor does not measure)."""
         flat, inside = self.grid.cells(uv)
         lab = self.labels.ravel()[flat[inside]]
         measured = np.isin(lab, (BACKGROUND, ROBOT, PERSON, UNKNOWN, OCCLUDER))
         seen_through = np.isin(lab, (BACKGROUND, ROBOT))
         if not (min_measured > 0 and measured.sum() >= min_measured and seen_through.sum() == measured.sum()):
+            return False
+        if measured.sum() < 0.5 * len(lab):
+            # most keypoints have no depth: a body the sensor does not measure (black clothes in IR stereo),
+            # whose edge keypoints see the background beside it; not evidence that nobody is there
             return False
         cells = np.stack(np.unravel_index(flat[inside], self.labels.shape), axis=1)  # (k, 2) row, column
         lo, hi = cells.min(axis=0), cells.max(axis=0)

@@ -278,6 +278,7 @@ class MultiMeshRecovery:
                     rec._estimate_girth(e, out.scene.person_points[mine], out.scene.person_rays[mine])
                 e.scene = out.scene
         t_scene += (time.perf_counter() - t3) * 1e3
+        reg.account_for_ghosts(stamp_ns)  # a person who vanished may be a track born since, within walking reach
         reasons = []
         for i, e in people:
             rec = next(t.state for t in reg.tracks if t.id == i)

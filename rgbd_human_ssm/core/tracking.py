@@ -21,8 +21,10 @@ The rules of a track's life (:class:`TrackRegistry`, tested in test/test_trackin
   filters decide, :meth:`TrackRegistry.kill`); then it dies and becomes a ghost. A ghost last placed clear
   of the image border is *unaccounted* (the person vanished inside the image: hidden or missed): while any
   such ghost exists the frame's people cannot all be accounted for, and the caller withholds the frame (the
-  monitor's human data goes stale and it stops), until the ghost is re-identified. A ghost seen leaving (last
-  placed at the border) is accounted for and forgotten after ``reid_window`` s.
+  monitor's human data goes stale and it stops), until the ghost is re-identified, or until a track born
+  after the ghost was last seen is within the ghost's walking reach (``reid_gate + reid_speed * dt``: the
+  vanished person may be that new track; :meth:`TrackRegistry.account_for_ghosts`). A ghost seen leaving
+  (last placed at the border) is accounted for and forgotten after ``reid_window`` s.
 * a clock that goes back (a bag loop) ends every track and ghost.
 """
 
@@ -253,6 +255,24 @@ class TrackRegistry(Generic[S]):
     def discard(self, track: Track[S]) -> None:
         """Remove a track without a ghost (a birth the depth refuted: nobody was there)."""
         self.tracks.remove(track)
+
+    def account_for_ghosts(self, stamp_ns: int) -> list[tuple[int, int]]:
+        """Unaccounted ghosts that a track born after they were last seen can be: within ``reid_gate +
+        reid_speed * (stamp_ns - last seen)`` of that track's position (the vanished person could have walked
+        there, and was then detected as a new person). Such a ghost is accounted for (kept for
+        re-identification until ``reid_window``). Returns (ghost id, track id) pairs."""
+        out = []
+        for g in self.unaccounted:
+            dt = max(0.0, (stamp_ns - g.last_seen_ns) * 1e-9)
+            reach = self.cfg.reid_gate + self.cfg.reid_speed * dt
+            for t in self.tracks:
+                d = float(np.linalg.norm(t.position - g.position))
+                if t.born_ns > g.last_seen_ns and np.isfinite(d) and d <= reach:
+                    g.unaccounted = False
+                    g.last_seen_ns = stamp_ns  # (forgotten reid_window from now)
+                    out.append((g.id, t.id))
+                    break
+        return out
 
     @property
     def unaccounted(self) -> list[Ghost[S]]:
