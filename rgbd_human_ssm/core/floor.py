@@ -135,6 +135,19 @@ class Plane:
         return math.degrees(math.acos(max(-1.0, min(1.0, c))))
 
 
+def _finite_weighted(points: ArrayLike, weights: ArrayLike | None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(N, 3) points and (N,) weights (default 1) as float64, the rows with a non-finite point or weight, or a
+    weight <= 0, dropped; ValueError for other shapes."""
+    P = np.asarray(points, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise ValueError(f"points must be (N, 3), got {P.shape}")
+    W = np.ones(len(P)) if weights is None else np.asarray(weights, dtype=np.float64).reshape(-1)
+    if len(W) != len(P):
+        raise ValueError(f"weights must be ({len(P)},), got {W.shape}")
+    keep = np.all(np.isfinite(P), axis=1) & np.isfinite(W) & (W > 0)
+    return P[keep], W[keep]
+
+
 def fit_plane(points: ArrayLike, weights: ArrayLike | None = None) -> Plane:
     """Least-squares plane (total least squares: perpendicular distances) through ``points`` (N, 3), m.
 
@@ -197,14 +210,7 @@ def ransac_plane(
     Raises:
         FloorNotFound: fewer than 3 points, or no hypothesis with 3 inliers within the angle.
     """
-    P = np.asarray(points, dtype=np.float64)
-    if P.ndim != 2 or P.shape[1] != 3:
-        raise ValueError(f"points must be (N, 3), got {P.shape}")
-    W = np.ones(len(P)) if weights is None else np.asarray(weights, dtype=np.float64).reshape(-1)
-    if len(W) != len(P):
-        raise ValueError(f"weights must be ({len(P)},), got {W.shape}")
-    keep = np.all(np.isfinite(P), axis=1) & np.isfinite(W) & (W > 0)
-    P, W = P[keep], W[keep]
+    P, W = _finite_weighted(points, weights)
     if len(P) < 3:
         raise FloorNotFound(f"a plane needs at least 3 points, got {len(P)}")
     if not threshold > 0 or iterations < 1:
@@ -311,14 +317,7 @@ def find_floor(
     Raises:
         FloorNotFound: no near-horizontal plane with ``min_inliers`` inliers.
     """
-    P = np.asarray(points, dtype=np.float64)
-    if P.ndim != 2 or P.shape[1] != 3:
-        raise ValueError(f"points must be (N, 3), got {P.shape}")
-    W = np.ones(len(P)) if weights is None else np.asarray(weights, dtype=np.float64).reshape(-1)
-    if len(W) != len(P):
-        raise ValueError(f"weights must be ({len(P)},), got {W.shape}")
-    keep = np.all(np.isfinite(P), axis=1) & np.isfinite(W) & (W > 0)
-    P, W = P[keep], W[keep]
+    P, W = _finite_weighted(points, weights)
     u = np.asarray(up, dtype=np.float64)
     u = u / np.linalg.norm(u)
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(0 if rng is None else rng)
