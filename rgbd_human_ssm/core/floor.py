@@ -158,15 +158,7 @@ def fit_plane(points: ArrayLike, weights: ArrayLike | None = None) -> Plane:
     Raises:
         FloorNotFound: fewer than 3 points, or all on a line (no plane is determined).
     """
-    P = np.asarray(points, dtype=np.float64)
-    if P.ndim != 2 or P.shape[1] != 3:
-        raise ValueError(f"points must be (N, 3), got {P.shape}")
-    ok = np.all(np.isfinite(P), axis=1)
-    w = np.ones(len(P)) if weights is None else np.asarray(weights, dtype=np.float64).reshape(-1)
-    if len(w) != len(P):
-        raise ValueError(f"weights must be ({len(P)},), got {w.shape}")
-    ok &= np.isfinite(w) & (w > 0)
-    P, w = P[ok], w[ok]
+    P, w = _finite_weighted(points, weights)
     if len(P) < 3:
         raise FloorNotFound(f"a plane needs at least 3 points, got {len(P)}")
     c = (w[:, None] * P).sum(axis=0) / w.sum()
@@ -472,7 +464,9 @@ class FeetFloor:
     @property
     def ready(self) -> bool:
         """Enough voxels, spread enough, to fit the floor."""
-        P = self.cell_points()
+        return self._ready(self.cell_points())
+
+    def _ready(self, P: NDArray[np.float64]) -> bool:
         if len(P) < max(self.min_cells, 3):
             return False
         s = np.linalg.svd(P - P.mean(axis=0), compute_uv=False)
@@ -481,12 +475,11 @@ class FeetFloor:
     def plane(self, rng: np.random.Generator | int | None = None) -> Plane | None:
         """The floor (camera frame, oriented to the camera; the feet plane moved ``foot_offset`` down), or None
         while not :attr:`ready` or when no plane within ``max_normal_angle`` of ``up`` fits."""
-        if not self.ready:
+        P = self.cell_points()  # (once: a median per voxel)
+        if not self._ready(P):
             return None
         try:
-            pl = ransac_plane(
-                self.cell_points(), self.threshold, 300, rng, axis=self.up, max_angle=self.max_normal_angle
-            )
+            pl = ransac_plane(P, self.threshold, 300, rng, axis=self.up, max_angle=self.max_normal_angle)
         except FloorNotFound:
             return None
         if min(pl.angle_to(self.up), pl.angle_to(-self.up)) > self.max_normal_angle:

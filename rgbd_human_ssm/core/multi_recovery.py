@@ -93,7 +93,31 @@ class FrameEstimate:
         """The people with a mesh (mesh mode) or keypoints (skeleton mode) this frame, in id order."""
         return [(i, e) for i, e in self.people if e.vertices is not None or e.keypoints is not None]
 
+    @property
+    def status(self) -> str:
+        """The least settled person's status (lost, predicted, tracked_2d, tracked), or no_person."""
+        states = [e.status for _, e in self.people]
+        return min(states, key=lambda x: STATUS_ORDER.index(x) if x in STATUS_ORDER else 0) if states else "no_person"
 
+    def mesh_arrays(
+        self, parts: NDArray[np.int8]
+    ) -> tuple[NDArray[np.float64], NDArray[np.int8], NDArray[np.int8] | None, NDArray[np.int32]] | None:
+        """The people with a mesh as ``human/mesh`` holds them: (P V, 3) world vertices, every person's block in
+        id order; their body parts (``parts`` (V,) tiled); their support (None unless every person has it);
+        their track ids (P V,). None: nobody with a mesh."""
+        meshes = [(i, e) for i, e in self.placed if e.vertices is not None]
+        if not meshes:
+            return None
+        V = np.concatenate([e.vertices for _, e in meshes])  # type: ignore[misc]
+        sup = None
+        if all(e.support is not None for _, e in meshes):
+            sup = np.concatenate([e.support for _, e in meshes])  # type: ignore[misc]
+        who = np.repeat(np.array([i for i, _ in meshes], dtype=np.int32), len(parts))
+        return V, np.tile(parts, len(meshes)), sup, who
+
+
+#: Per-person statuses, least settled first (``FrameEstimate.status``).
+STATUS_ORDER = ("lost", "predicted", "tracked_2d", "tracked")
 _FIT_BP = [COCO_FROM_BLAZEPOSE[n] for n in FIT_KEYPOINTS]
 
 
@@ -266,23 +290,22 @@ class MultiMeshRecovery:
         t_fit = (time.perf_counter() - t2) * 1e3
         t3 = time.perf_counter()
         people = sorted(ests.items())
+        rec_of = {t.id: t.state for t in reg.tracks}
         if seg is not None:
             learned = self._scene is not None and self._scene.background.frames > 0
             meshes = [(i, e.vertices) for i, e in people if e.vertices is not None]
             out.scene = explain_by_meshes(seg, meshes, learned, c.mesh_explains, c.mesh_gate)  # type: ignore[arg-type]
             track_of = out.scene.person_track
             for i, e in people:
-                rec = next(t.state for t in reg.tracks if t.id == i)
                 if track_of is not None:
                     mine = track_of == i
-                    rec._estimate_girth(e, out.scene.person_points[mine], out.scene.person_rays[mine])
+                    rec_of[i]._estimate_girth(e, out.scene.person_points[mine], out.scene.person_rays[mine])
                 e.scene = out.scene
         t_scene += (time.perf_counter() - t3) * 1e3
         reg.account_for_ghosts(stamp_ns)  # a person who vanished may be a track born since, within walking reach
         reasons = []
         for i, e in people:
-            rec = next(t.state for t in reg.tracks if t.id == i)
-            e.withheld = rec._unaccounted(e)
+            e.withheld = rec_of[i]._unaccounted(e)
             if e.withheld:
                 reasons.append(f"person {i}: {e.withheld}")
         for g in reg.unaccounted:

@@ -474,15 +474,15 @@ class SeparationEvaluator:
         parts = mesh.parts if whole or mesh.parts is None else mesh.parts[sl]
         F = faces.faces
         shift = None if vel is None else vel * age  # the mesh predicted to the robot state's time
-        part_face_pad = None  # (F,) the body parts' paddings per triangle (m)
-        if parts is not None and self.part_pad.any():
-            part_face_pad = self._part_face_pad(parts, faces)
         rkey = (("mesh", pid), mesh.version, faces.version)
         shift_v = np.zeros(3) if shift is None else shift
         hit = self._reusable(rkey, T, shift_v)
         if hit is not None:
             res, (z_d_mesh, part, seen_closest) = hit
         else:
+            part_face_pad = None  # (F,) the body parts' paddings per triangle (m); only an exact distance needs it
+            if parts is not None and self.part_pad.any():
+                part_face_pad = self._part_face_pad(parts, faces)
             face_pad, face_mask, seen, z_d_mesh = part_face_pad, None, None, p.Z_d
             if mesh.support is not None:
                 face_mask, seen_faces = self._support_faces(pid, sl, whole, mesh, faces)

@@ -322,7 +322,7 @@ class MeshRecoveryNode(Node):
             self.pub_faces.publish(
                 Mesh(triangles=[MeshTriangle(vertex_indices=[int(a), int(b), int(c)]) for a, b, c in self.body.faces])
             )
-        self._parts = self.body.part_of_vertex.astype(np.float64) if self.body is not None else np.zeros(0)
+        self._parts = self.body.part_of_vertex if self.body is not None else np.zeros(0, np.int8)
         self._unknown_ok = False  # a background fits the camera: unknown occupancy can be told from the cell
         # the floor measured (the background's depth, the people's feet) against the camera pose
         self.floor_check = FloorCheck(p["floor_height"], p["floor_height_tolerance"], p["floor_tilt_tolerance"])
@@ -590,13 +590,12 @@ class MeshRecoveryNode(Node):
             )
         if not mesh:
             pass
-        elif meshes and self.body is not None:
-            n = len(self._parts)
-            fields = {PART_FIELD: np.tile(self._parts, len(meshes))}
-            if all(e.support is not None for _, e in meshes):
-                fields[SUPPORT_FIELD] = np.concatenate([e.support for _, e in meshes]).astype(np.float64)  # type: ignore[misc]
-            fields[PERSON_FIELD] = np.repeat(np.array([i for i, _ in meshes], dtype=np.float64), n)
-            V = np.concatenate([e.vertices for _, e in meshes])  # type: ignore[misc]
+        elif (arrays := frame.mesh_arrays(self._parts)) is not None and self.body is not None:
+            V, P, sup, who = arrays
+            fields = {PART_FIELD: P.astype(np.float64)}
+            if sup is not None:
+                fields[SUPPORT_FIELD] = sup.astype(np.float64)
+            fields[PERSON_FIELD] = who.astype(np.float64)
             self.pub_mesh.publish(point_cloud(V, header, fields))
         else:
             self.pub_mesh.publish(
@@ -640,18 +639,9 @@ class MeshRecoveryNode(Node):
         stages = list(self._stage_ms)
         lat = np.asarray([a + b for a, b in stages])  # a frame's latency in the node: the two stages
         people = frame.people if frame is not None else []
-        # the frame's state: no_frames, no_person, withheld (someone cannot be accounted for), else the least
-        # settled of the people's (predicted / tracked_2d / lost before tracked)
-        order = ("lost", "predicted", "tracked_2d", "tracked")
-        states = [e.status for _, e in people]
-        if frame is None:
-            state = "no_frames"
-        elif frame.withheld:
-            state = "withheld"
-        elif not states:
-            state = "no_person"
-        else:
-            state = min(states, key=lambda x: order.index(x) if x in order else 0)
+        # the frame's state: no_frames, withheld (someone cannot be accounted for), else FrameEstimate.status (the
+        # least settled person's, or no_person)
+        state = "no_frames" if frame is None else "withheld" if frame.withheld else frame.status
         level = DiagnosticStatus.OK if state in ("tracked", "no_person") else DiagnosticStatus.WARN
         residuals = [e.fit_residual for _, e in people if np.isfinite(e.fit_residual)]
         rec0 = next((t.state for t in self.recovery.tracks), None) if self.recovery is not None else None

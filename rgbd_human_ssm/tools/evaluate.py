@@ -857,15 +857,20 @@ def run_bag(
                 if e.keypoints is not None and e.keypoint_valid is not None
             }
         )
-        meshes = [(i, e) for i, e in frame.placed if e.vertices is not None]
+        # the people's meshes as human/mesh holds them (FrameEstimate.mesh_arrays), once for the monitor and views
+        arrays = frame.mesh_arrays(parts)
         if frame.withheld:  # no human/mesh goes out: the monitor keeps its last one, which ages
             res.withheld_frames[frame.withheld] += 1
         else:
-            state["mesh"] = _frame_mesh(st, meshes, parts, cfg.mesh_support)
-            vel = {i: e.velocity for i, e in meshes if e.velocity is not None}
+            if arrays is None:
+                state["mesh"] = HumanMesh.nobody(st)
+            else:
+                V, P, sup, who = arrays
+                state["mesh"] = HumanMesh(st, V, P, sup if cfg.mesh_support else None, who)
+            vel = {i: e.velocity for i, e in frame.placed if e.vertices is not None and e.velocity is not None}
             state["vel"] = (st, vel) if vel else None
             fresh.human(st, st * 1e-9)
-        est = _person_for_truth(frame, truth.get(st, {}), skel_m.T_world_camera)
+        est = _person_for_truth(frame, truth.get(st, {}))
         ev = eval_at(st, "frame") if state["robot"] is not None else None
         gt = truth.get(st, {})
         sepd = gt.get("separation", {})
@@ -875,7 +880,7 @@ def run_bag(
             gt["_visible"] = _point_visible(sepd["point_human"], d["depth"], cam, calib.T_world_camera)
         judged.append((st, gt, len(res.timeline) - 1 if ev is not None else -1, v_r))
         res.frame_t.append((st - t0_ns) * 1e-9)
-        res.frame_status.append(_frame_status(frame))
+        res.frame_status.append(frame.status)
         res.frame_true_distance.append(true_d)
         if mode != "perception_only":  # (no SSM: these stay empty)
             res.frame_est_distance.append(ev.result.distance if ev is not None and ev.result is not None else math.inf)
@@ -883,8 +888,9 @@ def run_bag(
             res.frame_stop.append(ev.out.protective_stop if ev is not None else True)
         if state["robot"] is not None:
             due = (res.frames - 1) % view_every == 0
-            V_all = np.concatenate([e.vertices for _, e in meshes]) if meshes else None  # type: ignore[misc]
-            _keep_views(res, state, ev, V_all, t=(st - t0_ns) * 1e-9, true_d=true_d, due=due)
+            _keep_views(
+                res, state, ev, arrays[0] if arrays is not None else None, t=(st - t0_ns) * 1e-9, true_d=true_d, due=due
+            )
         if "keypoints" in gt:  # accuracy against the ground truth, as rgbd-ssm evaluate-mesh
             record_frame(mev, est, sk, gt, st, calib.T_world_camera, vis, in_view, with_v2v=False)
         if progress is not None:
@@ -970,31 +976,7 @@ def run_bag(
     return res
 
 
-def _frame_mesh(
-    stamp_ns: int, meshes: list[tuple[int, HumanEstimate]], parts: NDArray[np.int8], with_support: bool
-) -> HumanMesh:
-    """The frame's people as the mesh_recovery node publishes them (``human/mesh``): every person's vertices
-    one block in id order, with its body parts, support (when every person has it and ``with_support``) and
-    person ids; nobody: an empty mesh."""
-    if not meshes:
-        return HumanMesh.nobody(stamp_ns)
-    V = np.concatenate([e.vertices for _, e in meshes])  # type: ignore[misc]
-    sup = None
-    if with_support and all(e.support is not None for _, e in meshes):
-        sup = np.concatenate([e.support for _, e in meshes])  # type: ignore[misc]
-    who = np.repeat(np.array([i for i, _ in meshes], dtype=np.int32), len(parts))
-    return HumanMesh(stamp_ns, V, np.tile(parts, len(meshes)), sup, who)
-
-
-def _frame_status(frame: FrameEstimate) -> str:
-    """One word per frame for the report: the least settled person's status (lost, predicted, tracked_2d,
-    tracked), or no_person (the withheld frames are counted apart: ``RunResult.withheld_frames``)."""
-    order = ("lost", "predicted", "tracked_2d", "tracked")
-    states = [e.status for _, e in frame.people]
-    return min(states, key=lambda x: order.index(x) if x in order else 0) if states else "no_person"
-
-
-def _person_for_truth(frame: FrameEstimate, gt: dict[str, Any], T_world_camera: NDArray[np.float64]) -> HumanEstimate:
+def _person_for_truth(frame: FrameEstimate, gt: dict[str, Any]) -> HumanEstimate:
     """The person whose estimate the accuracy figures compare with the truth's first person (``person0``):
     the placed person whose pelvis is nearest the true pelvis (without a true pelvis, the first placed);
     nobody placed: an empty estimate (no keypoints)."""
