@@ -6,6 +6,8 @@ Each case runs in a fresh interpreter (``run_node`` owns rclpy's default context
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -51,3 +53,63 @@ def test_an_rcl_error_with_the_context_up_still_fails_the_node():
     p = _run('raise _rclpy.RCLError("a real failure")')
     assert p.returncode != 0
     assert "a real failure" in p.stderr
+
+
+SLOW = """
+import sys, time
+import rclpy
+from rclpy.node import Node
+from std_msgs.msg import Float64
+from rgbd_human_ssm.ros.node_main import run_node
+
+class Slow(Node):
+    def __init__(self):
+        super().__init__("slow")
+        self.pub = self.create_publisher(Float64, "slow", 10)
+        {timer}
+
+    def tick(self):
+        print("in callback", file=sys.stderr, flush=True)
+        time.sleep(0.5)
+        self.pub.publish(Float64(data=1.0))
+        print("published", file=sys.stderr, flush=True)
+
+raise SystemExit(run_node(Slow, "slow"))
+"""
+
+
+def _stop_when(line: str, sig: signal.Signals, timer: str = "self.create_timer(0.05, self.tick)") -> tuple[int, str]:
+    """Start the slow probe, send ``sig`` once it has written ``line`` to stderr, then its exit code and stderr."""
+    code = textwrap.dedent(SLOW).replace("{timer}", timer)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True, env=env)
+    seen = []
+    try:
+        assert proc.stderr is not None
+        for text in proc.stderr:
+            seen.append(text)
+            if line in text:
+                proc.send_signal(sig)
+                break
+        _, rest = proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        _, rest = proc.communicate()
+        pytest.fail(f"did not exit within 30 s of {sig.name}:\n{''.join(seen)}{rest}")
+    return proc.returncode, "".join(seen) + rest
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
+def test_a_stop_signal_lets_the_running_callback_finish_then_exits_0(sig):
+    # rclpy's own handler shut the context down under this callback: its publish failed ("stopped while a
+    # callback ran"), or the process crashed; the stop now waits for the callback
+    code, err = _stop_when("in callback", sig)
+    assert code == 0, err
+    assert err.count("in callback") == 1 and "published" in err, err
+    assert "stopped while a callback ran" not in err and "Traceback" not in err, err
+
+
+def test_an_idle_node_stops_on_sigint():
+    # no timer and no input: rcl_wait returns only on its poll timeout, and the stop still comes
+    code, err = _stop_when("[slow] idle", signal.SIGINT, timer='self.get_logger().info("[slow] idle")')
+    assert code == 0, err

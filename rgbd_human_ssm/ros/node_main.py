@@ -7,12 +7,14 @@ from __future__ import annotations
 import faulthandler
 import signal
 import sys
+import threading
 from collections.abc import Callable
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from .params import ParameterError
 
@@ -26,19 +28,38 @@ def parameter_type_error(exc: Exception) -> str:
     return text
 
 
+#: Seconds the executor waits for work before it looks at a requested stop again: the longest SIGINT waits
+#: on an idle node (Python runs a signal handler only when the main thread is back from rcl_wait).
+STOP_POLL_S = 0.2
+
+
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
-    """Init rclpy, build the node, spin until Ctrl-C or shutdown; exit code 1 with one line on bad
+    """Init rclpy, build the node, spin until SIGINT, SIGTERM or shutdown; exit code 1 with one line on bad
     parameters (a broken URDF, a missing file, an out-of-range value), 0 on a clean stop.
 
+    The stop is serialized: SIGINT or SIGTERM only sets a flag, the callback that runs finishes, and then this
+    thread destroys the node and shuts the context down. rclpy's own signal handler (not installed) shuts the
+    context down from its own thread while a callback or ``rcl_wait`` uses it, which made a node's stop fail
+    (measured: publish "context is invalid", exit 1) or crash (a clean-clone CI run saw robot_twin exit -11,
+    SIGSEGV, on SIGINT; the race of ros2/rclpy#1352, ros-controls/ros2_controllers#1933). A second SIGINT
+    while a callback hangs leaves at once (KeyboardInterrupt).
+
     SIGUSR1 prints every thread's Python stack to stderr (``faulthandler``) and the node goes on: the graph
-    runner sends it to a node that does not exit after SIGINT, before it kills it, to show where it hangs."""
+    runner sends it to a node that does not exit after SIGINT, before it kills it, to show where it hangs. A
+    fatal signal (SIGSEGV, SIGABRT) prints the stacks too, before the process dies."""
+    faulthandler.enable(all_threads=True)
     if hasattr(signal, "SIGUSR1"):
         faulthandler.register(signal.SIGUSR1, all_threads=True)
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    _on_stop_signals(stop)
     node = None
+    executor = SingleThreadedExecutor()
     try:
         node = factory()
-        rclpy.spin(node)
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=STOP_POLL_S)
     except ParameterError as exc:
         print(f"[{name}] error: {exc}", file=sys.stderr)
         return 1
@@ -48,24 +69,35 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:
-        # SIGINT shuts the context down while a callback may be running: its publish or take then fails (e.g.
-        # RCLError "context is invalid"). That is the requested stop, not a fault (measured: bench_faults.py
-        # saw mesh_recovery and separation_monitor exit 1 this way, a CI run robot_twin); with the context
-        # still up it is a real error.
+        # A context shut down under a callback (the node called rclpy.shutdown, or a second SIGINT left a
+        # callback half way): its publish or take then fails (RCLError "context is invalid"). That is a
+        # requested stop, not a fault; with the context still up it is a real error.
         if rclpy.ok():
             raise
         _stopped_in_callback(name, exc)
     finally:
+        executor.shutdown(timeout_sec=0)
         if node is not None:
             try:
                 node.destroy_node()
-            except Exception as exc:  # the same race, in the node's teardown after the context went down
+            except Exception as exc:  # the same, in the node's teardown after the context went down
                 if rclpy.ok():
                     raise
                 _stopped_in_callback(name, exc)
-        if rclpy.ok():
-            rclpy.try_shutdown()
+        rclpy.try_shutdown()
     return 0
+
+
+def _on_stop_signals(stop: threading.Event) -> None:
+    """SIGINT and SIGTERM set ``stop``; a second one while the first waits raises KeyboardInterrupt."""
+
+    def request_stop(signum: int, frame: object) -> None:
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, request_stop)
 
 
 def _stopped_in_callback(name: str, exc: Exception) -> None:
