@@ -42,8 +42,9 @@ def _log(rig: F.FaultRig, node: str) -> str:
 def _stopped_in_time_safe_and_recovered(rig: F.FaultRig, r: F.FaultResult, node: str, logged: str) -> None:
     """Stopped within the fault's timeout plus the margin, ``node`` logged ``logged``, never a false SAFE, the
     graph survived, and it recovered by the restart rule."""
-    assert r.time_to_stop_s is not None and r.time_to_stop_s <= r.timeout_s + F.DETECTION_MARGIN, r
-    assert logged in _log(rig, node)
+    tail = "\n".join(rig.graph.lines.get(node, [])[-25:])
+    assert r.time_to_stop_s is not None and r.time_to_stop_s <= r.timeout_s + F.DETECTION_MARGIN, (r, tail)
+    assert logged in _log(rig, node), tail
     assert r.false_safe == 0 and r.survived, r
     _check_recovery(rig, r)
 

@@ -110,6 +110,6 @@ def test_a_stop_signal_lets_the_running_callback_finish_then_exits_0(sig):
 
 
 def test_an_idle_node_stops_on_sigint():
-    # no timer and no input: rcl_wait returns only on its poll timeout, and the stop still comes
+    # no timer and no input: rcl_wait never returns by itself, and the stop still comes (it wakes the executor)
     code, err = _stop_when("[slow] idle", signal.SIGINT, timer='self.get_logger().info("[slow] idle")')
     assert code == 0, err

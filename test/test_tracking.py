@@ -260,3 +260,51 @@ def test_a_track_born_within_walking_reach_accounts_for_a_vanished_one():
     assert reg.account_for_ghosts(int(1.2 * s)) == [] and reg.unaccounted  # reach 1.32 m < 2 m
     assert reg.account_for_ghosts(int(1.7 * s)) == [(1, new.id)] and not reg.unaccounted  # reach 2.12 m
     assert old.id == 0 and [g.id for g in reg.ghosts] == [1]  # kept for re-identification
+
+
+@pytest.mark.slow
+def test_depth_dropout_is_bridged_but_a_revived_person_without_depth_is_not_placed():
+    """Rendered views (the fault rig's): a person tracked with depth whose body loses its depth for a frame is
+    placed from 2D keypoints and the tracked scale (tracked_2d); the same person gone (lost inside the image)
+    and then detected again near the robot with no depth on the body is re-identified (its shape kept) but not
+    placed: a position never measured since the gap is not guessed from the 2D keypoints, the frame is withheld
+    ("cannot be placed"), and once the person is gone again nothing is held back (before, the revived track was
+    placed from 2D and a remembered scale, then lost inside the image: withheld for good, the fault rig's
+    no-depth fault never recovered)."""
+    from rgbd_human_ssm.core.depth_scene import DepthScene
+    from rgbd_human_ssm.core.multi_pose import BlazePoseMulti
+    from ssm_testkit.faults import Views
+
+    views = Views()
+    far = views.render("far", (1.7, 0.9))
+    far_dropout = views.render("far_dropout", (1.7, 0.9), person_depth=False)
+    empty = views.render("empty", None)
+    near_no_depth = views.render("near_no_depth", (0.9, -0.2), person_depth=False)
+    rng = np.random.default_rng(0)
+    scene = DepthScene(views.r.model.collision_shapes, views.camera, views.T_world_camera)
+    with BlazePoseMulti() as net:
+        mr = MultiMeshRecovery(views.camera, views.T_world_camera, net, config=MeshRecoveryConfig(), scene=scene)
+        t = [0]
+
+        def frame(view):
+            t[0] += 100_000_000
+            return mr.process(view.rgb, views.noisy_depth(view, rng), t[0], robot_poses=views.T_shapes)
+
+        for _ in range(6):
+            f = frame(far)
+        assert [e.status for _, e in f.people] == ["tracked"] and not f.withheld
+        f = frame(far_dropout)
+        ((pid, e),) = f.people
+        assert e.status == "tracked_2d" and e.vertices is not None and not f.withheld
+        for _ in range(15):
+            f = frame(empty)
+        assert f.people == [] and f.died == [] and mr.registry.ghosts  # gone (seen leaving: the far spot is
+        # at the image's side), kept for re-identification
+        for _ in range(5):
+            f = frame(near_no_depth)
+            assert all(e.vertices is None for _, e in f.people), [e.status for _, e in f.people]
+            assert "cannot be placed" in f.withheld
+        assert [i for i, _ in f.people] == [pid]  # re-identified (within walking reach), not a new person
+        for _ in range(15):
+            f = frame(empty)
+        assert f.people == [] and f.withheld == ""

@@ -819,9 +819,11 @@ class MeshRecovery:
                 meas = np.where(kd.valid[:, None], self.camera.back_project(uv, np.nan_to_num(z, nan=1.0)), np.nan)
                 a = align_scale_translation(m_kp, meas, kd.valid)
         except AlignmentError:
-            # too few joints with depth: place the body from its 2D keypoints with the filtered scale
+            # too few joints with depth: place the body from its 2D keypoints with the filtered scale, only
+            # while its position is tracked from depth (a dropout); a person whose position was never, or not
+            # since a gap, measured (a revived track keeps its shape, not its position) is not placed by a guess
             timings["align"] = (time.perf_counter() - t3) * 1e3
-            if self.kf_shape.initialized:
+            if self.kf_shape.initialized and self.kf_pos.initialized:
                 cam = self.camera
                 t2d = translation_from_2d(
                     m_kp, uv, vis, cam.fx, cam.fy, cam.cx, cam.cy, float(self.kf_shape.position[0])

@@ -5,10 +5,12 @@
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import sys
 import threading
 from collections.abc import Callable
+from typing import Any
 
 import rclpy
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
@@ -28,21 +30,16 @@ def parameter_type_error(exc: Exception) -> str:
     return text
 
 
-#: Seconds the executor waits for work before it looks at a requested stop again: the longest SIGINT waits
-#: on an idle node (Python runs a signal handler only when the main thread is back from rcl_wait).
-STOP_POLL_S = 0.2
-
-
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
     """Init rclpy, build the node, spin until SIGINT, SIGTERM or shutdown; exit code 1 with one line on bad
     parameters (a broken URDF, a missing file, an out-of-range value), 0 on a clean stop.
 
-    The stop is serialized: SIGINT or SIGTERM only sets a flag, the callback that runs finishes, and then this
-    thread destroys the node and shuts the context down. rclpy's own signal handler (not installed) shuts the
-    context down from its own thread while a callback or ``rcl_wait`` uses it, which made a node's stop fail
-    (measured: publish "context is invalid", exit 1) or crash (a clean-clone CI run saw robot_twin exit -11,
-    SIGSEGV, on SIGINT; the race of ros2/rclpy#1352, ros-controls/ros2_controllers#1933). A second SIGINT
-    while a callback hangs leaves at once (KeyboardInterrupt).
+    The stop is serialized (:class:`_StopSignals`): SIGINT or SIGTERM only asks for it, the callback that runs
+    finishes, and then this thread destroys the node and shuts the context down. rclpy's own signal handler
+    (not installed) shuts the context down from its own thread while a callback or ``rcl_wait`` uses it, which
+    made a node's stop fail (measured: publish "context is invalid", exit 1) or crash (a clean-clone CI run saw
+    robot_twin exit -11, SIGSEGV, on SIGINT; the race of ros2/rclpy#1352, ros-controls/ros2_controllers#1933).
+    A second SIGINT while a callback hangs leaves at once (KeyboardInterrupt).
 
     SIGUSR1 prints every thread's Python stack to stderr (``faulthandler``) and the node goes on: the graph
     runner sends it to a node that does not exit after SIGINT, before it kills it, to show where it hangs. A
@@ -51,15 +48,15 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
     if hasattr(signal, "SIGUSR1"):
         faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    _on_stop_signals(stop)
+    stop = _StopSignals()
     node = None
     executor = SingleThreadedExecutor()
     try:
         node = factory()
         executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=STOP_POLL_S)
+        stop.wake_through(node)
+        while not stop.requested.is_set() and rclpy.ok():
+            executor.spin_once()
     except ParameterError as exc:
         print(f"[{name}] error: {exc}", file=sys.stderr)
         return 1
@@ -76,6 +73,7 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
             raise
         _stopped_in_callback(name, exc)
     finally:
+        stop.close()
         executor.shutdown(timeout_sec=0)
         if node is not None:
             try:
@@ -88,16 +86,65 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
     return 0
 
 
-def _on_stop_signals(stop: threading.Event) -> None:
-    """SIGINT and SIGTERM set ``stop``; a second one while the first waits raises KeyboardInterrupt."""
+class _StopSignals:
+    """SIGINT and SIGTERM as a stop request that wakes the executor (call from the main thread).
 
-    def request_stop(signum: int, frame: object) -> None:
-        if stop.is_set():
+    Python runs a signal handler only when the main thread is back from ``rcl_wait``, which may block for
+    good on an idle node; so the interpreter's wakeup fd (written at the signal itself) is read by a thread
+    that sets :attr:`requested` and triggers a guard condition of the node, which ends the wait. The Python
+    handler raises KeyboardInterrupt on the second signal (a callback that hangs)."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.requested = threading.Event()
+        self._guard: Any = None
+        self._lock = threading.Lock()
+        self._count = 0
+        self._r, self._w = os.pipe()
+        os.set_blocking(self._w, False)
+        self._old_fd = signal.set_wakeup_fd(self._w, warn_on_full_buffer=False)
+        self._old = {sig: signal.signal(sig, self._handler) for sig in self.SIGNALS}
+        self._thread = threading.Thread(target=self._read, name="stop-signals", daemon=True)
+        self._thread.start()
+
+    def _handler(self, signum: int, frame: object) -> None:
+        self._count += 1
+        self.requested.set()
+        if self._count > 1:
             raise KeyboardInterrupt
-        stop.set()
 
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, request_stop)
+    def _read(self) -> None:
+        while True:
+            try:
+                data = os.read(self._r, 64)
+            except OSError:
+                return
+            if not data:
+                return  # the write end closed: run_node is done
+            if any(b in (int(s) for s in self.SIGNALS) for b in data):
+                self.requested.set()
+                with self._lock:
+                    if self._guard is not None:
+                        self._guard.trigger()
+
+    def wake_through(self, node: Node) -> None:
+        """From now a stop request wakes ``node``'s executor (an empty guard-condition callback runs)."""
+        with self._lock:
+            self._guard = node.create_guard_condition(lambda: None)
+        if self.requested.is_set():
+            self._guard.trigger()
+
+    def close(self) -> None:
+        """The old handlers and wakeup fd back, the reader thread ended (before the node is destroyed)."""
+        signal.set_wakeup_fd(self._old_fd)
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        os.close(self._w)
+        self._thread.join(timeout=2.0)
+        os.close(self._r)
+        with self._lock:
+            self._guard = None
 
 
 def _stopped_in_callback(name: str, exc: Exception) -> None:
