@@ -24,6 +24,10 @@ mesh_recovery:
     # id and velocity; every person goes out in one human/mesh with a `person` field. 1 = mediapipe's
     # single-person solution (anyone else is unknown occupancy). Range [1, 10].
     max_people: 4
+    # With a learned background (background_path) and max_people >= 2: foreground that no person's mask explains
+    # and that reaches 0.5 m above the floor is looked at again by the landmark model (a person the detector
+    # missed or merged with a neighbour: up to two regions a frame, ~15 ms each). false: the detector alone.
+    search_foreground: true
     # Predict a person through missing frames up to this long, then drop the track (a track that ends inside the
     # image withholds human/mesh until the person is re-identified: the monitor stops), s.
     max_gap: 0.5

@@ -638,3 +638,58 @@ def test_surface_support_free_needs_the_whole_neighbourhood(room_background):
     bg = at_grid(exact)[far]
     ok = bg > t_person + 0.05 + 0.5  # the room is well behind there
     assert ok.sum() > 20 and (scene.surface_support(seg, far_pts[ok]) == SUPPORT_FREE).all()
+
+
+# ------------------------------------------------------------------------------------ unexplained foreground
+
+
+def projected_box(T_box, size):
+    """The full-resolution pixel box (u0, v0, u1, v1) of an oriented box's 8 corners (pinhole, T_WC)."""
+    corners = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.5, 0.5) for sz in (-0.5, 0.5)]) * size
+    world = corners @ T_box[:3, :3].T + T_box[:3, 3]
+    cam = (world - T_WC[:3, 3]) @ T_WC[:3, :3]
+    u = CAM.fx * cam[:, 0] / cam[:, 2] + CAM.cx
+    v = CAM.fy * cam[:, 1] / cam[:, 2] + CAM.cy
+    return np.array([u.min(), v.min(), u.max(), v.max()])
+
+
+def test_foreground_regions_find_an_unexplained_person_sized_object(room_background):
+    second = ("box", pose((1.4, -0.2, 0.85), (0.0, 0.0, -0.2)), (0.4, 0.25, 1.7))  # another person, 1.7 m
+    short = ("box", pose((1.8, 1.0, 0.2)), (0.4, 0.4, 0.4))  # a 0.4 m crate on the floor
+    objects = [*ROOM, PERSON_BOX, second, short]
+    exact, who = render_scene(objects)
+    depth = NOISE_MODEL.apply(exact, CAM.fx, np.random.default_rng(5))
+    scene = DepthScene([], CAM, T_WC, room_background)
+    # nobody masked: both people are unknown foreground, the larger (nearer) first; the crate is too low
+    seg = scene.segment(depth)
+    regions = seg.foreground_regions(T_WC, min_height=0.5)
+    oracle = [projected_box(PERSON_BOX[1], PERSON_BOX[2]), projected_box(second[1], second[2])]
+    area = [(b[2] - b[0]) * (b[3] - b[1]) for b in oracle]
+    assert len(regions) == 2
+    for reg, want in zip(regions, [oracle[int(np.argmax(area))], oracle[int(np.argmin(area))]], strict=True):
+        got = reg.box
+        # the cells' blocks around the visible surface: within two cells of the corners' projection (the feet
+        # within the floor's tolerance are background)
+        assert np.all(np.abs(got[:2] - want[:2]) <= 2 * D + 1), (got, want)
+        assert got[2] == pytest.approx(want[2], abs=2 * D + 1) and want[3] - 40 <= got[3] <= want[3] + 2 * D
+    assert len(seg.foreground_regions(T_WC, min_height=0.5, max_regions=1)) == 1
+    # the crate is found when the height allows it (it is measured foreground, just short)
+    assert len(seg.foreground_regions(T_WC, min_height=0.2, max_regions=3)) == 3
+    # the first person (PERSON_BOX) masked: only the second is unexplained
+    seg = scene.segment(depth, None, who == len(ROOM))
+    (only,) = seg.foreground_regions(T_WC, min_height=0.5)
+    assert np.all(np.abs(only.box - oracle[1]) <= np.array([2 * D + 1, 2 * D + 1, 2 * D + 1, 40]))
+    # its points: the median on the box's visible faces (within its half extent of the centre), its top at
+    # the box's 1.7 m (the 95th percentile, within the noise and a cell)
+    assert np.linalg.norm(only.centre[:2] - second[1][:2, 3]) < 0.3 and only.top == pytest.approx(1.7, abs=0.1)
+    # both masked: nothing
+    assert scene.segment(depth, None, np.isin(who, [len(ROOM), len(ROOM) + 1])).foreground_regions(T_WC) == []
+
+
+def test_foreground_regions_ignore_a_thin_fringe(room_background):
+    exact, _ = render_scene(ROOM)
+    depth = NOISE_MODEL.apply(exact, CAM.fx, np.random.default_rng(12))
+    depth[40:440, 300:304] = 1.5  # one grid column, 100 cells tall, in front of the wall: a mask's fringe
+    seg = DepthScene([], CAM, T_WC, room_background).segment(depth)
+    assert seg.counts["unknown"] >= 90
+    assert seg.foreground_regions(T_WC, min_height=0.3) == []

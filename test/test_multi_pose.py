@@ -623,3 +623,46 @@ def test_same_person_by_landmarks_not_by_overlapping_squares():
     assert roi_iou(PoseRoi(*a.roi), PoseRoi(*b.roi)) > ASSOCIATION_IOU  # the squares would merge them
     assert not same_person(a, b)
     assert same_person(a, person(102.0, jitter=2.0))  # the same person, another ROI
+
+
+def test_roi_of_a_box_is_upright_centred_and_scaled_by_its_longer_side():
+    from rgbd_human_ssm.core.multi_pose import BOX_ROI_SCALE, roi_from_box
+
+    r = roi_from_box((100.0, 40.0, 160.0, 240.0))
+    assert (r.x_center, r.y_center, r.rotation) == (130.0, 140.0, 0.0)
+    assert r.width == r.height == pytest.approx(200.0 * BOX_ROI_SCALE)
+    assert roi_from_box((0.0, 0.0, 90.0, 30.0)).width == pytest.approx(90.0 * BOX_ROI_SCALE)
+
+
+def _silhouette_box(label_img, label):
+    v, u = np.nonzero(label_img == label)
+    return np.array([u.min(), v.min(), u.max() + 1, v.max() + 1], dtype=np.float64)
+
+
+@pytest.mark.slow
+def test_a_person_is_found_in_the_box_of_their_silhouette(body):
+    """detect_in: each person of two_people at 1 s from the box around their rendered silhouette alone (the
+    region the depth scene gives for unexplained foreground), at their truth like the detector's result; an
+    empty region is nobody; two boxes on one person are one result; the tracked ROIs are left alone."""
+    from rgbd_human_ssm.core.multi_pose import BlazePoseMulti
+    from rgbd_human_ssm.simulation.synth import LABEL_PERSON, LABEL_PERSON1
+
+    fr = _renderer(body, "two_people")
+    res, ents, _ = fr.render(1.0)
+    with BlazePoseMulti() as net:
+        net.detect_all(res.color)
+        tracked = list(net._tracks)
+        for label, ent in zip((LABEL_PERSON, LABEL_PERSON1), ents, strict=True):
+            box = _silhouette_box(res.label, label)
+            (found,) = net.detect_in(res.color, [box])
+            uv = _truth_uv(fr, ent)
+            err = float(np.median(np.linalg.norm(_limbs(found) - uv, axis=1)))
+            assert err < 6.0 and err < 0.05 * float(np.ptp(uv[:, 1])), (ent.name, err)
+            assert found.mask is not None and found.score >= net.min_presence
+            wider = box + np.array([-10.0, -10.0, 10.0, 10.0])
+            assert len(net.detect_in(res.color, [box, wider])) == 1
+        # a region of floor and wall only (no person pixel in it): nobody
+        empty = np.array([0.0, 0.0, 80.0, 80.0])
+        assert not (res.label[:80, :80] == LABEL_PERSON).any() and not (res.label[:80, :80] == LABEL_PERSON1).any()
+        assert net.detect_in(res.color, [empty]) == []
+        assert net._tracks == tracked

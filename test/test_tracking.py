@@ -308,3 +308,32 @@ def test_depth_dropout_is_bridged_but_a_revived_person_without_depth_is_not_plac
         for _ in range(15):
             f = frame(empty)
         assert f.people == [] and f.withheld == ""
+
+
+def test_standing_box_is_the_projected_upright_body_joined_with_the_region():
+    """A camera 1 m above the floor looking along world x: the prism 0.7 m wide from the floor to 1.9 m about a
+    region 3 m ahead projects (pinhole, by hand) to its near face's top and bottom and its far face's sides,
+    joined with the region's own box; a region behind the camera has none."""
+    from rgbd_human_ssm.core.depth_scene import ForegroundRegion
+    from rgbd_human_ssm.core.multi_recovery import STANDING_HEIGHT, STANDING_WIDTH, standing_box
+
+    T = np.eye(4)
+    T[:3, :3] = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # optical z = world x
+    T[:3, 3] = [0.0, 0.0, 1.0]
+    cam = CameraIntrinsics(640, 480, 400.0, 400.0, 320.0, 240.0)
+    small = np.array([300.0, 200.0, 330.0, 260.0])  # a torso's cells
+    box = standing_box(ForegroundRegion(small, np.array([3.0, 0.0, 1.2]), 1.4, 50), cam, T)
+    w = STANDING_WIDTH / 2
+    near = 3.0 - w
+    want = [
+        320.0 - 400.0 * w / near,  # the near face's sides are the widest
+        240.0 - 400.0 * (STANDING_HEIGHT - 1.0) / near,
+        320.0 + 400.0 * w / near,
+        240.0 + 400.0 * 1.0 / near,
+    ]
+    np.testing.assert_allclose(box, want, atol=1e-9)
+    # a region wider than the prism's image keeps its own box; one that reaches higher raises the top
+    wide = np.array([100.0, 230.0, 600.0, 250.0])
+    tall = standing_box(ForegroundRegion(wide, np.array([3.0, 0.0, 1.2]), 2.3, 50), cam, T)
+    assert tall[0] == 100.0 and tall[2] == 600.0 and tall[1] == pytest.approx(240.0 - 400.0 * 1.3 / near)
+    assert standing_box(ForegroundRegion(small, np.array([-3.0, 0.0, 1.0]), 1.4, 50), cam, T) is None

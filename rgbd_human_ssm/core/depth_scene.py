@@ -48,6 +48,7 @@ import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -71,6 +72,7 @@ __all__ = [
     "AnalysisGrid",
     "BackgroundModel",
     "DepthScene",
+    "ForegroundRegion",
     "SOURCE_FLOOR",
     "SUPPORT_FREE",
     "SUPPORT_HIDDEN",
@@ -754,6 +756,17 @@ class BackgroundModel:
 # -------------------------------------------------------------------------------------- segmentation
 
 
+class ForegroundRegion(NamedTuple):
+    """Unexplained foreground (``SceneSegmentation.foreground_regions``): its cells' box ``(u0, v0, u1, v1)``
+    in full-resolution pixels, the median of its points (3,) in world (m), the height its points reach (95th
+    percentile of world z, m) and its size in cells."""
+
+    box: NDArray[np.float64]
+    centre: NDArray[np.float64]
+    top: float
+    cells: int
+
+
 @dataclass
 class SceneSegmentation:
     """One depth frame explained (grid (h, w); clouds in world, m).
@@ -819,6 +832,55 @@ class SceneSegmentation:
         lo, hi = np.maximum(lo - pad, 0), np.minimum(hi + pad + 1, self.labels.shape)
         box = self.labels[lo[0] : hi[0], lo[1] : hi[1]]
         return int(np.isin(box, (PERSON, UNKNOWN, OCCLUDER)).sum()) < min_measured
+
+    def foreground_regions(
+        self,
+        T_world_camera: NDArray[np.float64],
+        min_height: float = 0.5,
+        min_cells: int = 12,
+        max_regions: int = 2,
+    ) -> list[ForegroundRegion]:
+        """Where the camera measured something that no person mask explains and that is tall enough to be a
+        person, or the visible part of one: the connected components (8-neighbour) of UNKNOWN and OCCLUDER cells,
+        after an opening by one cell (a mask's fringe, one or two cells wide, goes), of at least ``min_cells``
+        cells whose measured points reach ``min_height`` m above the floor (world z = 0; their 95th percentile,
+        ``T_world_camera`` (4, 4) the camera's optical frame in world): a person standing, crouching or with the
+        legs hidden does, a crate or a cart's deck does not. Each a :class:`ForegroundRegion`, the largest first,
+        at most ``max_regions``."""
+        from scipy.ndimage import binary_opening, find_objects, label
+
+        fg = np.isin(self.labels, (UNKNOWN, OCCLUDER))
+        if not fg.any() or max_regions < 1:
+            return []
+        fg = binary_opening(fg, structure=np.ones((3, 3), bool))
+        comp, n = label(fg, structure=np.ones((3, 3), bool))
+        if n == 0:
+            return []
+        sizes = np.bincount(comp.ravel(), minlength=n + 1)
+        d = self.grid.decimation
+        T = np.asarray(T_world_camera, dtype=np.float64)
+        found = []
+        for k, sl in enumerate(find_objects(comp), start=1):
+            if sl is None or sizes[k] < min_cells:
+                continue
+            rows, cols = np.nonzero(comp[sl] == k)
+            rows, cols = rows + sl[0].start, cols + sl[1].start
+            z = self.depth[rows, cols]
+            ok = np.isfinite(z)
+            if not ok.any():
+                continue
+            u = self.grid.u[cols[ok]].astype(np.float64)
+            v = self.grid.v[rows[ok]].astype(np.float64)
+            cam = self.grid.camera
+            pc = np.stack([(u - cam.cx) / cam.fx * z[ok], (v - cam.cy) / cam.fy * z[ok], z[ok]], axis=1)
+            pw = pc @ T[:3, :3].T + T[:3, 3]
+            top = float(np.percentile(pw[:, 2], 95))
+            if top < min_height:
+                continue
+            box = np.array([sl[1].start * d, sl[0].start * d, sl[1].stop * d, sl[0].stop * d], dtype=np.float64)
+            found.append(ForegroundRegion(box, np.median(pw, axis=0), top, int(sizes[k])))
+        found.sort(key=lambda r: -r.cells)
+        return found[:max_regions]
 
     def keypoint_on_robot(self, uv: NDArray[np.float64]) -> NDArray[np.bool_]:
         """(K,) bool for full-resolution pixels ``uv`` (K, 2) (u, v): true where the cell is ROBOT, or where

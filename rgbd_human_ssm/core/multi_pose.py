@@ -117,6 +117,8 @@ TRACKED_IOU = 0.7
 #: two landmark results are one person when the median distance of their 33 landmarks is below this fraction of
 #: the larger ROI's side (people side by side have landmarks a body width apart, ~0.25 of it)
 SAME_PERSON_LANDMARKS = 0.08
+#: The ROI of a box that holds a person (:func:`roi_from_box`), times its longer side.
+BOX_ROI_SCALE = 1.25
 N_LANDMARKS = 39  # 33 pose + 2 auxiliary (ROI) + 4 unused
 #: the detector's regions (:func:`detector_regions`)
 TILE_MODES = ("auto", "full", "tiles", "full+tiles")
@@ -336,6 +338,15 @@ def roi_from_points(
     return PoseRoi(x0, y0, side, side, rotation)
 
 
+def roi_from_box(box: NDArray[np.floating] | tuple[float, ...], scale: float = BOX_ROI_SCALE) -> PoseRoi:
+    """An upright square ROI around a box ``(u0, v0, u1, v1)`` px that holds a whole person or part of one: centred
+    on the box, side ``scale`` times its longer side (the detector's ROI is centred on the hips and spans the
+    person's extent from them, 1.25 x; a standing person's box centre is near the hips)."""
+    u0, v0, u1, v1 = (float(x) for x in box)
+    side = max(u1 - u0, v1 - v0) * scale
+    return PoseRoi(0.5 * (u0 + u1), 0.5 * (v0 + v1), side, side, 0.0)
+
+
 def roi_transform(roi: PoseRoi, size: int = LANDMARK_SIZE) -> NDArray[np.float64]:
     """The 2x3 affine from tensor px (``size`` x ``size``) to image px of ``roi``: the tensor's corners
     (0, 0), (size, 0), (0, size) on the ROI's corners (``cv::boxPoints``: top-left, top-right, bottom-left of
@@ -513,6 +524,9 @@ class BlazePoseMulti:
         self.tile_overlap = tile_overlap
         self.detector_cycle = detector_cycle
         self._cycle = 0
+        self._model_paths = [str(p) for p in paths]
+        self._threads = threads
+        self._lmk_boxes: Any = None  # detect_in's own landmark model, loaded at its first call
         self.last_regions: NDArray[np.int64] = np.zeros((0, 4), np.int64)
         self.anchors = ssd_anchors()
         self._tracks: list[PoseRoi] = []
@@ -592,30 +606,34 @@ class BlazePoseMulti:
                 out.append((roi, float(scores[i])))
         return out
 
-    def landmarks(self, rgb: NDArray[np.uint8], roi: PoseRoi) -> tuple[PoseDetection, PoseRoi | None] | None:
+    def landmarks(
+        self, rgb: NDArray[np.uint8], roi: PoseRoi, interpreter: Any = None
+    ) -> tuple[PoseDetection, PoseRoi | None] | None:
         """The person in ``roi`` of ``rgb`` and its ROI for the next frame, or None when the pose flag is below
-        ``min_presence`` (steps 6-9)."""
+        ``min_presence`` (steps 6-9). ``interpreter``: another instance of the landmark model (None: the
+        tracker's own)."""
+        lmk = self._lmk if interpreter is None else interpreter
         h, w = rgb.shape[:2]
         a = roi_transform(roi)
         crop = cv2.warpAffine(
             rgb, a, (LANDMARK_SIZE, LANDMARK_SIZE), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
             borderMode=cv2.BORDER_REPLICATE,
         )  # fmt: skip
-        self._lmk.set_tensor(self._lmk_in, (crop.astype(np.float32) * np.float32(1.0 / 255.0))[None])
-        self._lmk.invoke()
-        flag = float(self._lmk.get_tensor(self._flag_idx)[0, 0])
+        lmk.set_tensor(self._lmk_in, (crop.astype(np.float32) * np.float32(1.0 / 255.0))[None])
+        lmk.invoke()
+        flag = float(lmk.get_tensor(self._flag_idx)[0, 0])
         if not flag >= self.min_presence:
             return None
-        raw = self._lmk.get_tensor(self._lm_idx)[0].reshape(N_LANDMARKS, 5).astype(np.float64)
-        norm = refine_from_heatmap(raw[:, :2] / LANDMARK_SIZE, self._lmk.get_tensor(self._hm_idx)[0])
+        raw = lmk.get_tensor(self._lm_idx)[0].reshape(N_LANDMARKS, 5).astype(np.float64)
+        norm = refine_from_heatmap(raw[:, :2] / LANDMARK_SIZE, lmk.get_tensor(self._hm_idx)[0])
         uv = (a[:, :2] @ (norm * LANDMARK_SIZE).T).T + a[:, 2]  # crop -> image px (no letterbox: the ROI is square)
         vis = _sigmoid(raw[:33, 3])
-        world = self._lmk.get_tensor(self._world_idx)[0].reshape(N_LANDMARKS, 3).astype(np.float64)[:33]
+        world = lmk.get_tensor(self._world_idx)[0].reshape(N_LANDMARKS, 3).astype(np.float64)[:33]
         c, s = math.cos(roi.rotation), math.sin(roi.rotation)
         world = np.column_stack([c * world[:, 0] - s * world[:, 1], s * world[:, 0] + c * world[:, 1], world[:, 2]])
         mask = None
         if self.segmentation:
-            seg = _sigmoid(self._lmk.get_tensor(self._seg_idx)[0, :, :, 0]).astype(np.float32)
+            seg = _sigmoid(lmk.get_tensor(self._seg_idx)[0, :, :, 0]).astype(np.float32)
             mask = cv2.warpAffine(
                 seg, a, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0
             )  # a maps mask px -> image px: warpAffine inverts it per pixel
@@ -661,6 +679,36 @@ class BlazePoseMulti:
         }
         return [p.detection for p in kept]
 
+    def detect_in(self, rgb: NDArray[np.uint8], boxes: list[NDArray[np.float64]]) -> list[PoseDetection]:
+        """The people found in ``boxes`` ``(u0, v0, u1, v1)`` px of ``rgb`` (:func:`roi_from_box`, one landmark
+        pass each; none where the pose flag is below ``min_presence``), one result per person (:func:`same_person`),
+        by descending presence. A function of the image and the boxes alone: it runs its own instance of the
+        landmark model and leaves the tracked ROIs alone (a thread may run :meth:`detect_all` meanwhile)."""
+        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+            raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {rgb.dtype} {rgb.shape}")
+        if not boxes:
+            return []
+        if self._lmk_boxes is None:
+            from ai_edge_litert.interpreter import Interpreter
+
+            with native_stderr_filtered():
+                self._lmk_boxes = Interpreter(model_path=self._model_paths[1], num_threads=self._threads)
+                self._lmk_boxes.allocate_tensors()
+        rgb = np.ascontiguousarray(rgb)
+        found = []
+        for box in boxes:
+            roi = roi_from_box(box)
+            if roi.width > 0:
+                res = self.landmarks(rgb, roi, self._lmk_boxes)
+                if res is not None:
+                    found.append(res[0])
+        found.sort(key=lambda d: -d.score)
+        kept: list[PoseDetection] = []
+        for d in found:
+            if not any(same_person(d, k) for k in kept):
+                kept.append(d)
+        return kept
+
     def detect(self, rgb: NDArray[np.uint8]) -> PoseDetection | None:
         """The person with the highest pose presence, or None (the :class:`~.pose_network.PoseNetwork` protocol)."""
         people = self.detect_all(rgb)
@@ -675,6 +723,7 @@ class BlazePoseMulti:
         self._tracks = []
         self._det = None  # type: ignore[assignment]
         self._lmk = None  # type: ignore[assignment]
+        self._lmk_boxes = None
 
     def __enter__(self) -> BlazePoseMulti:
         return self

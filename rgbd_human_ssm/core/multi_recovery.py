@@ -7,7 +7,10 @@ Per frame:
 1. The pose network finds every person (``detect_all``: :class:`~.multi_pose.BlazePoseMulti`; a single-person
    network, ``detect`` only, gives at most one).
 2. With a :class:`~.depth_scene.DepthScene`, the frame's depth is explained once, with the union of the people's
-   masks (the robot's pixels, the learned background, the foreground).
+   masks (the robot's pixels, the learned background, the foreground). With a learned background, foreground
+   that no mask explains and that is tall enough to be a person is looked at again
+   (``SceneSegmentation.foreground_regions``, the network's ``detect_in``): a person the detector missed or
+   merged with a neighbour is found there, and the frame is explained again with their mask.
 3. Each detection gets a rough 3D position (camera optical frame, m: the median of its fit keypoints' depth,
    back-projected, inside its own mask) and a 2D box (its visible keypoints); they are assigned to the live
    tracks by the Hungarian algorithm on 3D distance and image overlap (:mod:`.tracking`, which states the
@@ -37,7 +40,7 @@ from numpy.typing import NDArray
 
 from .body_model import AnnyBody
 from .camera import CameraIntrinsics
-from .depth_scene import DepthScene, SceneSegmentation
+from .depth_scene import DepthScene, ForegroundRegion, SceneSegmentation
 from .keypoint_depth import sample_keypoint_depth
 from .mesh_recovery import (
     COCO_FROM_BLAZEPOSE,
@@ -48,10 +51,11 @@ from .mesh_recovery import (
     explain_by_meshes,
     refuted_by_depth,
 )
+from .multi_pose import same_person
 from .pose_network import PoseDetection, PoseNetwork
 from .tracking import Track, TrackerConfig, TrackRegistry
 
-__all__ = ["FrameEstimate", "MultiMeshRecovery", "MultiPoseNetwork", "detection_anchor"]
+__all__ = ["FrameEstimate", "MultiMeshRecovery", "MultiPoseNetwork", "detection_anchor", "standing_box"]
 
 
 class MultiPoseNetwork(Protocol):
@@ -73,6 +77,7 @@ class FrameEstimate:
         scene: the measured layers explained by all the meshes (with a depth scene), else None.
         withheld: why nothing may go out for this frame ("" = it may); names the person.
         detections: people the network found; refuted: of them, new ones the depth refuted.
+        found_in_foreground: of the detections, those found in unexplained foreground (not by the detector).
         born, died, reidentified: track ids that started, ended, or came back this frame.
         timings_ms: network, scene, fit (all people), total.
     """
@@ -83,6 +88,7 @@ class FrameEstimate:
     withheld: str = ""
     detections: int = 0
     refuted: int = 0
+    found_in_foreground: int = 0
     born: list[int] = field(default_factory=list)
     died: list[int] = field(default_factory=list)
     reidentified: list[int] = field(default_factory=list)
@@ -143,6 +149,31 @@ def detection_anchor(
     return pos.astype(np.float64), box
 
 
+#: The upright body a foreground region may be (:func:`standing_box`): m, its height and its width.
+STANDING_HEIGHT, STANDING_WIDTH = 1.9, 0.7
+
+
+def standing_box(
+    region: ForegroundRegion, camera: CameraIntrinsics, T_world_camera: NDArray[np.float64]
+) -> NDArray[np.float64] | None:
+    """The image box (u0, v0, u1, v1) px of a person standing on the floor (world z = 0) where ``region``'s points
+    are: an upright prism :data:`STANDING_WIDTH` wide, from the floor to :data:`STANDING_HEIGHT` (or the region's
+    top, if higher), about the region's median point, projected, joined with the region's own box. The measured
+    blob is often part of a body (a torso, the legs without depth), and the landmark model needs the whole
+    person in its region. None when the prism is behind the camera."""
+    x, y, _ = (float(c) for c in region.centre)
+    h, w = max(STANDING_HEIGHT, region.top), STANDING_WIDTH / 2
+    corners = np.array([[x + dx, y + dy, z] for dx in (-w, w) for dy in (-w, w) for z in (0.0, h)])
+    T = np.asarray(T_world_camera, dtype=np.float64)
+    pc = (corners - T[:3, 3]) @ T[:3, :3]
+    if not (pc[:, 2] > 0.1).all():
+        return None
+    uv = camera.project(pc)
+    u0, v0 = np.minimum(uv.min(axis=0), region.box[:2])
+    u1, v1 = np.maximum(uv.max(axis=0), region.box[2:])
+    return np.array([u0, v0, u1, v1], dtype=np.float64)
+
+
 class MultiMeshRecovery:
     """Every person's mesh (the module docstring). ``network``: :class:`MultiPoseNetwork` (or a single-person
     :class:`~.pose_network.PoseNetwork`); ``config``: each track's :class:`MeshRecoveryConfig`; ``tracker``:
@@ -166,7 +197,8 @@ class MultiMeshRecovery:
         self.body = body if body is not None or self.cfg.mode == "skeleton" else AnnyBody()
         self._T = np.asarray(T_world_camera, dtype=np.float64)
         self._scene = scene
-        self.registry: TrackRegistry[MeshRecovery] = TrackRegistry(tracker or TrackerConfig())
+        self.tracker = tracker or TrackerConfig()
+        self.registry: TrackRegistry[MeshRecovery] = TrackRegistry(self.tracker)
         self._shapes: dict[int, tuple[object, ...]] = {}  # track id -> its body's last shape (persists across re-id)
 
     # the camera pose and the depth scene reach every track's recovery (the node updates them)
@@ -210,6 +242,30 @@ class MultiMeshRecovery:
         self.registry.last_ns = None
         self._shapes.clear()
 
+    def _union_mask(self, dets: list[PoseDetection]) -> NDArray[np.bool_] | None:
+        """(H, W) the union of the detections' masks; None when any has none (or nobody is detected)."""
+        masks = [d.mask > self.cfg.mask_threshold for d in dets if d.mask is not None]
+        return np.logical_or.reduce(masks) if masks and len(masks) == len(dets) else None
+
+    def _search_foreground(
+        self, rgb: NDArray[np.uint8], seg: SceneSegmentation, dets: list[PoseDetection]
+    ) -> list[PoseDetection]:
+        """People in the frame's unexplained foreground that none of ``dets`` is (module docstring, step 2):
+        only with a learned background (without one, every static object is foreground) and a network that
+        can look in a region (``detect_in``), up to the network's ``max_people``."""
+        tc = self.tracker
+        room = getattr(self.network, "max_people", 1) - len(dets)
+        if not (tc.search_foreground and tc.search_max_regions > 0 and room > 0 and hasattr(self.network, "detect_in")):
+            return []
+        if self._scene is None or self._scene.background.frames == 0:
+            return []
+        regions = seg.foreground_regions(self._T, tc.search_min_height, max_regions=tc.search_max_regions)
+        boxes = [b for r in regions if (b := standing_box(r, self.camera, self._T)) is not None]
+        if not boxes:
+            return []
+        found = self.network.detect_in(rgb, boxes)  # type: ignore[union-attr]
+        return [d for d in found if not any(same_person(d, e) for e in dets)][:room]
+
     @staticmethod
     def _predicted(track: Track[MeshRecovery], stamp_ns: int) -> NDArray[np.float64]:
         """The track's position predicted to ``stamp_ns`` (camera frame, m): its position filter moved by its
@@ -242,9 +298,12 @@ class MultiMeshRecovery:
         seg = None
         t1 = time.perf_counter()
         if self._scene is not None:
-            masks = [d.mask > c.mask_threshold for d in dets if d.mask is not None]
-            union = np.logical_or.reduce(masks) if masks and len(masks) == len(dets) else None
-            seg = self._scene.segment(depth_m, robot_poses, union, robot_dt)
+            seg = self._scene.segment(depth_m, robot_poses, self._union_mask(dets), robot_dt)
+            extra = self._search_foreground(rgb, seg, dets)
+            if extra:  # explained again, with their masks
+                dets += extra
+                out.detections, out.found_in_foreground = len(dets), len(extra)
+                seg = self._scene.segment(depth_m, robot_poses, self._union_mask(dets), robot_dt)
         t_scene = (time.perf_counter() - t1) * 1e3
         t2 = time.perf_counter()
         anchors = [detection_anchor(d, depth_m, self.camera, c) for d in dets]

@@ -68,9 +68,16 @@ class TrackerConfig:
     reid_window: float = 3.0  # s, a ghost seen leaving is forgotten after this
     reid_gate: float = 1.0  # m
     reid_speed: float = 1.6  # m/s, how far a hidden person can have walked (ISO 13855's walking speed)
+    # a person the network missed is looked for where the depth shows unexplained foreground
+    # (``SceneSegmentation.foreground_regions``; the multi-person network's ``detect_in``)
+    search_foreground: bool = True
+    search_min_height: float = 0.5  # m above the floor a region reaches (a person, or the visible part of one)
+    search_max_regions: int = 2  # landmark passes a frame on such regions
 
     def __post_init__(self) -> None:
-        for name in ("gate", "w_distance", "w_overlap", "reid_window", "reid_gate", "reid_speed"):
+        if self.search_max_regions < 0:
+            raise ValueError(f"search_max_regions must be >= 0, got {self.search_max_regions}")
+        for name in ("gate", "w_distance", "w_overlap", "reid_window", "reid_gate", "reid_speed", "search_min_height"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {v}")

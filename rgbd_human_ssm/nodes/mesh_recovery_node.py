@@ -77,6 +77,7 @@ from ..core.pipeline import LatestFramePipeline
 from ..core.pose_network import BlazePose, NetworkUnavailable, PoseDetection
 from ..core.robot_model import CollisionShape, URDFError, load_robot_model
 from ..core.stamps import stamp_step
+from ..core.tracking import TrackerConfig
 from ..core.transforms import QuaternionError, pose_to_matrix
 from ..ros.conversions import (
     camera_from_info,
@@ -205,6 +206,13 @@ PARAMS = (
         "mediapipe's single-person solution, one person only).",
         minimum=1,
         maximum=10,
+    ),
+    ParamSpec(
+        "search_foreground",
+        True,
+        "With a learned background (background_path) and max_people >= 2: foreground that no person's mask "
+        "explains and that reaches 0.5 m above the floor is looked at again by the landmark model (a person the "
+        "detector missed or merged with a neighbour; up to two regions a frame, ~15 ms each).",
     ),
     ParamSpec("floor_height", 0.0, "The floor's height in world, m (the floor check's).", minimum=-10.0, maximum=10.0),
     ParamSpec(
@@ -336,6 +344,7 @@ class MeshRecoveryNode(Node):
         self.withheld = 0  # frames with no output: a person the camera cannot account for (see the docstring)
         self.withheld_reason = ""
         self.refuted = 0  # detections the depth refuted (MeshRecoveryConfig.refute_min_keypoints)
+        self.found_in_foreground = 0  # people found in unexplained foreground (search_foreground), not by the detector
         self._stage_ms: deque[tuple[float, float]] = deque(maxlen=300)  # (network, fit and publish) ms
         self._last_marker = 0.0
         # the network of frame n+1 on one thread while frame n is fitted on another (core/pipeline.py)
@@ -429,7 +438,8 @@ class MeshRecoveryNode(Node):
             return
         if cam != self.camera:
             self.camera = cam
-            self.recovery = MultiMeshRecovery(cam, self.T_world_camera, self.network, self.body, self.cfg)
+            tracker = TrackerConfig(search_foreground=self.p["search_foreground"])
+            self.recovery = MultiMeshRecovery(cam, self.T_world_camera, self.network, self.body, self.cfg, None, tracker)
             self._make_scene()
 
     def _on_color(self, msg: Image, info: dict[str, Any]) -> None:
@@ -550,6 +560,7 @@ class MeshRecoveryNode(Node):
         est.timings_ms["total"] = est.timings_ms.get("total", 0.0) + t_net
         self.processed += 1
         self.refuted += est.refuted
+        self.found_in_foreground += est.found_in_foreground
         self.last = est
         self.floor.add_people(
             stamp * 1e-9, {i: e.keypoints for i, e in est.placed if e.keypoints is not None and e.status == "tracked"}
@@ -663,6 +674,7 @@ class MeshRecoveryNode(Node):
             "withheld_frames": str(self.withheld),
             "withheld_reason": self.withheld_reason,
             "refuted_detections": str(self.refuted),  # detections the depth refuted (refute_min_keypoints)
+            "found_in_foreground": str(self.found_in_foreground),  # detections by search_foreground
             "tracks_born": str(self.recovery.registry.next_id) if self.recovery is not None else "0",
             # the first track's body phenotype in use (with shape_estimation it follows the person's girth)
             "body_build": f"{rec0.phenotype.build:.2f}" if rec0 is not None else "",
