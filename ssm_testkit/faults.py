@@ -587,7 +587,8 @@ class FaultRig:
         self.wait(lambda: d.first(False, t_fixed) is not None, timeout)
         t_clear = d.first(False, t_fixed)
         if t_clear is None:
-            why = "; ".join(d.reasons_between(time.monotonic() - 5.0, time.monotonic())[-3:])
+            last = d.statuses(time.monotonic() - 5.0)[-3:]
+            why = "; ".join(f"{s.get('reason', '')} [closest_person {s.get('closest_person', '?')}]" for _, s in last)
             return False, f"still stopped {timeout:.0f} s after the fault was removed (the last reasons: {why})", None, None
         held = self._clear_period(t_fixed if since is None else since)
         if held is None:  # (the status stream may lag the stop stream a little)
