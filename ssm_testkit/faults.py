@@ -589,7 +589,12 @@ class FaultRig:
         if t_clear is None:
             last = d.statuses(time.monotonic() - 5.0)[-3:]
             why = "; ".join(f"{s.get('reason', '')} [closest_person {s.get('closest_person', '?')}]" for _, s in last)
-            return False, f"still stopped {timeout:.0f} s after the fault was removed (the last reasons: {why})", None, None
+            return (
+                False,
+                f"still stopped {timeout:.0f} s after the fault was removed (the last reasons: {why})",
+                None,
+                None,
+            )
         held = self._clear_period(t_fixed if since is None else since)
         if held is None:  # (the status stream may lag the stop stream a little)
             self.wait(lambda: self._clear_period(t_fixed if since is None else since) is not None, 2.0)

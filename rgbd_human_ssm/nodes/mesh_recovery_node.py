@@ -439,7 +439,9 @@ class MeshRecoveryNode(Node):
         if cam != self.camera:
             self.camera = cam
             tracker = TrackerConfig(search_foreground=self.p["search_foreground"])
-            self.recovery = MultiMeshRecovery(cam, self.T_world_camera, self.network, self.body, self.cfg, None, tracker)
+            self.recovery = MultiMeshRecovery(
+                cam, self.T_world_camera, self.network, self.body, self.cfg, None, tracker
+            )
             self._make_scene()
 
     def _on_color(self, msg: Image, info: dict[str, Any]) -> None:
