@@ -56,7 +56,7 @@ def test_an_rcl_error_with_the_context_up_still_fails_the_node():
 
 
 SLOW = """
-import sys, time
+import sys
 import rclpy
 from rclpy.node import Node
 from std_msgs.msg import Float64
@@ -70,7 +70,7 @@ class Slow(Node):
 
     def tick(self):
         print("in callback", file=sys.stderr, flush=True)
-        time.sleep(0.5)
+        sys.stdin.readline()  # runs until the test, having sent the signal, says go
         self.pub.publish(Float64(data=1.0))
         print("published", file=sys.stderr, flush=True)
 
@@ -79,10 +79,13 @@ raise SystemExit(run_node(Slow, "slow"))
 
 
 def _stop_when(line: str, sig: signal.Signals, timer: str = "self.create_timer(0.05, self.tick)") -> tuple[int, str]:
-    """Start the slow probe, send ``sig`` once it has written ``line`` to stderr, then its exit code and stderr."""
+    """Start the slow probe, send ``sig`` once it has written ``line`` to stderr, then let its callback go on (a
+    line on its stdin); its exit code and stderr."""
     code = textwrap.dedent(SLOW).replace("{timer}", timer)
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdin=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+    )
     seen = []
     try:
         assert proc.stderr is not None
@@ -91,7 +94,7 @@ def _stop_when(line: str, sig: signal.Signals, timer: str = "self.create_timer(0
             if line in text:
                 proc.send_signal(sig)
                 break
-        _, rest = proc.communicate(timeout=30)
+        _, rest = proc.communicate(input="go\n", timeout=30)
     except subprocess.TimeoutExpired:
         proc.kill()
         _, rest = proc.communicate()
