@@ -576,6 +576,12 @@ class BackgroundModel:
     def grid(self) -> AnalysisGrid:
         return AnalysisGrid(self.camera, self.decimation)
 
+    @property
+    def learned(self) -> bool:
+        """Learned from depth frames of the empty cell (not :meth:`floor_only`): the static scene is known, so
+        foreground is what is not it."""
+        return self.frames > 0
+
     @classmethod
     def learn(
         cls,
@@ -869,11 +875,8 @@ class SceneSegmentation:
             ok = np.isfinite(z)
             if not ok.any():
                 continue
-            u = self.grid.u[cols[ok]].astype(np.float64)
-            v = self.grid.v[rows[ok]].astype(np.float64)
-            cam = self.grid.camera
-            pc = np.stack([(u - cam.cx) / cam.fx * z[ok], (v - cam.cy) / cam.fy * z[ok], z[ok]], axis=1)
-            pw = pc @ T[:3, :3].T + T[:3, 3]
+            uv = np.stack([self.grid.u[cols[ok]], self.grid.v[rows[ok]]], axis=1).astype(np.float64)
+            pw = self.grid.camera.back_project(uv, z[ok]) @ T[:3, :3].T + T[:3, 3]
             top = float(np.percentile(pw[:, 2], 95))
             if top < min_height:
                 continue

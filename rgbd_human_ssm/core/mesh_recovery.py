@@ -698,7 +698,7 @@ class MeshRecovery:
 
     def _explained_by_mesh(self, seg: SceneSegmentation, vertices: NDArray[np.float64] | None) -> SceneSegmentation:
         """The fitted mesh and the measured clouds (:func:`explain_by_meshes` for this one person, id 0)."""
-        learned = self.scene is not None and self.scene.background.frames > 0
+        learned = self.scene is not None and self.scene.background.learned
         meshes = [] if vertices is None else [(0, vertices)]
         return explain_by_meshes(seg, meshes, learned, self.cfg.mesh_explains, self.cfg.mesh_gate)
 

@@ -440,6 +440,23 @@ class _Person(NamedTuple):
     next_roi: PoseRoi | None
 
 
+def _one_per_person(people: list[_Person]) -> list[_Person]:
+    """Of results that found one person twice (their landmarks coincide, :func:`same_person`), the one with the
+    higher presence; by descending presence."""
+    kept: list[_Person] = []
+    for p in sorted(people, key=lambda p: -p.detection.score):
+        if not any(same_person(p.detection, k.detection) for k in kept):
+            kept.append(p)
+    return kept
+
+
+def _checked_rgb(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """``rgb`` as a contiguous (H, W, 3) uint8 image (ValueError for any other array)."""
+    if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
+        raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {rgb.dtype} {rgb.shape}")
+    return np.ascontiguousarray(rgb)
+
+
 def _cut_by_region(
     boxes: NDArray[np.float64], region: NDArray[np.int64], width: int, height: int, margin: float = TILE_EDGE_MARGIN
 ) -> NDArray[np.bool_]:
@@ -645,9 +662,7 @@ class BlazePoseMulti:
     # ---------------------------------------------------------------------------------------- the API
     def detect_all(self, rgb: NDArray[np.uint8]) -> list[PoseDetection]:
         """Every person in an (H, W, 3) uint8 RGB image, by descending pose presence, at most ``max_people``."""
-        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-            raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {rgb.dtype} {rgb.shape}")
-        rgb = np.ascontiguousarray(rgb)
+        rgb = _checked_rgb(rgb)
         t0 = time.perf_counter()
         detected = self.detect_rois(rgb)
         t1 = time.perf_counter()
@@ -664,12 +679,7 @@ class BlazePoseMulti:
             passes.append((time.perf_counter() - t) * 1e3)
             if res is not None:
                 people.append(_Person(*res))
-        # two ROIs that found one person: their landmarks coincide (the higher presence kept)
-        people.sort(key=lambda p: -p.detection.score)
-        kept: list[_Person] = []
-        for p in people:
-            if not any(same_person(p.detection, k.detection) for k in kept):
-                kept.append(p)
+        kept = _one_per_person(people)  # two ROIs that found one person
         self._tracks = [p.next_roi for p in kept if p.next_roi is not None] if self.tracking else []
         self.timings_ms = {
             "detector": (t1 - t0) * 1e3,
@@ -684,8 +694,7 @@ class BlazePoseMulti:
         pass each; none where the pose flag is below ``min_presence``), one result per person (:func:`same_person`),
         by descending presence. A function of the image and the boxes alone: it runs its own instance of the
         landmark model and leaves the tracked ROIs alone (a thread may run :meth:`detect_all` meanwhile)."""
-        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-            raise ValueError(f"expected an (H, W, 3) uint8 RGB image, got {rgb.dtype} {rgb.shape}")
+        rgb = _checked_rgb(rgb)
         if not boxes:
             return []
         if self._lmk_boxes is None:
@@ -694,20 +703,12 @@ class BlazePoseMulti:
             with native_stderr_filtered():
                 self._lmk_boxes = Interpreter(model_path=self._model_paths[1], num_threads=self._threads)
                 self._lmk_boxes.allocate_tensors()
-        rgb = np.ascontiguousarray(rgb)
         found = []
         for box in boxes:
             roi = roi_from_box(box)
-            if roi.width > 0:
-                res = self.landmarks(rgb, roi, self._lmk_boxes)
-                if res is not None:
-                    found.append(res[0])
-        found.sort(key=lambda d: -d.score)
-        kept: list[PoseDetection] = []
-        for d in found:
-            if not any(same_person(d, k) for k in kept):
-                kept.append(d)
-        return kept
+            if roi.width > 0 and (res := self.landmarks(rgb, roi, self._lmk_boxes)) is not None:
+                found.append(_Person(*res))
+        return [p.detection for p in _one_per_person(found)]
 
     def detect(self, rgb: NDArray[np.uint8]) -> PoseDetection | None:
         """The person with the highest pose presence, or None (the :class:`~.pose_network.PoseNetwork` protocol)."""

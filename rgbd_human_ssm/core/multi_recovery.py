@@ -257,7 +257,7 @@ class MultiMeshRecovery:
         room = getattr(self.network, "max_people", 1) - len(dets)
         if not (tc.search_foreground and tc.search_max_regions > 0 and room > 0 and hasattr(self.network, "detect_in")):
             return []
-        if self._scene is None or self._scene.background.frames == 0:
+        if self._scene is None or not self._scene.background.learned:
             return []
         regions = seg.foreground_regions(self._T, tc.search_min_height, max_regions=tc.search_max_regions)
         boxes = [b for r in regions if (b := standing_box(r, self.camera, self._T)) is not None]
@@ -351,7 +351,7 @@ class MultiMeshRecovery:
         people = sorted(ests.items())
         rec_of = {t.id: t.state for t in reg.tracks}
         if seg is not None:
-            learned = self._scene is not None and self._scene.background.frames > 0
+            learned = self._scene is not None and self._scene.background.learned
             meshes = [(i, e.vertices) for i, e in people if e.vertices is not None]
             out.scene = explain_by_meshes(seg, meshes, learned, c.mesh_explains, c.mesh_gate)  # type: ignore[arg-type]
             track_of = out.scene.person_track

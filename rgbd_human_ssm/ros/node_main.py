@@ -101,6 +101,7 @@ class _StopSignals:
         self._guard: Any = None
         self._lock = threading.Lock()
         self._count = 0
+        self._numbers = {int(s) for s in self.SIGNALS}  # the wakeup fd's bytes are the signal numbers
         self._r, self._w = os.pipe()
         os.set_blocking(self._w, False)
         self._old_fd = signal.set_wakeup_fd(self._w, warn_on_full_buffer=False)
@@ -122,7 +123,7 @@ class _StopSignals:
                 return
             if not data:
                 return  # the write end closed: run_node is done
-            if any(b in (int(s) for s in self.SIGNALS) for b in data):
+            if self._numbers.intersection(data):
                 self.requested.set()
                 with self._lock:
                     if self._guard is not None:
