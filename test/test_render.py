@@ -126,3 +126,22 @@ def test_noise_invalid_pixels():
     # the edge between 2 m and 7 m holds holes and flying pixels (between the two depths) on the near side
     edge = out[35:55, 49]
     assert np.isnan(edge).any() or ((edge > 2.1) & (edge < 6.9)).any()
+
+
+def test_noise_of_a_pixel_does_not_depend_on_the_rest_of_the_scene():
+    """The same generator state gives the same noise wherever two scenes agree: a scene with a second person (an
+    object with edges, flying pixels and pixels that hit nothing) and without it differ only near that object."""
+    noise = StereoDepthNoise()
+    base = np.full((120, 160), 3.0)
+    base[:, 100:] = 4.0  # a depth edge in both scenes
+    other = base.copy()
+    other[30:90, 20:50] = 2.0  # the second person: edges of its own
+    other[40:50, 60:70] = np.nan  # and pixels that hit nothing
+    cosi = np.ones_like(base)
+    a = noise.apply(base, 385.0, np.random.default_rng(7), cosi)
+    b = noise.apply(other, 385.0, np.random.default_rng(7), cosi)
+    changed = np.zeros(base.shape, bool)
+    changed[29:91, 19:51] = True  # the object and the pixels next to its edges
+    changed[39:51, 59:71] = True
+    assert np.array_equal(a[~changed], b[~changed], equal_nan=True)
+    assert not np.array_equal(a[changed], b[changed], equal_nan=True)

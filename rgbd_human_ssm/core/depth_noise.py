@@ -19,6 +19,11 @@ The specification (what ``test/test_render.py`` checks):
   probability ``edge_hole``.
 * Flying pixels: at depth edges, with probability ``flying``, a pixel takes a depth uniformly between the
   near and the far side (what stereo matching does across a discontinuity).
+* Every random draw is one per pixel of the image, whatever the scene: a pixel's noise depends on its own
+  exact depth (and its neighbours', at edges) and the generator's state alone. So a scene rendered with and
+  without one of its people has the same noise wherever that person is not (``benchmarks/multi_person.py``
+  compares the two; one draw per flying pixel shifted every later draw, and the near person's depth noise with
+  it).
 
 Defaults: D455 baseline 95 mm; 0.08 px sub-pixel RMS (Intel's D400 datasheet gives <= 0.1 px); range
 0.4-6 m at 640x480.
@@ -68,8 +73,10 @@ class StereoDepthNoise:
         hit = np.isfinite(z) & (z > 0)
         fb = focal_px * self.baseline
         out = np.full(z.shape, np.nan)
+        # every draw is one per pixel (not one per hit or flying pixel), so that a pixel's noise depends on its
+        # own geometry only: the same scene with or without a second person has the same noise elsewhere
         zs = z[hit]
-        disp = fb / zs + rng.normal(0.0, self.sigma_disparity, zs.shape)
+        disp = fb / zs + rng.normal(0.0, self.sigma_disparity, z.shape)[hit]
         if self.disparity_step > 0:
             disp = np.round(disp / self.disparity_step) * self.disparity_step
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -91,8 +98,9 @@ class StereoDepthNoise:
             far = np.where(j, np.maximum(zf, other), far)
         edge = jump & hit
         u = rng.random(z.shape)
+        between = rng.random(z.shape)
         fly = edge & (u < self.flying) & (far < 1e5)
-        out[fly] = near[fly] + rng.random(int(fly.sum())) * (far[fly] - near[fly])
+        out[fly] = near[fly] + between[fly] * (far[fly] - near[fly])
         holes = edge & ~fly & (u < self.flying + self.edge_hole)
         out[holes] = np.nan
 
