@@ -14,7 +14,7 @@ PIP := $(BIN)/python -m pip --disable-pip-version-check -q
 
 WHEELHOUSE := $(VENV)/wheelhouse
 REQUIREMENTS := requirements.txt requirements-nodeps.txt requirements-optional.txt requirements-test.txt \
-  requirements-dev.txt
+  requirements-dev.txt requirements-interfaces.txt
 # pip warns once per package that one of this machine's file:// extra indexes (pip config) does not hold: noise
 QUIET_PIP_WARNINGS := 2> >(grep -v --line-buffered "is ignored: it is neither a file nor a directory" >&2)
 SETUP_START := $(shell date +%s)
@@ -22,29 +22,33 @@ SETUP_START := $(shell date +%s)
 # Re-runs only when the dependency lists change; a machine with a current .venv skips it in milliseconds.
 # The times are this 2-core machine's, measured in a fresh venv (pip's cache stays empty here), with other work
 # on the cores: about 4.5 minutes in all the first time, 2 of them the body model's cache.
-$(STAMP): $(REQUIREMENTS) setup.py package.xml
-	@echo "[setup 1/9] the virtual environment $(VENV) (~5 s the first time)"
+$(STAMP): $(REQUIREMENTS) setup.py package.xml $(wildcard interfaces/*/*.* interfaces/*/*/*.*) interfaces/build.py
+	@echo "[setup 1/10] the virtual environment $(VENV) (~5 s the first time)"
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	@echo "[setup 2/9] upgrading pip (~5 s)"
+	@echo "[setup 2/10] upgrading pip (~5 s)"
 	@$(PIP) install --upgrade pip $(QUIET_PIP_WARNINGS)
-	@echo "[setup 3/9] installing torch 2.13.0, CPU (~30 s the first time)"
+	@echo "[setup 3/10] installing torch 2.13.0, CPU (~30 s the first time)"
 	@$(PIP) install torch==2.13.0 $(QUIET_PIP_WARNINGS)
-	@echo "[setup 4/9] fetching the runtime wheels (requirements.txt, mediapipe) into $(WHEELHOUSE) (~20 s, 700 MB)"
+	@echo "[setup 4/10] fetching the runtime wheels (requirements.txt, mediapipe) into $(WHEELHOUSE) (~20 s, 700 MB)"
 	@rm -rf $(WHEELHOUSE)
 	@$(PIP) wheel -w $(WHEELHOUSE) -r requirements.txt $(QUIET_PIP_WARNINGS)
 	@$(PIP) wheel -w $(WHEELHOUSE) --no-deps -r requirements-nodeps.txt $(QUIET_PIP_WARNINGS)
-	@echo "[setup 5/9] installing the runtime dependencies from it: ROS 2 rclpy, numpy, scipy, Anny, ... (~40 s)"
+	@echo "[setup 5/10] installing the runtime dependencies from it: ROS 2 rclpy, numpy, scipy, Anny, ... (~40 s)"
 	@$(PIP) install --no-index --find-links $(WHEELHOUSE) -r requirements.txt
-	@echo "[setup 6/9] mediapipe 0.10.14 without its declared dependencies, and the optional runtime packages (~5 s)"
+	@echo "[setup 6/10] mediapipe 0.10.14 without its declared dependencies, and the optional runtime packages (~5 s)"
 	@$(PIP) install --no-index --find-links $(WHEELHOUSE) --no-deps -r requirements-nodeps.txt
 	@$(PIP) install -r requirements-optional.txt $(QUIET_PIP_WARNINGS)
-	@echo "[setup 7/9] test and development tools: pytest, hypothesis, ruff, colcon, py-spy (~10 s)"
+	@echo "[setup 7/10] test and development tools: pytest, hypothesis, ruff, colcon, py-spy (~10 s)"
 	@$(PIP) install -r requirements-test.txt -r requirements-dev.txt $(QUIET_PIP_WARNINGS)
-	@echo "[setup 8/9] the package itself, editable (~5 s)"
+	@echo "[setup 8/10] the controller interfaces control_msgs and ur_msgs for ssm_bridge, where they are missing:"
+	@echo "            generated from interfaces/ by the ROS wheels' rosidl with CMake (~20 s the first time)"
+	@$(PIP) install -r requirements-interfaces.txt $(QUIET_PIP_WARNINGS)
+	@$(BIN)/python interfaces/build.py
+	@echo "[setup 9/10] the package itself, editable (~5 s)"
 	@# (setuptools warns on every editable install that a folder named like the package may shadow it: that
 	@# folder is the package; its log is shown only if the install fails)
 	@$(PIP) install --no-deps -e . 2> $(VENV)/.editable-install.log || { cat $(VENV)/.editable-install.log >&2; exit 1; }
-	@echo "[setup 9/9] building the Anny body model's cache (~2 min the first time on a machine; then < 5 s) and the"
+	@echo "[setup 10/10] building the Anny body model's cache (~2 min the first time on a machine; then < 5 s) and the"
 	@echo "            distance kernels' numba cache (~10 s the first time: else the monitor's first start waits for it)"
 	@$(BIN)/python -c "from rgbd_human_ssm.core.body_model import AnnyBody; AnnyBody()"
 	@$(BIN)/python -c "from rgbd_human_ssm.core.distance import compile_kernels; compile_kernels()"

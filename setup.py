@@ -87,6 +87,7 @@ setup(
             f"mesh_recovery = {PACKAGE}.nodes.mesh_recovery_node:main",
             f"separation_monitor = {PACKAGE}.nodes.separation_monitor_node:main",
             f"foxglove_bridge = {PACKAGE}.nodes.foxglove_bridge_node:main",
+            f"ssm_bridge = {PACKAGE}.nodes.ssm_bridge_node:main",
             f"rgbd-ssm = {PACKAGE}.cli:main",
         ],
     },

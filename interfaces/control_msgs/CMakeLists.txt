@@ -1,0 +1,13 @@
+# A subset of ros-controls/control_msgs (Jazzy: 5.8.0), for machines without ROS 2 packages (ROS 2 from PyPI wheels).
+# Built by tools/build_interfaces.sh only when the real control_msgs cannot be imported; COLCON_IGNORE keeps colcon
+# from building it on a full ROS install, where the real package is used and nothing is shadowed.
+cmake_minimum_required(VERSION 3.8)
+project(control_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME} "msg/SpeedScalingFactor.msg")
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
