@@ -30,7 +30,6 @@ Needs ``cmake`` and a C/C++ compiler, and these wheels (requirements-interfaces.
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import re
 import subprocess
@@ -118,7 +117,6 @@ def main(argv: list[str] | None = None) -> int:
         t = time.monotonic()
         build(p, prefix, build_dir)
         print(f"{p}: built and installed into {prefix} in {time.monotonic() - t:.1f} s")
-    importlib.invalidate_caches()
     missing = [p for p in todo if not has_type(p)]
     if missing:
         print(f"built, but still not importable: {', '.join(missing)}", file=sys.stderr)

@@ -91,22 +91,24 @@ class SliderLimiter:
         self.calls = 0
         self.failures = 0
 
+    def due(self, now: float, target: float) -> bool:
+        """Whether ``target`` is to be sent now (no call in flight, and the rules of the class docstring)."""
+        if self.pending is not None:
+            return False
+        cur = self.applied
+        if cur is None:
+            return True
+        if target < cur:
+            return target == 0.0 or cur - target >= self.hysteresis  # slow down at once
+        if target == cur or now - self.last_call < self.min_interval:
+            return False
+        # an increase past the hysteresis, or to full speed exactly whatever the hysteresis
+        return target - cur >= self.hysteresis or (target == 1.0 and cur < 1.0)
+
     def decide(self, now: float, target: float) -> float | None:
         """The value to send now, or None (nothing to send, or a call in flight). The caller sends it and reports
         the outcome with :meth:`done`; call :meth:`expired` first to learn of a call that timed out."""
-        if self.pending is not None:
-            return None
-        cur = self.applied
-        send = False
-        if cur is None:
-            send = True
-        elif target < cur and (target == 0.0 or cur - target >= self.hysteresis):
-            send = True  # slow down at once
-        elif target > cur and target - cur >= self.hysteresis and now - self.last_call >= self.min_interval:
-            send = True
-        elif target == 1.0 and cur < 1.0 and now - self.last_call >= self.min_interval:
-            send = True  # reach full speed exactly, whatever the hysteresis
-        if not send:
+        if not self.due(now, target):
             return None
         self.pending = (target, now)
         self.last_call = now
@@ -121,6 +123,11 @@ class SliderLimiter:
             self.applied = None  # unknown: the next decision sends again
             return True
         return False
+
+    def unavailable(self) -> None:
+        """A call that was due could not be made (no service): a failure, and the driver's value is unknown."""
+        self.failures += 1
+        self.applied = None
 
     def done(self, success: bool) -> None:
         """The response to the call in flight: ``success`` as the driver said it."""

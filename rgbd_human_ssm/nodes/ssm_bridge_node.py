@@ -51,6 +51,9 @@ from ..ros.qos import DIAGNOSTICS_QOS, JOINT_STATES_QOS, LATCHED_QOS, ROBOT_STAT
 
 NODE_NAME = "ssm_bridge"
 ADAPTERS = ("jtc", "ur_slider", "percent")
+#: the driver's reported scaling is checked while younger than this many ``input_timeout``s (it is published
+#: slower than the monitor's outputs, and a missing report is no fault: the joint speed is still checked)
+REPORTED_AGE_FACTOR = 4.0
 
 
 def _adapters(value: Any) -> str | None:
@@ -206,7 +209,7 @@ class SsmBridgeNode(Node):
             return
         now = time.monotonic()
         reported = None
-        if self.reported is not None and now - self.reported[1] <= self.p["input_timeout"] * 4:
+        if self.reported is not None and now - self.reported[1] <= self.p["input_timeout"] * REPORTED_AGE_FACTOR:
             reported = self.reported[0]
         why = v.check(now, q, qd, reported)
         if why:
@@ -255,17 +258,15 @@ class SsmBridgeNode(Node):
             self._future = None
             self._set_fault(now, f"set_speed_slider: no response within {lim.timeout:.3g} s")
             return
-        value = lim.decide(now, self.command)
-        if value is None:
+        if not lim.due(now, self.command):
             return
         if not self.slider.service_is_ready():
-            lim.pending = None
-            lim.calls -= 1
             if now - self._started < lim.timeout:
                 return  # discovery: the driver's service may not be known yet; tried again on the next check
-            lim.failures += 1
+            lim.unavailable()
             self._set_fault(now, f"set_speed_slider: service {self.p['ur_slider_service']} not available")
             return
+        value = lim.decide(now, self.command)
         self._future = self.slider.call_async(self._Slider.Request(speed_slider_fraction=float(value)))
         self._future.add_done_callback(self._on_slider_done)
 
