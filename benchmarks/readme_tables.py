@@ -616,6 +616,7 @@ TABLES: dict[str, tuple[tuple[str, ...], Any]] = {
     "camera_ingest": (("camera_ingest",), lambda d: _from_benchmark("bench_camera_ingest", d["camera_ingest"])),
     "multi_person": (("multi_person",), lambda d: _from_benchmark("multi_person", d["multi_person"])),
     "floor_check": (("floor_check",), lambda d: _from_benchmark("floor_check", d["floor_check"])),
+    "bridge": (("bridge",), lambda d: _from_benchmark("bench_bridge", d["bridge"])),
 }
 #: rendered last, from the README the other tables were written into (no results file of its own)
 INDEX = "measured"

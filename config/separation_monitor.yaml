@@ -80,3 +80,7 @@ separation_monitor:
     body_part_padding: ["hand_left=0.05", "hand_right=0.05"]
     # Frame of the inputs and outputs.
     world_frame: "world"
+    # The controller bridges' status (ssm_bridge's ssm/bridge_status): a bridge in fault (a robot that did not
+    # slow down, a failed slider call) is a protective stop, named in ssm/status (bridge_fault), until it
+    # reports none or stops publishing. "" ignores the bridges.
+    bridge_status_topic: "ssm/bridge_status"

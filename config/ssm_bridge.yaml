@@ -33,8 +33,9 @@ ssm_bridge:
     verify_slowdown: true
     # T_s, the robot's stopping time, s (the separation monitor's T_s).
     stopping_time: 0.3
-    # Extra time the robot has to follow a command, s.
-    verify_margin: 0.1
+    # Extra time the robot has to follow a command, s. The fault is raised by stopping_time + verify_margin +
+    # one joint-state period (+ the DDS hop): within T_s + 0.1 s at joint states of 100 Hz or more.
+    verify_margin: 0.05
     # The cell's programmed speed as a fraction of the velocity limits (1.0: any speed at scale 1).
     nominal_speed: 1.0
     # Speed allowed above the command, fraction of the velocity limits.

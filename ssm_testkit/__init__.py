@@ -24,6 +24,8 @@ module                    what
                           ``test/test_mesh_report.py``)
 ``dh_oracle``             an independent DH forward kinematics of the shipped robots
                           (``test/test_kinematics_dh.py``; for a benchmark that checks FK too)
+``controllers``           stand-in joint_trajectory_controller and UR driver processes for ssm_bridge
+                          (``test/test_ssm_bridge_graph.py``, ``benchmarks/bench_bridge.py``)
 ========================= ==================================================================================
 
 How it is found: the tests through pyproject.toml's ``[tool.pytest.ini_options] pythonpath = ["."]`` (the

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import rclpy
 import trimesh
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
@@ -540,3 +540,77 @@ def test_malformed_person_fields_stop_with_the_reason(graph):
         pub.publish(make())
         assert spin_until(ex, lambda text=text: text in reason() and got["stop"][-1] is True), (text, reason())
         good()
+
+
+def _bridge_status(name: str, fault: str) -> DiagnosticArray:
+    st = DiagnosticStatus(name=f"{name}: command", level=DiagnosticStatus.ERROR if fault else DiagnosticStatus.OK)
+    st.values = [KeyValue(key="command", value="0.0000"), KeyValue(key="fault", value=fault)]
+    return DiagnosticArray(status=[st])
+
+
+@pytest.mark.node
+def test_a_controller_bridge_in_fault_stops_and_ssm_status_names_it(graph):
+    mon, peer, ex, got, pubs = graph(camera_expected=False, robot_timeout=5.0)
+    pub_bridge = peer.create_publisher(DiagnosticArray, "ssm/bridge_status", ROBOT_STATE_QOS)
+    _robot_and_faces(mon, ex, pubs, 3.0)
+    t = 1_000_000_000
+
+    def feed(i: int) -> None:
+        pubs["poses"].publish(_robot_poses(t + i * 10_000_000))
+        ex.spin_once(timeout_sec=0.02)
+
+    for i in range(5):
+        feed(i)
+    assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is False)
+    assert _status(got["status"][-1])["bridge_fault"] == ""
+    assert spin_until(ex, lambda: pub_bridge.get_subscription_count() > 0)
+    # two bridges (a jtc and a UR one): either in fault is a stop, named with its bridge and why
+    n = len(got["status"])
+    pub_bridge.publish(_bridge_status("ssm_bridge_ur", ""))
+    pub_bridge.publish(_bridge_status("ssm_bridge", "robot at 0.50 of its limits, 0.43 s after a command of 0"))
+    assert spin_until(ex, lambda: len(got["status"]) > n and _status(got["status"][-1])["protective_stop"] == "True")
+    s = _status(got["status"][-1])
+    assert "controller bridge in fault" in s["reason"], s
+    assert s["bridge_fault"] == "ssm_bridge: command: robot at 0.50 of its limits, 0.43 s after a command of 0"
+    assert got["scale"][-1] == 0.0
+    # the other bridge reporting no fault does not clear it; the one in fault reporting none does (then the
+    # restart rule: restart_clear_time 0)
+    pub_bridge.publish(_bridge_status("ssm_bridge_ur", ""))
+    for i in range(5, 15):
+        feed(i)
+    assert got["stop"][-1] is True and "controller bridge" in _status(got["status"][-1])["reason"]
+    pub_bridge.publish(_bridge_status("ssm_bridge", ""))
+    for i in range(15, 30):
+        feed(i)
+    assert spin_until(ex, lambda: _status(got["status"][-1])["protective_stop"] == "False")
+    assert _status(got["status"][-1])["bridge_fault"] == ""
+    # a bridge that leaves while in fault is forgotten (its controller's last command was the fault's 0)
+    pub_bridge.publish(_bridge_status("ssm_bridge", "set_speed_slider: no response within 0.5 s"))
+    assert spin_until(ex, lambda: "no response" in _status(got["status"][-1])["bridge_fault"])
+    peer.destroy_publisher(pub_bridge)
+    i = 30
+
+    def cleared() -> bool:
+        nonlocal i
+        i += 1
+        feed(i)
+        s = _status(got["status"][-1])
+        return s["protective_stop"] == "False" and s["bridge_fault"] == ""
+
+    assert spin_until(ex, cleared, timeout=10.0), _status(got["status"][-1])
+
+
+@pytest.mark.node
+def test_bridge_status_topic_empty_ignores_the_bridges(graph):
+    mon, peer, ex, got, pubs = graph(camera_expected=False, robot_timeout=5.0, bridge_status_topic="")
+    pub_bridge = peer.create_publisher(DiagnosticArray, "ssm/bridge_status", ROBOT_STATE_QOS)
+    _robot_and_faces(mon, ex, pubs, 3.0)
+    for i in range(5):
+        pubs["poses"].publish(_robot_poses(1_000_000_000 + i * 10_000_000))
+        ex.spin_once(timeout_sec=0.02)
+    assert spin_until(ex, lambda: got["stop"] and got["stop"][-1] is False)
+    pub_bridge.publish(_bridge_status("ssm_bridge", "robot did not slow down"))
+    for i in range(5, 15):
+        pubs["poses"].publish(_robot_poses(1_000_000_000 + i * 10_000_000))
+        ex.spin_once(timeout_sec=0.02)
+    assert got["stop"][-1] is False and pub_bridge.get_subscription_count() == 0

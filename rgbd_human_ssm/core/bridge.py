@@ -150,7 +150,7 @@ class VerifierConfig:
     ``window`` (s of joint states for the speed from positions)."""
 
     stopping_time: float = 0.3
-    margin: float = 0.1
+    margin: float = 0.05
     nominal: float = 1.0
     tolerance: float = 0.03
     window: float = 0.05

@@ -16,7 +16,10 @@ the track whose mesh explains each or -1, and foreground no person explains, eac
 direction; reliable). The field layouts are ``core.contracts``' (the process imports no torch:
 test_contracts). The monitor takes the minimum over the people and the layers (core/separation.py): each
 person's mesh and points with that person's velocity, each layer with its margin, unknown occupancy at the
-unknown speed; ``ssm/status`` names the person acted on (``closest_person``).
+unknown speed; ``ssm/status`` names the person acted on (``closest_person``). ``bridge_status_topic``
+(diagnostic_msgs/DiagnosticArray, reliable; ssm_bridge's ``ssm/bridge_status``): a controller bridge whose
+status carries a ``fault`` (a robot that did not slow down, a failed slider call) is a protective stop until
+it reports none (or stops publishing), named in ``ssm/status`` (``bridge_fault``).
 Publishes (reliable, depth 10, offering the QoS deadline ``output_deadline``) on every new human data (mesh,
 layers), on a new robot state (at most ``max_rate`` Hz: a robot state within 1/max_rate of the last
 evaluation is held, and evaluated, as the newest robot state, within 1.5 periods of it), and from a ``rate``
@@ -208,6 +211,12 @@ PARAMS = (
         check=_pairs("part"),
     ),
     ParamSpec("world_frame", "world", "Frame of the inputs and outputs."),
+    ParamSpec(
+        "bridge_status_topic",
+        "ssm/bridge_status",
+        "The controller bridges' status (ssm_bridge): a bridge in fault (a robot that did not slow down, a "
+        "failed slider call) is a protective stop, named in ssm/status; '' ignores the bridges.",
+    ),
 )
 
 
@@ -267,6 +276,9 @@ class SeparationMonitorNode(Node):
         # input freshness by stamps and by arrival (monotonic), the rule shared with rgbd-ssm evaluate
         self.fresh = InputFreshness(FreshnessLimits(p["robot_timeout"], p["human_timeout"], p["camera_expected"]))
         self.input_faults: dict[str, str] = {}  # input kind -> why its last message was dropped
+        # the controller bridges' faults: their status name -> the fault (ssm/bridge_status); a bridge that no
+        # longer publishes is forgotten (its controller's last command was its fault's 0)
+        self.bridge_faults: dict[str, str] = {}
         self.last_eval_ms: list[float] = []
         self.evaluations = 0
         self.faults = 0
@@ -295,6 +307,8 @@ class SeparationMonitorNode(Node):
             self.create_subscription(
                 PointCloud2, topic, lambda m, layer=layer: self._on_points(m, layer), ROBOT_STATE_QOS
             )
+        if p["bridge_status_topic"]:
+            self.create_subscription(DiagnosticArray, p["bridge_status_topic"], self._on_bridge_status, ROBOT_STATE_QOS)
         self.create_service(Trigger, "ssm/restart", self._on_restart)
         # the least rate: the timer evaluates only when nothing did in the last period, so the outputs come at
         # min(max(robot state rate, rate), max_rate) plus the human data's, never slower than ``rate``
@@ -516,6 +530,26 @@ class SeparationMonitorNode(Node):
         self.input_faults.pop("velocity", None)
         self.velocity = (stamp_to_ns(msg.header.stamp), {int(k): v for k, v in zip(person, cols[:, :3], strict=True)})
 
+    def _on_bridge_status(self, msg: DiagnosticArray) -> None:
+        """A controller bridge's status: its ``fault`` value ('' none) per status name. A new fault is evaluated
+        at once, so the stop goes out with it."""
+        before = dict(self.bridge_faults)
+        for st in msg.status:
+            fault = next((kv.value for kv in st.values if kv.key == "fault"), "")
+            if fault:
+                self.bridge_faults[st.name] = fault
+            else:
+                self.bridge_faults.pop(st.name, None)
+        if self.bridge_faults != before:
+            if self.bridge_faults:
+                self.get_logger().error(f"controller bridge in fault: {self._bridge_text()}")
+            else:
+                self.get_logger().info("controller bridge fault cleared")
+            self.evaluate()
+
+    def _bridge_text(self) -> str:
+        return "; ".join(f"{name}: {why}" for name, why in sorted(self.bridge_faults.items()))
+
     def _on_restart(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         ok, why = self.monitor.request_restart()
         response.success, response.message = ok, why
@@ -526,6 +560,8 @@ class SeparationMonitorNode(Node):
     def _fault(self, now: float) -> str | None:
         if self.input_faults:
             return "; ".join(self.input_faults.values())
+        if self.bridge_faults:
+            return f"controller bridge in fault ({self._bridge_text()})"
         if self.geometry is None:
             return "no robot_description"
         if self.poses is None:
@@ -613,6 +649,7 @@ class SeparationMonitorNode(Node):
                     "closest_person": "" if ev.person is None else str(ev.person),
                     "human_age_s": f"{ev.human_age_s:.3f}",
                 }
+        values["bridge_fault"] = self._bridge_text()
         values["robot_stamp_ns"] = str(self.poses[0]) if self.poses else ""
         values["human_stamp_ns"] = str(self._human_stamp()) if self.mesh else ""
         values["robot_state_age_s"] = f"{self.fresh.robot_age(now):.3f}"
@@ -646,6 +683,10 @@ class SeparationMonitorNode(Node):
         self.pub_line.publish(m)
 
     def _publish_diagnostics(self) -> None:
+        topic = self.p["bridge_status_topic"]
+        if self.bridge_faults and self.count_publishers(topic) == 0:
+            self.get_logger().warning(f"the controller bridge in fault left ({self._bridge_text()}): forgotten")
+            self.bridge_faults.clear()
         lat = np.asarray(self.last_eval_ms or [math.nan])
         out = self.last_out
         st = DiagnosticStatus(

@@ -83,7 +83,7 @@ PARAMS = (
     ParamSpec(
         "stopping_time", 0.3, "T_s: the robot's stopping time, s (the monitor's T_s).", minimum=0.0, maximum=10.0
     ),
-    ParamSpec("verify_margin", 0.1, "Extra time the robot has to slow down, s.", minimum=0.0, maximum=10.0),
+    ParamSpec("verify_margin", 0.05, "Extra time the robot has to slow down, s.", minimum=0.0, maximum=10.0),
     ParamSpec(
         "nominal_speed", 1.0, "Programmed speed as a fraction of the velocity limits.", minimum=0.01, maximum=1.0
     ),
@@ -316,7 +316,7 @@ class SsmBridgeNode(Node):
             values.update(
                 slider_applied=str(lim.applied), slider_calls=str(lim.calls), slider_failures=str(lim.failures)
             )
-        st = DiagnosticStatus(level=level, name=f"{NODE_NAME}: command", message=text, hardware_id=NODE_NAME)
+        st = DiagnosticStatus(level=level, name=f"{self.get_name()}: command", message=text, hardware_id=NODE_NAME)
         st.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         arr = DiagnosticArray(status=[st])
         arr.header.stamp = self.get_clock().now().to_msg()

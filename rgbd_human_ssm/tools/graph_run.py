@@ -51,7 +51,8 @@ def _ros_value(v: object) -> str:
 @dataclass
 class NodeSpec:
     """One node: its name, parameter overrides and remappings; ``module``: run as ``python -m module`` when its
-    console script is not installed (an optional node, e.g. :func:`foxglove_spec`)."""
+    console script is not installed (an optional node, e.g. :func:`foxglove_spec`; words after the module's
+    name are its arguments, e.g. ``ssm_testkit.controllers jtc``)."""
 
     name: str
     params: dict[str, object] = field(default_factory=dict)
@@ -91,7 +92,7 @@ class Graph:
         except FileNotFoundError:
             if not spec.module:
                 raise
-            exe = [sys.executable, "-m", spec.module]
+            exe = [sys.executable, "-m", *spec.module.split()]
         cmd = [*exe, "--ros-args", "--enclave", f"/rgbd_human_ssm/{spec.name}"]
         params_file = self.config_dir / f"{spec.name}.yaml"
         if params_file.is_file():
