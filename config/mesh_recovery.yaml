@@ -28,6 +28,10 @@ mesh_recovery:
     # and that reaches 0.5 m above the floor is looked at again by the landmark model (a person the detector
     # missed or merged with a neighbour: up to two regions a frame, ~15 ms each). false: the detector alone.
     search_foreground: true
+    # With max_people >= 2: a tracked person no detection matches is looked for where their track predicts them,
+    # by the landmark model in a tight upright box (a person the detector lost behind a neighbour: up to two
+    # tracks a frame, ~15 ms each); kept only when the measured position is that track's. false: not looked for.
+    search_tracks: true
     # Predict a person through missing frames up to this long, then drop the track (a track that ends inside the
     # image withholds human/mesh until the person is re-identified: the monitor stops), s.
     max_gap: 0.5

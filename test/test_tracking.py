@@ -337,3 +337,74 @@ def test_standing_box_is_the_projected_upright_body_joined_with_the_region():
     tall = standing_box(ForegroundRegion(wide, np.array([3.0, 0.0, 1.2]), 2.3, 50), cam, T)
     assert tall[0] == 100.0 and tall[2] == 600.0 and tall[1] == pytest.approx(240.0 - 400.0 * 1.3 / near)
     assert standing_box(ForegroundRegion(small, np.array([-3.0, 0.0, 1.0]), 1.4, 50), cam, T) is None
+
+
+@pytest.mark.slow
+def test_a_track_the_detector_loses_is_looked_for_where_it_is_predicted():
+    """Rendered views (the fault rig's) with the real landmark model: a person tracked for a while, then not
+    detected (the detector's result is passed in as nobody, as when it merges them with a neighbour) is looked
+    for in the upright box at the track's predicted place and found there: still tracked, same id, not
+    coasting. With the search off the track coasts on its prediction. A person who is 1 m farther along the same
+    line of sight (in the track's box, beyond the 0.8 m gate) is not taken for the track: it coasts."""
+    from rgbd_human_ssm.core.depth_scene import DepthScene
+    from rgbd_human_ssm.core.multi_pose import BlazePoseMulti
+    from ssm_testkit.faults import Views
+
+    views = Views()
+    far = views.render("far", (1.7, 0.9))
+    cam_xy = views.T_world_camera[:2, 3]
+    ray = (np.array([1.7, 0.9]) - cam_xy) / np.linalg.norm(np.array([1.7, 0.9]) - cam_xy)
+    moved = views.render("moved", tuple(np.array([1.7, 0.9]) + 1.0 * ray))
+    rng = np.random.default_rng(0)
+    with BlazePoseMulti() as net:
+        for search in (True, False):
+            scene = DepthScene(views.r.model.collision_shapes, views.camera, views.T_world_camera)
+            tracker = TrackerConfig(search_tracks=search)
+            mr = MultiMeshRecovery(views.camera, views.T_world_camera, net, scene=scene, tracker=tracker)
+            net.reset()
+            t = [0]
+
+            def frame(view, dets=False, mr=mr, t=t):
+                t[0] += 66_000_000
+                return mr.process(view.rgb, views.noisy_depth(view, rng), t[0], dets, robot_poses=views.T_shapes)
+
+            for _ in range(6):
+                f = frame(far)
+            ((pid, e),) = f.people
+            assert e.status == "tracked" and f.found_at_tracks == 0
+            before = e.keypoints.copy()
+            f = frame(far, [])  # the detector found nobody
+            ((i, e),) = f.people
+            assert i == pid
+            if not search:
+                assert f.found_at_tracks == 0 and e.status == "predicted", e.status
+                continue
+            assert f.found_at_tracks == 1 and e.status == "tracked", e.status
+            assert np.nanmean(np.linalg.norm(e.keypoints - before, axis=1)) < 0.1  # the same person, in place
+            # the person is elsewhere now: whoever the track's box holds is not the track's (the gate, 0.8 m)
+            from rgbd_human_ssm.core.multi_recovery import STANDING_HEIGHT, TRACK_ROI_SCALE, upright_box
+
+            box = upright_box(1.7, 0.9, STANDING_HEIGHT, views.camera, views.T_world_camera)
+            assert net.detect_in(moved.rgb, [box], 0.3, TRACK_ROI_SCALE)  # someone is in the box
+            f = frame(moved, [])
+            assert f.found_at_tracks == 0 and [e.status for _, e in f.people] == ["predicted"]
+
+
+def test_upright_box_is_the_projected_prism():
+    """The prism 0.7 m wide about (3, 0) from the floor to 1.9 m, seen by a camera 1 m up looking along world x,
+    projects (pinhole, by hand) to its near face's sides, top and bottom; behind the camera: none."""
+    from rgbd_human_ssm.core.multi_recovery import STANDING_HEIGHT, STANDING_WIDTH, upright_box
+
+    T = np.eye(4)
+    T[:3, :3] = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    T[:3, 3] = [0.0, 0.0, 1.0]
+    cam = CameraIntrinsics(640, 480, 400.0, 400.0, 320.0, 240.0)
+    near = 3.0 - STANDING_WIDTH / 2
+    w = STANDING_WIDTH / 2
+    want = [320 - 400 * w / near, 240 - 400 * (STANDING_HEIGHT - 1) / near, 320 + 400 * w / near, 240 + 400 / near]
+    np.testing.assert_allclose(upright_box(3.0, 0.0, STANDING_HEIGHT, cam, T), want, atol=1e-9)
+    assert upright_box(-3.0, 0.0, STANDING_HEIGHT, cam, T) is None
+    with pytest.raises(ValueError, match="search_tracks_presence"):
+        TrackerConfig(search_tracks_presence=1.5)
+    with pytest.raises(ValueError, match="search_max_tracks"):
+        TrackerConfig(search_max_tracks=-1)

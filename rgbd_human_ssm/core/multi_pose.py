@@ -624,11 +624,11 @@ class BlazePoseMulti:
         return out
 
     def landmarks(
-        self, rgb: NDArray[np.uint8], roi: PoseRoi, interpreter: Any = None
+        self, rgb: NDArray[np.uint8], roi: PoseRoi, interpreter: Any = None, min_presence: float | None = None
     ) -> tuple[PoseDetection, PoseRoi | None] | None:
         """The person in ``roi`` of ``rgb`` and its ROI for the next frame, or None when the pose flag is below
-        ``min_presence`` (steps 6-9). ``interpreter``: another instance of the landmark model (None: the
-        tracker's own)."""
+        ``min_presence`` (None: the network's, steps 6-9). ``interpreter``: another instance of the landmark
+        model (None: the tracker's own)."""
         lmk = self._lmk if interpreter is None else interpreter
         h, w = rgb.shape[:2]
         a = roi_transform(roi)
@@ -639,7 +639,7 @@ class BlazePoseMulti:
         lmk.set_tensor(self._lmk_in, (crop.astype(np.float32) * np.float32(1.0 / 255.0))[None])
         lmk.invoke()
         flag = float(lmk.get_tensor(self._flag_idx)[0, 0])
-        if not flag >= self.min_presence:
+        if not flag >= (self.min_presence if min_presence is None else min_presence):
             return None
         raw = lmk.get_tensor(self._lm_idx)[0].reshape(N_LANDMARKS, 5).astype(np.float64)
         norm = refine_from_heatmap(raw[:, :2] / LANDMARK_SIZE, lmk.get_tensor(self._hm_idx)[0])
@@ -689,11 +689,18 @@ class BlazePoseMulti:
         }
         return [p.detection for p in kept]
 
-    def detect_in(self, rgb: NDArray[np.uint8], boxes: list[NDArray[np.float64]]) -> list[PoseDetection]:
-        """The people found in ``boxes`` ``(u0, v0, u1, v1)`` px of ``rgb`` (:func:`roi_from_box`, one landmark
-        pass each; none where the pose flag is below ``min_presence``), one result per person (:func:`same_person`),
-        by descending presence. A function of the image and the boxes alone: it runs its own instance of the
-        landmark model and leaves the tracked ROIs alone (a thread may run :meth:`detect_all` meanwhile)."""
+    def detect_in(
+        self,
+        rgb: NDArray[np.uint8],
+        boxes: list[NDArray[np.float64]],
+        min_presence: float | None = None,
+        scale: float = BOX_ROI_SCALE,
+    ) -> list[PoseDetection]:
+        """The people found in ``boxes`` ``(u0, v0, u1, v1)`` px of ``rgb`` (:func:`roi_from_box` with ``scale``,
+        one landmark pass each; none where the pose flag is below ``min_presence``, None: the network's), one result per
+        person (:func:`same_person`), by descending presence. A function of the image and the boxes alone: it
+        runs its own instance of the landmark model and leaves the tracked ROIs alone (a thread may run
+        :meth:`detect_all` meanwhile)."""
         rgb = _checked_rgb(rgb)
         if not boxes:
             return []
@@ -705,8 +712,8 @@ class BlazePoseMulti:
                 self._lmk_boxes.allocate_tensors()
         found = []
         for box in boxes:
-            roi = roi_from_box(box)
-            if roi.width > 0 and (res := self.landmarks(rgb, roi, self._lmk_boxes)) is not None:
+            roi = roi_from_box(box, scale)
+            if roi.width > 0 and (res := self.landmarks(rgb, roi, self._lmk_boxes, min_presence)) is not None:
                 found.append(_Person(*res))
         return [p.detection for p in _one_per_person(found)]
 

@@ -10,7 +10,12 @@ Per frame:
    masks (the robot's pixels, the learned background, the foreground). With a learned background, foreground
    that no mask explains and that is tall enough to be a person is looked at again
    (``SceneSegmentation.foreground_regions``, the network's ``detect_in``): a person the detector missed or
-   merged with a neighbour is found there, and the frame is explained again with their mask.
+   merged with a neighbour is found there. Then a placed track that none of the detections matches is looked
+   for where its position filter predicts it (one landmark pass, ``detect_in``, in an upright person's box
+   there, tighter than a detection's region so that the person it is centred on fills it): a person the
+   detector lost while they stand partly behind another is found in their own place. Such a result counts only
+   when its measured position is that track's (within ``gate``, nearer to it than to any other track's). The
+   frame is explained again with the masks of whom the searches found.
 3. Each detection gets a rough 3D position (camera optical frame, m: the median of its fit keypoints' depth,
    back-projected, inside its own mask) and a 2D box (its visible keypoints); they are assigned to the live
    tracks by the Hungarian algorithm on 3D distance and image overlap (:mod:`.tracking`, which states the
@@ -53,7 +58,7 @@ from .mesh_recovery import (
 )
 from .multi_pose import same_person
 from .pose_network import PoseDetection, PoseNetwork
-from .tracking import Track, TrackerConfig, TrackRegistry
+from .tracking import Track, TrackerConfig, TrackRegistry, assign, assignment_cost
 
 __all__ = ["FrameEstimate", "MultiMeshRecovery", "MultiPoseNetwork", "detection_anchor", "standing_box"]
 
@@ -78,8 +83,11 @@ class FrameEstimate:
         withheld: why nothing may go out for this frame ("" = it may); names the person.
         detections: people the network found; refuted: of them, new ones the depth refuted.
         found_in_foreground: of the detections, those found in unexplained foreground (not by the detector).
+        found_at_tracks: of the detections, those found where a placed track that no other detection matched
+            was predicted (not by the detector, nor in the foreground).
         born, died, reidentified: track ids that started, ended, or came back this frame.
-        timings_ms: network, scene, fit (all people), total.
+        timings_ms: network, search_tracks (the landmark passes at unmatched tracks), scene, fit (all people),
+            total.
     """
 
     stamp_ns: int
@@ -89,6 +97,7 @@ class FrameEstimate:
     detections: int = 0
     refuted: int = 0
     found_in_foreground: int = 0
+    found_at_tracks: int = 0
     born: list[int] = field(default_factory=list)
     died: list[int] = field(default_factory=list)
     reidentified: list[int] = field(default_factory=list)
@@ -151,6 +160,26 @@ def detection_anchor(
 
 #: The upright body a foreground region may be (:func:`standing_box`): m, its height and its width.
 STANDING_HEIGHT, STANDING_WIDTH = 1.9, 0.7
+#: The landmark model's ROI at a track's predicted place, times the upright box's longer side (its height):
+#: tighter than a detection's (1.25), so that the person the box is centred on fills it and a neighbour
+#: overlapping in the image does not take the pass (measured on the multi-person scenes' overlapping pairs:
+#: at the true position 2-3 px keypoint error at 1.0, 6-12 px at 1.25, and the neighbour found at 1.55)
+TRACK_ROI_SCALE = 1.0
+
+
+def upright_box(
+    x: float, y: float, top: float, camera: CameraIntrinsics, T_world_camera: NDArray[np.float64]
+) -> NDArray[np.float64] | None:
+    """The image box (u0, v0, u1, v1) px of an upright prism :data:`STANDING_WIDTH` wide about world (``x``,
+    ``y``) m, from the floor (world z = 0) to ``top`` m, projected; None when any corner is behind the camera."""
+    w = STANDING_WIDTH / 2
+    corners = np.array([[x + dx, y + dy, z] for dx in (-w, w) for dy in (-w, w) for z in (0.0, top)])
+    T = np.asarray(T_world_camera, dtype=np.float64)
+    pc = (corners - T[:3, 3]) @ T[:3, :3]
+    if not (pc[:, 2] > 0.1).all():
+        return None
+    uv = camera.project(pc)
+    return np.array([*uv.min(axis=0), *uv.max(axis=0)], dtype=np.float64)
 
 
 def standing_box(
@@ -158,20 +187,14 @@ def standing_box(
 ) -> NDArray[np.float64] | None:
     """The image box (u0, v0, u1, v1) px of a person standing on the floor (world z = 0) where ``region``'s points
     are: an upright prism :data:`STANDING_WIDTH` wide, from the floor to :data:`STANDING_HEIGHT` (or the region's
-    top, if higher), about the region's median point, projected, joined with the region's own box. The measured
-    blob is often part of a body (a torso, the legs without depth), and the landmark model needs the whole
-    person in its region. None when the prism is behind the camera."""
+    top, if higher), about the region's median point, projected (:func:`upright_box`), joined with the region's
+    own box. The measured blob is often part of a body (a torso, the legs without depth), and the landmark model
+    needs the whole person in its region. None when the prism is behind the camera."""
     x, y, _ = (float(c) for c in region.centre)
-    h, w = max(STANDING_HEIGHT, region.top), STANDING_WIDTH / 2
-    corners = np.array([[x + dx, y + dy, z] for dx in (-w, w) for dy in (-w, w) for z in (0.0, h)])
-    T = np.asarray(T_world_camera, dtype=np.float64)
-    pc = (corners - T[:3, 3]) @ T[:3, :3]
-    if not (pc[:, 2] > 0.1).all():
+    box = upright_box(x, y, max(STANDING_HEIGHT, region.top), camera, T_world_camera)
+    if box is None:
         return None
-    uv = camera.project(pc)
-    u0, v0 = np.minimum(uv.min(axis=0), region.box[:2])
-    u1, v1 = np.maximum(uv.max(axis=0), region.box[2:])
-    return np.array([u0, v0, u1, v1], dtype=np.float64)
+    return np.concatenate([np.minimum(box[:2], region.box[:2]), np.maximum(box[2:], region.box[2:])])
 
 
 class MultiMeshRecovery:
@@ -266,6 +289,39 @@ class MultiMeshRecovery:
         found = self.network.detect_in(rgb, boxes)  # type: ignore[union-attr]
         return [d for d in found if not any(same_person(d, e) for e in dets)][:room]
 
+    def _search_tracks(
+        self, rgb: NDArray[np.uint8], depth_m: NDArray[np.float32], stamp_ns: int, dets: list[PoseDetection]
+    ) -> list[PoseDetection]:
+        """People looked for where the placed tracks that none of ``dets`` matches are predicted to stand (module
+        docstring, step 2): one landmark pass (``detect_in``) in the upright box at the predicted position
+        (:data:`TRACK_ROI_SCALE`, a pose presence of ``search_tracks_presence``), for up to ``search_max_tracks``
+        tracks. A result is kept when it is none of ``dets`` (:func:`same_person`) and its measured position is
+        within ``gate`` of that track's prediction and nearer to it than to any other track's: a neighbour found in
+        the box is not taken for the track."""
+        tc = self.tracker
+        live = [t for t in self.registry.tracks if t.state.kf_pos.initialized]
+        if not (tc.search_tracks and tc.search_max_tracks > 0 and live and hasattr(self.network, "detect_in")):
+            return []
+        c = self.cfg
+        pred = np.array([self._predicted(t, stamp_ns) for t in live]).reshape(-1, 3)
+        anchors = [detection_anchor(d, depth_m, self.camera, c) for d in dets]
+        det_pos = np.array([a[0] for a in anchors]).reshape(-1, 3)
+        det_box = np.array([a[1] for a in anchors]).reshape(-1, 4)
+        cost = assignment_cost(pred, np.array([t.box for t in live]).reshape(-1, 4), det_pos, det_box, tc)
+        found: list[PoseDetection] = []
+        for i in assign(cost).unmatched_rows[: tc.search_max_tracks]:
+            w = self._T[:3, :3] @ pred[i] + self._T[:3, 3]
+            box = upright_box(float(w[0]), float(w[1]), STANDING_HEIGHT, self.camera, self._T)
+            if box is None:
+                continue
+            for d in self.network.detect_in(rgb, [box], tc.search_tracks_presence, TRACK_ROI_SCALE):  # type: ignore[union-attr]
+                if any(same_person(d, e) for e in [*dets, *found]):
+                    continue
+                dist = np.linalg.norm(pred - detection_anchor(d, depth_m, self.camera, c)[0], axis=1)
+                if np.isfinite(dist[i]) and dist[i] <= tc.gate and int(np.argmin(dist)) == i:
+                    found.append(d)
+        return found
+
     @staticmethod
     def _predicted(track: Track[MeshRecovery], stamp_ns: int) -> NDArray[np.float64]:
         """The track's position predicted to ``stamp_ns`` (camera frame, m): its position filter moved by its
@@ -295,16 +351,20 @@ class MultiMeshRecovery:
         reg, c = self.registry, self.cfg
         if reg.clock(stamp_ns):  # the clock went back (a bag loop): every track and ghost ended
             self._shapes.clear()
-        seg = None
+        seg, extra = None, []
         t1 = time.perf_counter()
         if self._scene is not None:
             seg = self._scene.segment(depth_m, robot_poses, self._union_mask(dets), robot_dt)
             extra = self._search_foreground(rgb, seg, dets)
-            if extra:  # explained again, with their masks
-                dets += extra
-                out.detections, out.found_in_foreground = len(dets), len(extra)
+        t = time.perf_counter()
+        at_tracks = self._search_tracks(rgb, depth_m, stamp_ns, dets + extra)
+        t_search = (time.perf_counter() - t) * 1e3
+        if extra or at_tracks:  # explained again, with their masks
+            dets += extra + at_tracks
+            out.detections, out.found_in_foreground, out.found_at_tracks = len(dets), len(extra), len(at_tracks)
+            if self._scene is not None:
                 seg = self._scene.segment(depth_m, robot_poses, self._union_mask(dets), robot_dt)
-        t_scene = (time.perf_counter() - t1) * 1e3
+        t_scene = (time.perf_counter() - t1) * 1e3 - t_search
         t2 = time.perf_counter()
         anchors = [detection_anchor(d, depth_m, self.camera, c) for d in dets]
         det_pos = np.array([a[0] for a in anchors]).reshape(-1, 3)
@@ -371,6 +431,7 @@ class MultiMeshRecovery:
             reasons.append(f"person {g.id} was lost inside the image (hidden or missed), not seen leaving it")
         out.withheld = "; ".join(reasons)
         out.people = people
+        out.timings_ms["search_tracks"] = t_search
         out.timings_ms["scene"] = t_scene
         out.timings_ms["fit"] = t_fit
         out.timings_ms["total"] = (time.perf_counter() - t0) * 1e3

@@ -73,16 +73,24 @@ class TrackerConfig:
     search_foreground: bool = True
     search_min_height: float = 0.5  # m above the floor a region reaches (a person, or the visible part of one)
     search_max_regions: int = 2  # landmark passes a frame on such regions
+    # a placed track no detection matches is looked for where it is predicted (multi_recovery's step 2)
+    search_tracks: bool = True
+    search_max_tracks: int = 2  # landmark passes a frame at such tracks
+    # the landmark model's pose presence that counts there: lower than a detection's own (0.5), as the track
+    # says someone is there; what is found must still be the track's by its measured position
+    search_tracks_presence: float = 0.3
 
     def __post_init__(self) -> None:
-        if self.search_max_regions < 0:
-            raise ValueError(f"search_max_regions must be >= 0, got {self.search_max_regions}")
+        for name in ("search_max_regions", "search_max_tracks"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         for name in ("gate", "w_distance", "w_overlap", "reid_window", "reid_gate", "reid_speed", "search_min_height"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be finite and >= 0, got {v}")
-        if not 0.0 <= self.min_iou <= 1.0:
-            raise ValueError(f"min_iou must be within [0, 1], got {self.min_iou}")
+        for name in ("min_iou", "search_tracks_presence"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"{name} must be within [0, 1], got {getattr(self, name)}")
 
 
 def box_iou(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:

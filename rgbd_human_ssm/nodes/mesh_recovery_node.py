@@ -214,6 +214,13 @@ PARAMS = (
         "explains and that reaches 0.5 m above the floor is looked at again by the landmark model (a person the "
         "detector missed or merged with a neighbour; up to two regions a frame, ~15 ms each).",
     ),
+    ParamSpec(
+        "search_tracks",
+        True,
+        "With max_people >= 2: a tracked person no detection matches is looked for where their track predicts "
+        "them, by the landmark model in a tight upright box (a person the detector lost behind a neighbour; up to "
+        "two tracks a frame, ~15 ms each); kept only when the measured position is that track's.",
+    ),
     ParamSpec("floor_height", 0.0, "The floor's height in world, m (the floor check's).", minimum=-10.0, maximum=10.0),
     ParamSpec(
         "floor_height_tolerance",
@@ -345,6 +352,7 @@ class MeshRecoveryNode(Node):
         self.withheld_reason = ""
         self.refuted = 0  # detections the depth refuted (MeshRecoveryConfig.refute_min_keypoints)
         self.found_in_foreground = 0  # people found in unexplained foreground (search_foreground), not by the detector
+        self.found_at_tracks = 0  # people found at their track's predicted place (search_tracks)
         self._stage_ms: deque[tuple[float, float]] = deque(maxlen=300)  # (network, fit and publish) ms
         self._last_marker = 0.0
         # the network of frame n+1 on one thread while frame n is fitted on another (core/pipeline.py)
@@ -438,7 +446,9 @@ class MeshRecoveryNode(Node):
             return
         if cam != self.camera:
             self.camera = cam
-            tracker = TrackerConfig(search_foreground=self.p["search_foreground"])
+            tracker = TrackerConfig(
+                search_foreground=self.p["search_foreground"], search_tracks=self.p["search_tracks"]
+            )
             self.recovery = MultiMeshRecovery(
                 cam, self.T_world_camera, self.network, self.body, self.cfg, None, tracker
             )
@@ -563,6 +573,7 @@ class MeshRecoveryNode(Node):
         self.processed += 1
         self.refuted += est.refuted
         self.found_in_foreground += est.found_in_foreground
+        self.found_at_tracks += est.found_at_tracks
         self.last = est
         self.floor.add_people(
             stamp * 1e-9, {i: e.keypoints for i, e in est.placed if e.keypoints is not None and e.status == "tracked"}
@@ -677,6 +688,7 @@ class MeshRecoveryNode(Node):
             "withheld_reason": self.withheld_reason,
             "refuted_detections": str(self.refuted),  # detections the depth refuted (refute_min_keypoints)
             "found_in_foreground": str(self.found_in_foreground),  # detections by search_foreground
+            "found_at_tracks": str(self.found_at_tracks),  # detections by search_tracks
             "tracks_born": str(self.recovery.registry.next_id) if self.recovery is not None else "0",
             # the first track's body phenotype in use (with shape_estimation it follows the person's girth)
             "body_build": f"{rec0.phenotype.build:.2f}" if rec0 is not None else "",
