@@ -14,9 +14,12 @@ ssm_bridge:
     # percent: the peers' override topic (std_msgs/Int16, 0..100, rounded down).
     percent_topic: "/speed_ovr"
     # The driver's applied scaling (std_msgs/Float64), checked against the command ("" = none), e.g.
-    # "/speed_scaling_state_broadcaster/speed_scaling"; in percent (0..100) when reported_scaling_percent.
+    # "/speed_scaling_state_broadcaster/speed_scaling".
     reported_scaling_topic: ""
-    reported_scaling_percent: false
+    # The reported scaling is in percent (0..100): the UR driver's speed_scaling_state_broadcaster publishes its
+    # factor x 100 (ur_controllers/src/speed_scaling_state_broadcaster.cpp; its README says 0..1, its code
+    # multiplies by 100). false: a fraction (0..1).
+    reported_scaling_percent: true
     # Monitor outputs (ssm/speed_scale, ssm/protective_stop) older than this command 0, s.
     input_timeout: 0.25
     # Checks per second (staleness, slider, verification), Hz.

@@ -26,6 +26,8 @@ module                    what
                           (``test/test_kinematics_dh.py``; for a benchmark that checks FK too)
 ``controllers``           stand-in joint_trajectory_controller and UR driver processes for ssm_bridge
                           (``test/test_ssm_bridge_graph.py``, ``benchmarks/bench_bridge.py``)
+``scripted_person``       a capsule person in lock step with a live separation_monitor
+                          (``test/test_ssm_graph_process.py``, ``test/test_ssm_bridge_graph.py``)
 ========================= ==================================================================================
 
 How it is found: the tests through pyproject.toml's ``[tool.pytest.ini_options] pythonpath = ["."]`` (the

@@ -19,23 +19,19 @@ from __future__ import annotations
 import os
 import time
 
-import numpy as np
 import pytest
 import rclpy
-import trimesh
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter_client import AsyncParameterClient
-from sensor_msgs.msg import PointCloud2
-from shape_msgs.msg import Mesh, MeshTriangle
-from std_msgs.msg import Float64, Header
+from std_msgs.msg import Float64
 
-from rgbd_human_ssm.ros.conversions import ns_to_stamp, point_cloud
-from rgbd_human_ssm.ros.qos import LATCHED_QOS, ROBOT_STATE_QOS
+from rgbd_human_ssm.ros.qos import ROBOT_STATE_QOS
 from rgbd_human_ssm.tools.graph_run import Graph, NodeSpec
 from ssm_testkit.controllers import commands
+from ssm_testkit.scripted_person import ScriptedPerson, status_values
 
 from conftest import REPO, spin_until
 
@@ -44,10 +40,6 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 SPEED = 0.6  # m/s, the person's
 T_S, MARGIN = 0.3, 0.05  # the bridge's stopping_time and verify_margin
 HYSTERESIS, MIN_INTERVAL = 0.05, 0.2
-
-
-def _values(msg: DiagnosticArray) -> dict[str, str]:
-    return {kv.key: kv.value for kv in msg.status[0].values}
 
 
 def test_controllers_follow_the_monitor_and_a_robot_that_ignores_it_is_caught(rclpy_context, tmp_path):
@@ -82,52 +74,24 @@ def test_controllers_follow_the_monitor_and_a_robot_that_ignores_it_is_caught(rc
     node = rclpy.create_node("bridge_graph_peer", context=rclpy_context)
     ex = SingleThreadedExecutor(context=rclpy_context)
     ex.add_node(node)
-    status: list[dict[str, str]] = []
     bridge: list[tuple[int, dict[str, str]]] = []  # (receive time ns, the bridge's status)
     scales: set[float] = set()  # every speed scale the monitor published
-    node.create_subscription(DiagnosticArray, "ssm/status", lambda m: status.append(_values(m)), ROBOT_STATE_QOS)
     node.create_subscription(
-        DiagnosticArray, "ssm/bridge_status", lambda m: bridge.append((time.time_ns(), _values(m))), ROBOT_STATE_QOS
+        DiagnosticArray,
+        "ssm/bridge_status",
+        lambda m: bridge.append((time.time_ns(), status_values(m))),
+        ROBOT_STATE_QOS,
     )
     node.create_subscription(Float64, "ssm/speed_scale", lambda m: scales.add(float(m.data)), ROBOT_STATE_QOS)
-    pub_mesh = node.create_publisher(PointCloud2, "human/mesh", ROBOT_STATE_QOS)
-    pub_faces = node.create_publisher(Mesh, "human/faces", LATCHED_QOS)
-    pub_vel = node.create_publisher(PointCloud2, "human/velocities", ROBOT_STATE_QOS)
-    person = trimesh.creation.capsule(height=1.4, radius=0.2, count=[16, 16])
-    V0, F = np.asarray(person.vertices) + [0.0, 0.0, 0.9], np.asarray(person.faces)
-    pub_faces.publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+    person = ScriptedPerson(node, ex, graph.dead)  # (the robot's joint states come from the jtc stand-in)
     params = AsyncParameterClient(node, "jtc_controller")
     marks: dict[str, int] = {}
     codes: dict[str, int] = {}
     graph.start()
     try:
-        assert spin_until(ex, lambda: pub_mesh.get_subscription_count() > 0 or bool(graph.dead()), 60.0)
+        assert spin_until(ex, lambda: person.pub_mesh.get_subscription_count() > 0 or bool(graph.dead()), 60.0)
         assert not graph.dead(), graph.lines
-
-        def step(x: float, vx: float) -> dict[str, str]:
-            """The person at ``x`` (moving ``vx``) now; the monitor's first status for it."""
-            ns = time.time_ns()
-            h = Header(stamp=ns_to_stamp(ns), frame_id="world")
-            pub_vel.publish(point_cloud(np.array([[vx, 0.0, 0.0]]), h, {"person": np.full(1, 3.0)}))
-            pub_mesh.publish(point_cloud(V0 + [x, 0.0, 0.0], h, {"person": np.full(len(V0), 3.0)}))
-            n = len(status)
-            answered = lambda: any(s.get("human_stamp_ns") == str(ns) for s in status[n:]) or bool(graph.dead())  # noqa: E731
-            assert spin_until(ex, answered, 10.0), f"no status for the person at x = {x:.3f} within 10 s"
-            assert not graph.dead(), graph.lines
-            return next(s for s in status[n:] if s.get("human_stamp_ns") == str(ns))
-
-        def hold(x: float, until, timeout: float, what: str) -> None:
-            deadline = time.monotonic() + timeout
-            while not until(step(x, 0.0)):
-                assert time.monotonic() < deadline, f"{what} within {timeout} s: {status[-1]}, {bridge[-1:]}"
-
-        def walk(x0: float, x1: float) -> float:
-            x, t = x0, time.monotonic()
-            while (x > x1) if x1 < x0 else (x < x1):
-                now = time.monotonic()
-                x, t = x + np.sign(x1 - x0) * SPEED * (now - t), now
-                step(x, np.sign(x1 - x0) * SPEED)
-            return x
+        step, hold = person.step, person.hold
 
         def received(kind: str) -> list:
             return commands(graph.lines["jtc_controller" if kind == "jtc" else "ur_driver"], kind)
@@ -142,11 +106,11 @@ def test_controllers_follow_the_monitor_and_a_robot_that_ignores_it_is_caught(rc
         # far away: the monitor restarts and ramps up; both controllers are told (near) full speed
         hold(3.5, full_speed, 60.0, "the controllers never got full speed")
         marks["approach"] = time.time_ns()
-        x = walk(3.5, 0.6)
+        x = person.walk(3.5, 0.6, SPEED)
         hold(x, lambda s: s["protective_stop"] == "True", 5.0, "no stop with the person 0.6 m from the base")
         marks["stop"] = time.time_ns()
         assert spin_until(ex, lambda: received("jtc")[-1].value == 0.0 and received("ur")[-1].value == 0.0, 10.0)
-        walk(x, 3.5)
+        person.walk(x, 3.5, SPEED)
         hold(3.5, full_speed, 30.0, "the controllers did not get full speed after the person left")
         marks["compliant_end"] = time.time_ns()
         assert not any(b["fault"] for _, b in bridge), [b for _, b in bridge if b["fault"]][:3]

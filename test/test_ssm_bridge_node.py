@@ -157,6 +157,34 @@ def test_a_robot_that_ignores_a_stop_is_caught_within_ts_plus_margin(bridge):
     assert "not slowing down" in _status(got)[1]["fault"]
 
 
+def test_the_drivers_reported_scaling_in_percent_above_the_command_is_a_fault(bridge):
+    """The UR driver's speed_scaling_state_broadcaster publishes its factor x 100 (ur_controllers'
+    speed_scaling_state_broadcaster.cpp), hence reported_scaling_percent's default: 30 (%) under a command of
+    0.5 is compliant; 100 (%) after a stop, above every command of the last T_s + margin, is a fault, with the
+    robot's joints still."""
+    node, ex, got, pubs = bridge(
+        adapters=["jtc"], stopping_time=0.1, verify_margin=0.05, fault_hold=30.0,
+        reported_scaling_topic="/speed_scaling_state_broadcaster/speed_scaling",
+    )  # fmt: skip
+    pub = ex.get_nodes()[1].create_publisher(Float64, "/speed_scaling_state_broadcaster/speed_scaling", 10)
+    pubs["desc"].publish(String(data=URDF))
+    assert spin_until(ex, lambda: node.verifier is not None)
+    still = JointState(name=JOINTS, position=[0.0] * 6, velocity=[0.0] * 6)
+
+    def tick(scale, stop, reported):
+        _say(pubs, scale, stop)
+        pub.publish(Float64(data=reported))
+        pubs["js"].publish(still)
+
+    t_end = time.monotonic() + 0.5
+    assert spin_until(ex, lambda: (tick(0.5, False, 30.0), time.monotonic() > t_end)[1], timeout=5.0)
+    assert node.fault == "" and node.command == 0.5 and node.reported is not None
+    assert node.reported[0] == pytest.approx(0.3)
+    assert spin_until(ex, lambda: (tick(0.0, True, 100.0), node.fault != "")[1], timeout=5.0)
+    assert "driver reports speed scaling 1.000" in node.fault, node.fault
+    assert spin_until(ex, lambda: got["jtc"][-1] == 0.0)
+
+
 def test_an_adapter_without_its_interface_package_or_an_unknown_one_is_refused(rclpy_context):
     with pytest.raises(ParameterError, match="unknown adapters"):
         SsmBridgeNode(context=rclpy_context, parameter_overrides=[Parameter("adapters", value=["can_bus"])])

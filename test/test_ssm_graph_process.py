@@ -10,24 +10,20 @@ but every row is the monitor's answer to that row's input."""
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 import rclpy
 import trimesh
-from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
-from sensor_msgs.msg import JointState, PointCloud2
-from shape_msgs.msg import Mesh, MeshTriangle
-from std_msgs.msg import Header
+from sensor_msgs.msg import JointState
 from test_distance import _surface_samples
 
 from rgbd_human_ssm.core.robot_model import load_robot_model
 from rgbd_human_ssm.core.robot_twin import RobotTwin
-from rgbd_human_ssm.ros.conversions import ns_to_stamp, point_cloud
-from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS, LATCHED_QOS, ROBOT_STATE_QOS
+from rgbd_human_ssm.ros.conversions import ns_to_stamp
+from rgbd_human_ssm.ros.qos import JOINT_STATES_QOS
 from rgbd_human_ssm.tools.graph_run import Graph, NodeSpec
+from ssm_testkit.scripted_person import ScriptedPerson
 
 from conftest import REPO, spin_until
 
@@ -35,10 +31,6 @@ pytestmark = [pytest.mark.graph, pytest.mark.slow]
 
 Q = [0.0, -1.57, 1.57, 0.0, 0.0, 0.0]  # the robot stands still here
 SPEED = 0.6  # m/s, the person's
-
-
-def _values(msg: DiagnosticArray) -> dict[str, str]:
-    return {kv.key: kv.value for kv in msg.status[0].values}
 
 
 def test_person_approaches_and_leaves(rclpy_context, tmp_path):
@@ -58,63 +50,36 @@ def test_person_approaches_and_leaves(rclpy_context, tmp_path):
     node = rclpy.create_node("ssm_graph_peer", context=rclpy_context)
     ex = SingleThreadedExecutor(context=rclpy_context)
     ex.add_node(node)
-    status: list[dict[str, str]] = []
-    node.create_subscription(DiagnosticArray, "ssm/status", lambda m: status.append(_values(m)), ROBOT_STATE_QOS)
     pub_js = node.create_publisher(JointState, "joint_states", JOINT_STATES_QOS)
-    pub_mesh = node.create_publisher(PointCloud2, "human/mesh", ROBOT_STATE_QOS)
-    pub_faces = node.create_publisher(Mesh, "human/faces", LATCHED_QOS)
-    pub_vel = node.create_publisher(PointCloud2, "human/velocities", ROBOT_STATE_QOS)
     model = load_robot_model(REPO / "urdf" / "ur5e.urdf")
     names = list(model.actuated_joint_names)
-    person = trimesh.creation.capsule(height=1.4, radius=0.2, count=[16, 16])
-    V0, F = np.asarray(person.vertices) + [0.0, 0.0, 0.9], np.asarray(person.faces)
-    pub_faces.publish(Mesh(triangles=[MeshTriangle(vertex_indices=[int(a) for a in f]) for f in F]))
+
+    def robot_still(ns: int) -> None:  # the robot's joint states with the person's stamp
+        js = JointState(name=names, position=Q)
+        js.header.stamp = ns_to_stamp(ns)
+        pub_js.publish(js)
+
+    person = ScriptedPerson(node, ex, graph.dead, before=robot_still)
+    V0, F = person.V0, person.F
     rows: list[tuple[float, dict[str, str]]] = []  # (x of the person, the monitor's status for it), approaching
     codes: dict[str, int] = {}
     graph.start()
     try:
         assert spin_until(
             ex,
-            lambda: (pub_js.get_subscription_count() > 0 and pub_mesh.get_subscription_count() > 0) or graph.dead(),
+            lambda: (
+                (pub_js.get_subscription_count() > 0 and person.pub_mesh.get_subscription_count() > 0) or graph.dead()
+            ),
             60.0,
         ), "the nodes never subscribed"
         assert not graph.dead(), graph.lines
-
-        def step(x: float, vx: float) -> dict[str, str]:
-            """The robot and the person at ``x`` (moving ``vx``) now; the monitor's first status for them."""
-            ns = time.time_ns()
-            st = ns_to_stamp(ns)
-            js = JointState(name=names, position=Q)
-            js.header.stamp = st
-            pub_js.publish(js)
-            h = Header(stamp=st, frame_id="world")
-            # the person (track 3): its velocity (human/velocities: one point per trusted track) just before its mesh
-            pub_vel.publish(point_cloud(np.array([[vx, 0.0, 0.0]]), h, {"person": np.full(1, 3.0)}))
-            pub_mesh.publish(point_cloud(V0 + [x, 0.0, 0.0], h, {"person": np.full(len(V0), 3.0)}))
-            n = len(status)
-            answered = lambda: any(s.get("human_stamp_ns") == str(ns) for s in status[n:]) or bool(graph.dead())  # noqa: E731
-            assert spin_until(ex, answered, 10.0), f"no status for the person at x = {x:.3f} within 10 s"
-            assert not graph.dead(), graph.lines
-            return next(s for s in status[n:] if s.get("human_stamp_ns") == str(ns))
-
-        def hold(x: float, until, timeout: float, what: str) -> None:
-            deadline = time.monotonic() + timeout
-            while not until(step(x, 0.0)):
-                assert time.monotonic() < deadline, f"{what} within {timeout} s: {status[-1]}"
-
         # far away first: the monitor restarts (0.5 s clear) and ramps up to full speed (0.5/s)
-        hold(3.5, lambda s: s["protective_stop"] == "False" and float(s["speed_scale"]) > 0.99, 30.0, "not cleared")
-        x, t = 3.5, time.monotonic()
-        while x > 0.6:  # approach at SPEED, in real time
-            now = time.monotonic()
-            x, t = x - SPEED * (now - t), now
-            rows.append((x, step(x, -SPEED)))
-        hold(x, lambda s: s["protective_stop"] == "True", 5.0, "no stop with the person 0.6 m from the base")
-        while x < 3.5:  # leave
-            now = time.monotonic()
-            x, t = x + SPEED * (now - t), now
-            step(x, SPEED)
-        hold(
+        cleared = lambda s: s["protective_stop"] == "False" and float(s["speed_scale"]) > 0.99  # noqa: E731
+        person.hold(3.5, cleared, 30.0, "not cleared")
+        x = person.walk(3.5, 0.6, SPEED, rows)  # approach at SPEED, in real time
+        person.hold(x, lambda s: s["protective_stop"] == "True", 5.0, "no stop with the person 0.6 m from the base")
+        person.walk(x, 3.5, SPEED)  # leave
+        person.hold(
             3.5,
             lambda s: s["protective_stop"] == "False" and float(s["speed_scale"]) > 0.5,
             30.0,

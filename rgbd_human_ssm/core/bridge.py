@@ -19,7 +19,8 @@ and the check that the robot did slow down.
   allowance is the largest command of the window: a robot is given ``T_s + margin`` to follow each decrease,
   and an increase is allowed at once. A robot faster than allowed is non-compliant: the bridge says so and
   commands 0. With ``reported`` (the UR driver's ``speed_scaling_state_broadcaster/speed_scaling``, as a
-  fraction), the reported scaling must also be within ``tolerance`` of the command's allowance.
+  fraction: the node converts the driver's percent), the reported scaling must also be within ``tolerance``
+  of the command's allowance.
 
 Units: s (monotonic or ROS time, one clock per instance), rad/s or m/s, scales as fractions 0..1.
 """

@@ -71,7 +71,12 @@ PARAMS = (
     ParamSpec(
         "reported_scaling_topic", "", "The driver's applied scaling (Float64), checked against the command; '' none."
     ),
-    ParamSpec("reported_scaling_percent", False, "The reported scaling is in percent (0..100), not a fraction."),
+    ParamSpec(
+        "reported_scaling_percent",
+        True,
+        "The reported scaling is in percent (0..100), as the UR driver's speed_scaling_state_broadcaster publishes "
+        "it (its factor x 100); false: a fraction (0..1).",
+    ),
     ParamSpec("input_timeout", 0.25, "Monitor outputs older than this command 0, s.", minimum=0.01, maximum=10.0),
     ParamSpec("rate", 50.0, "Checks (staleness, slider, verification) per second, Hz.", minimum=1.0, maximum=1000.0),
     ParamSpec("slider_hysteresis", 0.05, "ur_slider: least change sent, fraction.", minimum=0.0, maximum=0.5),
