@@ -1,7 +1,7 @@
 # Copyright 2026 The rgbd_human_ssm authors
 # SPDX-License-Identifier: Apache-2.0
-"""The shipped SROS2 policy (config/sros2/policy.xml) against the nodes themselves: each of the four nodes,
-built in-process with sim time on, publishes, subscribes and serves only what its enclave allows (else
+"""The shipped SROS2 policy (config/sros2/policy.xml) against the nodes themselves: each node (ssm_bridge with
+every adapter), built in-process with sim time on, publishes, subscribes and serves only what its enclave allows (else
 the node would be denied at run time under ``ROS_SECURITY_STRATEGY=Enforce``), and the enclave allows
 nothing the node never uses (least privilege)."""
 
@@ -16,7 +16,9 @@ from rclpy.parameter import Parameter
 from conftest import REPO, URDF_DIR
 
 POLICY = REPO / "config" / "sros2" / "policy.xml"
-NODES = ("camera_ingest", "robot_twin", "mesh_recovery", "separation_monitor")
+NODES = ("camera_ingest", "robot_twin", "mesh_recovery", "separation_monitor", "ssm_bridge")
+#: the monitor's safety outputs: nobody else may publish them
+SAFETY_OUTPUTS = {"/ssm/speed_scale", "/ssm/protective_stop", "/ssm/min_distance", "/ssm/status"}
 
 
 def _expand(name: str, ns: str, node: str) -> str:
@@ -60,6 +62,14 @@ def _make(name: str, ctx: object) -> object:
         from rgbd_human_ssm.nodes.mesh_recovery_node import MeshRecoveryNode
 
         return MeshRecoveryNode(context=ctx, parameter_overrides=sim)
+    if name == "ssm_bridge":
+        from rgbd_human_ssm.nodes.ssm_bridge_node import SsmBridgeNode
+
+        params = {
+            "adapters": ["jtc", "ur_slider", "percent"],
+            "reported_scaling_topic": "/speed_scaling_state_broadcaster/speed_scaling",
+        }
+        return SsmBridgeNode(context=ctx, parameter_overrides=sim + [Parameter(k, value=v) for k, v in params.items()])
     from rgbd_human_ssm.nodes.separation_monitor_node import SeparationMonitorNode
 
     return SeparationMonitorNode(context=ctx, parameter_overrides=sim)
@@ -88,10 +98,11 @@ def test_policy_has_an_enclave_per_node_and_a_controller(policy):
     ctl = policy["controller"]
     assert ctl["publish"] >= {"/rosout"} and ctl["request"] == {"/ssm/restart"}
     assert {"/ssm/speed_scale", "/ssm/protective_stop"} <= ctl["subscribe"]
-    # nobody but the monitor may publish the safety outputs
+    # nobody but the monitor may publish the safety outputs (the bridge publishes its own status under ssm/)
+    assert SAFETY_OUTPUTS <= policy["separation_monitor"]["publish"]
     for name, rules in policy.items():
         if name != "separation_monitor":
-            assert not {t for t in rules["publish"] if t.startswith("/ssm/")}, name
+            assert not rules["publish"] & SAFETY_OUTPUTS, name
 
 
 @pytest.mark.node

@@ -408,3 +408,22 @@ def test_upright_box_is_the_projected_prism():
         TrackerConfig(search_tracks_presence=1.5)
     with pytest.raises(ValueError, match="search_max_tracks"):
         TrackerConfig(search_max_tracks=-1)
+
+
+def test_a_person_found_at_a_track_is_its_own_only_when_measured_there_and_not_detected_already():
+    """track_owns against hand-placed positions (camera frame, m): within the gate of the track and nearer to it
+    than to any other track, measured, and not where a person was detected this frame (which would give one
+    person two tracks: the second dies inside the image and withholds every frame, as the fault rig found)."""
+    from rgbd_human_ssm.core.multi_recovery import SAME_PLACE, track_owns
+
+    pred = np.array([[0.0, 0.0, 3.0], [1.0, 0.0, 3.0]])
+    none = np.zeros((0, 3))
+    assert track_owns(np.array([0.1, 0.0, 3.1]), 0, pred, none, 0.8)
+    assert not track_owns(np.array([0.9, 0.0, 3.0]), 0, pred, none, 0.8)  # nearer to track 1
+    assert not track_owns(np.array([0.0, 0.0, 3.9]), 0, pred, none, 0.8)  # beyond the gate
+    assert not track_owns(np.array([np.nan, 0.0, 3.0]), 0, pred, none, 0.8)  # not measured
+    # a person detected this frame where the track's search found someone: already someone's detection
+    at = np.array([0.1, 0.0, 3.1])
+    assert not track_owns(at, 0, pred, at[None] + [0.0, 0.0, SAME_PLACE * 0.9], 0.8)
+    assert track_owns(at, 0, pred, at[None] + [0.0, 0.0, SAME_PLACE * 1.1], 0.8)
+    assert track_owns(at, 0, pred[:1], np.array([[np.nan, np.nan, np.nan]]), 0.8)  # an unmeasured detection

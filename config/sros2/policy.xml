@@ -130,6 +130,7 @@
             <topic>human/velocities</topic>
             <topic>human/points</topic>
             <topic>scene/unknown_points</topic>
+            <topic>ssm/bridge_status</topic>
             <topic>/clock</topic>
           </topics>
           <services reply="ALLOW">
@@ -141,6 +142,42 @@
             <service>~/list_parameters</service>
             <service>~/set_parameters</service>
             <service>~/set_parameters_atomically</service>
+          </services>
+        </profile>
+      </profiles>
+    </enclave>
+    <!-- ssm_bridge with every adapter (jtc, ur_slider, percent) and the UR driver's reported scaling: drop the
+         rules of the adapters a cell does not use -->
+    <enclave path="/rgbd_human_ssm/ssm_bridge">
+      <profiles>
+        <profile ns="/" node="ssm_bridge">
+          <topics publish="ALLOW">
+            <topic>/joint_trajectory_controller/speed_scaling_input</topic>
+            <topic>/speed_ovr</topic>
+            <topic>ssm/bridge_status</topic>
+            <topic>/diagnostics</topic>
+            <topic>/rosout</topic>
+            <topic>/parameter_events</topic>
+          </topics>
+          <topics subscribe="ALLOW">
+            <topic>ssm/speed_scale</topic>
+            <topic>ssm/protective_stop</topic>
+            <topic>joint_states</topic>
+            <topic>robot_description</topic>
+            <topic>/speed_scaling_state_broadcaster/speed_scaling</topic>
+            <topic>/clock</topic>
+          </topics>
+          <services reply="ALLOW">
+            <service>~/describe_parameters</service>
+            <service>~/get_parameter_types</service>
+            <service>~/get_parameters</service>
+            <service>~/get_type_description</service>
+            <service>~/list_parameters</service>
+            <service>~/set_parameters</service>
+            <service>~/set_parameters_atomically</service>
+          </services>
+          <services request="ALLOW">
+            <service>/io_and_status_controller/set_speed_slider</service>
           </services>
         </profile>
       </profiles>

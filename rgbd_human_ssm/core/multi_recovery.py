@@ -60,7 +60,15 @@ from .multi_pose import same_person
 from .pose_network import PoseDetection, PoseNetwork
 from .tracking import Track, TrackerConfig, TrackRegistry, assign, assignment_cost
 
-__all__ = ["FrameEstimate", "MultiMeshRecovery", "MultiPoseNetwork", "detection_anchor", "standing_box"]
+__all__ = [
+    "FrameEstimate",
+    "MultiMeshRecovery",
+    "MultiPoseNetwork",
+    "detection_anchor",
+    "standing_box",
+    "track_owns",
+    "upright_box",
+]
 
 
 class MultiPoseNetwork(Protocol):
@@ -197,6 +205,32 @@ def standing_box(
     return np.concatenate([np.minimum(box[:2], region.box[:2]), np.maximum(box[2:], region.box[2:])])
 
 
+#: Two people's measured positions (the median of their keypoints' depth points) are never closer than this, m: a
+#: torso is ~0.25 m deep, and people side by side or one behind the other are ~0.5 m apart.
+SAME_PLACE = 0.3
+
+
+def track_owns(
+    position: NDArray[np.float64],
+    track: int,
+    predicted: NDArray[np.float64],
+    detected: NDArray[np.float64],
+    gate: float,
+) -> bool:
+    """Whether a person found at a track's predicted place is that track's: the found ``position`` (3,) is measured
+    (finite), within ``gate`` of the track's ``predicted[track]`` and nearer to it than to any other track's
+    prediction (``predicted`` (T, 3)), and at least :data:`SAME_PLACE` from every person ``detected`` (D, 3) this
+    frame (that person is already someone's detection). Camera frame, m."""
+    p = np.asarray(position, dtype=np.float64)
+    if not np.isfinite(p).all():
+        return False
+    dist = np.linalg.norm(np.asarray(predicted, dtype=np.float64).reshape(-1, 3) - p, axis=1)
+    if not (np.isfinite(dist[track]) and dist[track] <= gate and int(np.nanargmin(dist)) == track):
+        return False
+    d = np.linalg.norm(np.asarray(detected, dtype=np.float64).reshape(-1, 3) - p, axis=1)
+    return not bool((d < SAME_PLACE).any())
+
+
 class MultiMeshRecovery:
     """Every person's mesh (the module docstring). ``network``: :class:`MultiPoseNetwork` (or a single-person
     :class:`~.pose_network.PoseNetwork`); ``config``: each track's :class:`MeshRecoveryConfig`; ``tracker``:
@@ -295,9 +329,9 @@ class MultiMeshRecovery:
         """People looked for where the placed tracks that none of ``dets`` matches are predicted to stand (module
         docstring, step 2): one landmark pass (``detect_in``) in the upright box at the predicted position
         (:data:`TRACK_ROI_SCALE`, a pose presence of ``search_tracks_presence``), for up to ``search_max_tracks``
-        tracks. A result is kept when it is none of ``dets`` (:func:`same_person`) and its measured position is
-        within ``gate`` of that track's prediction and nearer to it than to any other track's: a neighbour found in
-        the box is not taken for the track."""
+        tracks. A result is kept when it is none of ``dets`` (:func:`same_person`) and :func:`track_owns` its
+        measured position: a neighbour found in the box is not taken for the track, nor is a person already
+        detected (a second track on one person would die inside the image and withhold every frame)."""
         tc = self.tracker
         live = [t for t in self.registry.tracks if t.state.kf_pos.initialized]
         if not (tc.search_tracks and tc.search_max_tracks > 0 and live and hasattr(self.network, "detect_in")):
@@ -309,6 +343,7 @@ class MultiMeshRecovery:
         det_box = np.array([a[1] for a in anchors]).reshape(-1, 4)
         cost = assignment_cost(pred, np.array([t.box for t in live]).reshape(-1, 4), det_pos, det_box, tc)
         found: list[PoseDetection] = []
+        taken = list(det_pos)  # where people were detected this frame (camera frame, m)
         for i in assign(cost).unmatched_rows[: tc.search_max_tracks]:
             w = self._T[:3, :3] @ pred[i] + self._T[:3, 3]
             box = upright_box(float(w[0]), float(w[1]), STANDING_HEIGHT, self.camera, self._T)
@@ -317,9 +352,10 @@ class MultiMeshRecovery:
             for d in self.network.detect_in(rgb, [box], tc.search_tracks_presence, TRACK_ROI_SCALE):  # type: ignore[union-attr]
                 if any(same_person(d, e) for e in [*dets, *found]):
                     continue
-                dist = np.linalg.norm(pred - detection_anchor(d, depth_m, self.camera, c)[0], axis=1)
-                if np.isfinite(dist[i]) and dist[i] <= tc.gate and int(np.argmin(dist)) == i:
+                pos = detection_anchor(d, depth_m, self.camera, c)[0]
+                if track_owns(pos, i, pred, np.array(taken).reshape(-1, 3), tc.gate):
                     found.append(d)
+                    taken.append(pos)
         return found
 
     @staticmethod
