@@ -143,15 +143,12 @@ class UrStandIn(Node):
 
         self.answer = bool(self.declare_parameter("answer", True).value)
         service = str(self.declare_parameter("service", "/io_and_status_controller/set_speed_slider").value)
-        self.slider = 1.0
         self.create_service(SetSpeedSliderFraction, service, self._on_call)
 
     def _on_call(self, request: Any, response: Any) -> Any:
         value = float(request.speed_slider_fraction)
         _say("ur", value)
         response.success = self.answer and 0.0 <= value <= 1.0
-        if response.success:
-            self.slider = value
         return response
 
 

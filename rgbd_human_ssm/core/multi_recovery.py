@@ -324,25 +324,30 @@ class MultiMeshRecovery:
         return [d for d in found if not any(same_person(d, e) for e in dets)][:room]
 
     def _search_tracks(
-        self, rgb: NDArray[np.uint8], depth_m: NDArray[np.float32], stamp_ns: int, dets: list[PoseDetection]
-    ) -> list[PoseDetection]:
+        self,
+        rgb: NDArray[np.uint8],
+        depth_m: NDArray[np.float32],
+        stamp_ns: int,
+        dets: list[PoseDetection],
+        det_pos: NDArray[np.float64],
+        det_box: NDArray[np.float64],
+    ) -> list[tuple[PoseDetection, NDArray[np.float64], NDArray[np.float64]]]:
         """People looked for where the placed tracks that none of ``dets`` matches are predicted to stand (module
         docstring, step 2): one landmark pass (``detect_in``) in the upright box at the predicted position
         (:data:`TRACK_ROI_SCALE`, a pose presence of ``search_tracks_presence``), for up to ``search_max_tracks``
         tracks. A result is kept when it is none of ``dets`` (:func:`same_person`) and :func:`track_owns` its
         measured position: a neighbour found in the box is not taken for the track, nor is a person already
-        detected (a second track on one person would die inside the image and withhold every frame)."""
+        detected (a second track on one person would die inside the image and withhold every frame).
+        ``det_pos`` (D, 3) / ``det_box`` (D, 4): the detections' :func:`detection_anchor`. Each person found comes
+        with their own anchor (position, box)."""
         tc = self.tracker
         live = [t for t in self.registry.tracks if t.state.kf_pos.initialized]
         if not (tc.search_tracks and tc.search_max_tracks > 0 and live and hasattr(self.network, "detect_in")):
             return []
         c = self.cfg
         pred = np.array([self._predicted(t, stamp_ns) for t in live]).reshape(-1, 3)
-        anchors = [detection_anchor(d, depth_m, self.camera, c) for d in dets]
-        det_pos = np.array([a[0] for a in anchors]).reshape(-1, 3)
-        det_box = np.array([a[1] for a in anchors]).reshape(-1, 4)
         cost = assignment_cost(pred, np.array([t.box for t in live]).reshape(-1, 4), det_pos, det_box, tc)
-        found: list[PoseDetection] = []
+        found: list[tuple[PoseDetection, NDArray[np.float64], NDArray[np.float64]]] = []
         taken = list(det_pos)  # where people were detected this frame (camera frame, m)
         for i in assign(cost).unmatched_rows[: tc.search_max_tracks]:
             w = self._T[:3, :3] @ pred[i] + self._T[:3, 3]
@@ -350,11 +355,11 @@ class MultiMeshRecovery:
             if box is None:
                 continue
             for d in self.network.detect_in(rgb, [box], tc.search_tracks_presence, TRACK_ROI_SCALE):  # type: ignore[union-attr]
-                if any(same_person(d, e) for e in [*dets, *found]):
+                if any(same_person(d, e) for e in [*dets, *(f for f, _, _ in found)]):
                     continue
-                pos = detection_anchor(d, depth_m, self.camera, c)[0]
+                pos, box_d = detection_anchor(d, depth_m, self.camera, c)
                 if track_owns(pos, i, pred, np.array(taken).reshape(-1, 3), tc.gate):
-                    found.append(d)
+                    found.append((d, pos, box_d))
                     taken.append(pos)
         return found
 
@@ -392,19 +397,24 @@ class MultiMeshRecovery:
         if self._scene is not None:
             seg = self._scene.segment(depth_m, robot_poses, self._union_mask(dets), robot_dt)
             extra = self._search_foreground(rgb, seg, dets)
+        dets += extra
         t = time.perf_counter()
-        at_tracks = self._search_tracks(rgb, depth_m, stamp_ns, dets + extra)
+        # each detection's rough position and box (step 3), once: the track search and the assignment use them
+        anchors = [detection_anchor(d, depth_m, self.camera, c) for d in dets]
+        det_pos = np.array([a[0] for a in anchors]).reshape(-1, 3)
+        det_box = np.array([a[1] for a in anchors]).reshape(-1, 4)
+        at_tracks = self._search_tracks(rgb, depth_m, stamp_ns, dets, det_pos, det_box)
         t_search = (time.perf_counter() - t) * 1e3
+        if at_tracks:
+            dets += [d for d, _, _ in at_tracks]
+            det_pos = np.vstack([det_pos, *(p[None] for _, p, _ in at_tracks)])
+            det_box = np.vstack([det_box, *(b[None] for _, _, b in at_tracks)])
         if extra or at_tracks:  # explained again, with their masks
-            dets += extra + at_tracks
             out.detections, out.found_in_foreground, out.found_at_tracks = len(dets), len(extra), len(at_tracks)
             if self._scene is not None:
                 seg = self._scene.segment(depth_m, robot_poses, self._union_mask(dets), robot_dt)
         t_scene = (time.perf_counter() - t1) * 1e3 - t_search
         t2 = time.perf_counter()
-        anchors = [detection_anchor(d, depth_m, self.camera, c) for d in dets]
-        det_pos = np.array([a[0] for a in anchors]).reshape(-1, 3)
-        det_box = np.array([a[1] for a in anchors]).reshape(-1, 4)
         live = list(reg.tracks)
         pred = np.array([self._predicted(t, stamp_ns) for t in live]).reshape(-1, 3)
         asg = reg.match(pred, det_pos, det_box)
