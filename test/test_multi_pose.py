@@ -666,3 +666,9 @@ def test_a_person_is_found_in_the_box_of_their_silhouette(body):
         assert not (res.label[:80, :80] == LABEL_PERSON).any() and not (res.label[:80, :80] == LABEL_PERSON1).any()
         assert net.detect_in(res.color, [empty]) == []
         assert net._tracks == tracked
+        # loaded up front (search=True: the node's, before its first frame), the same people, to the pixel
+        lazy = net.detect_in(res.color, [_silhouette_box(res.label, LABEL_PERSON)])
+    with BlazePoseMulti(search=True) as eager:
+        assert eager._lmk_boxes is not None
+        (e,) = eager.detect_in(res.color, [_silhouette_box(res.label, LABEL_PERSON)])
+    np.testing.assert_allclose(e.keypoints_2d, lazy[0].keypoints_2d, atol=1e-4)

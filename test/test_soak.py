@@ -37,8 +37,9 @@ NODES = ("camera_ingest", "robot_twin", "mesh_recovery", "separation_monitor")
 #: A node that kept every camera frame (0.5 MB at 30 FPS: 300 MB in those 20 s), every mesh (0.22 MB at ~10 Hz:
 #: 44 MB) or 1 kB of every 1 kHz joint state (20 MB) exceeds or reaches it.
 RSS_GROWTH_AFTER_WARMUP_MB = 20.0
-#: RSS growth allowed from the start of the load, MB: the first frames allocate (mesh_recovery ~50 MB: the
-#: network's buffers and the body model's caches, measured), once.
+#: RSS growth allowed from the start of the load, MB: the first frames allocate, once (mesh_recovery 72 MB here
+#: on 2026-12-24: the network's buffers and the body model's caches; 97-123 MB while detect_in's own landmark
+#: model was loaded at its first search, mid-run: it is loaded at start since).
 RSS_GROWTH_FROM_START_MB = 120.0
 
 

@@ -248,18 +248,111 @@ def test_people_with_a_mesh_leave_the_unknown_layer():
 def test_a_track_born_within_walking_reach_accounts_for_a_vanished_one():
     """A person who vanished inside the image (unaccounted) while a new track was born elsewhere: once the new
     track is within the vanished one's walking reach (1 m + 1.6 m/s x the time since last seen), the vanished
-    person may be it, and the ghost no longer withholds; a track born before the ghost vanished never does."""
+    person may be it, and the ghost no longer withholds; a track detected in a frame with it never does, however
+    long it waits (it is someone else)."""
     reg = TrackRegistry[str](TrackerConfig(reid_gate=1.0, reid_speed=1.6))
     box = np.array([0.0, 0, 10, 20])
     s = 1_000_000_000
-    old = reg.birth("old", np.array([5.0, 0.0, 2.0]), box, 0)  # born before: never accounts for it
+    old = reg.birth("old", np.array([5.0, 0.0, 2.0]), box, 0)
     gone = reg.birth("gone", np.array([0.0, 0.0, 2.0]), box, 0)
     reg.seen(gone, np.array([0.0, 0.0, 2.0]), box, 1 * s)
+    reg.detected_together([old, gone])  # two people
     new = reg.birth("new", np.array([2.0, 0.0, 2.0]), box, int(1.1 * s))  # 2 m away, 0.1 s after
     reg.kill(gone, unaccounted=True)
     assert reg.account_for_ghosts(int(1.2 * s)) == [] and reg.unaccounted  # reach 1.32 m < 2 m
     assert reg.account_for_ghosts(int(1.7 * s)) == [(1, new.id)] and not reg.unaccounted  # reach 2.12 m
     assert old.id == 0 and [g.id for g in reg.ghosts] == [1]  # kept for re-identification
+    # without the new track: the old one (5 m away, reach 5 m after 2.5 s) was seen with it, so never
+    reg = TrackRegistry[str](TrackerConfig(reid_gate=1.0, reid_speed=1.6))
+    old = reg.birth("old", np.array([5.0, 0.0, 2.0]), box, 0)
+    gone = reg.birth("gone", np.array([0.0, 0.0, 2.0]), box, 0)
+    reg.detected_together([old, gone])
+    reg.kill(gone, unaccounted=True)
+    for t in (3, 10, 100):
+        reg.clock(t * s)
+        assert reg.account_for_ghosts(t * s) == [] and [g.id for g in reg.unaccounted] == [1]
+
+
+def test_two_tracks_never_detected_together_may_be_one_person():
+    """One person, two tracks: the person jumped from A's place to B's (A coasted, B was born), and back (A
+    detected again while B coasted). B then dies inside the image: A may be B's person (never detected in one
+    frame with it), so once A is within B's walking reach B is accounted for (before, only a track born after
+    B was last seen could account for it, and the frames were withheld for good: the fault rig's person who
+    leaves, comes back and jumps near the robot and away). A track detected with the ghost before it died is
+    someone else, unless re-identified since."""
+    reg = TrackRegistry[str](TrackerConfig(reid_gate=1.0, reid_speed=1.6))
+    box = np.array([0.0, 0, 10, 20])
+    s = 1_000_000_000
+    a = reg.birth("a", np.array([1.2, 0.3, 1.9]), box, 0)
+    reg.detected_together([a])
+    b = reg.birth("b", np.array([0.0, 0.2, 2.3]), box, int(0.5 * s))  # the jump: a coasts, b is detected
+    reg.detected_together([b])
+    reg.seen(a, np.array([1.2, 0.3, 1.9]), box, int(1.0 * s))  # and back: a detected, b coasts
+    reg.detected_together([a])
+    reg.clock(int(1.5 * s))
+    reg.kill(b, unaccounted=True)  # b last seen at 0.9 s, say
+    # 1.29 m apart: beyond reach 1 + 1.6 * dt until dt > 0.18 s after b was last seen (0.5 s)
+    reg.ghosts[0].last_seen_ns = int(1.4 * s)
+    assert reg.account_for_ghosts(int(1.45 * s)) == [] and reg.unaccounted
+    assert reg.account_for_ghosts(int(1.6 * s)) == [(b.id, a.id)] and not reg.unaccounted
+    # detected together once (two people), then b died: a never accounts for it, until a leaves and is
+    # re-identified after b was last seen (then it may be b's person, as a new track would be)
+    reg = TrackRegistry[str](TrackerConfig(reid_gate=1.0, reid_speed=1.6))
+    a = reg.birth("a", np.array([1.2, 0.3, 1.9]), box, 0)
+    b = reg.birth("b", np.array([0.0, 0.2, 2.3]), box, 0)
+    reg.detected_together([a, b])
+    reg.kill(b, unaccounted=True)
+    for t in (6, 50):
+        reg.clock(t * s)
+        assert reg.account_for_ghosts(t * s) == [] and [g.id for g in reg.unaccounted] == [1]
+    ga = reg.kill(a, unaccounted=False)  # a left the view
+    a = reg.revive(ga, np.array([1.2, 0.3, 1.9]), box, 51 * s)
+    assert a.id == 0 and a.born_ns == 51 * s and a.seen_with == {1}
+    assert reg.account_for_ghosts(51 * s) == [(1, 0)] and not reg.unaccounted
+    # the record is bounded by the tracks and ghosts that exist: a forgotten ghost's id is dropped
+    reg = TrackRegistry[str](TrackerConfig(reid_window=3.0))
+    a = reg.birth("a", np.zeros(3), box, 0)
+    c = reg.birth("c", np.ones(3), box, 0)
+    reg.detected_together([a, c])
+    reg.kill(c, unaccounted=False)
+    reg.clock(1 * s)
+    assert a.seen_with == {c.id}
+    reg.clock(10 * s)
+    assert not reg.ghosts and a.seen_with == set()
+
+
+@pytest.mark.slow
+def test_a_person_who_jumps_away_and_back_is_not_withheld_for_good():
+    """Rendered views (the fault rig's), the real network: the person jumps from the far spot to the one near
+    the robot (0.9 m within a frame, too far for the far track, which coasts; a near track is born), and back
+    before the far track's max_gap ends (the far track is detected again, the near one coasts and dies inside
+    the image). The two tracks were never detected in one frame, so the far one may be the near one's person:
+    the near ghost is accounted for and the frames go out again within a second, with that one person."""
+    from rgbd_human_ssm.core.depth_scene import DepthScene
+    from rgbd_human_ssm.core.multi_pose import BlazePoseMulti
+    from ssm_testkit.faults import Views
+
+    views = Views()
+    far, near = views.render("far", (1.7, 0.9)), views.render("near", (0.9, -0.2))
+    rng = np.random.default_rng(0)
+    scene = DepthScene(views.r.model.collision_shapes, views.camera, views.T_world_camera)
+    with BlazePoseMulti() as net:
+        mr = MultiMeshRecovery(views.camera, views.T_world_camera, net, config=MeshRecoveryConfig(), scene=scene)
+        t = [0]
+
+        def frame(view):
+            t[0] += 100_000_000
+            return mr.process(view.rgb, views.noisy_depth(view, rng), t[0], robot_poses=views.T_shapes)
+
+        out = [frame(far) for _ in range(5)] + [frame(near) for _ in range(5)]
+        assert len(out[-1].placed) == 2 and not out[-1].withheld  # the far track coasting, the near one born
+        out = [frame(far) for _ in range(15)]
+    died = [(i, f) for i, f in enumerate(out) if f.died]
+    assert died, "the near track never died"
+    k, f = died[0]
+    assert f.accounted == [(f.died[0], out[-1].people[0][0])], f.accounted
+    assert not any(g.withheld for g in out[k:]), [g.withheld for g in out[k:]]
+    assert len(out[-1].people) == 1 and not mr.registry.unaccounted
 
 
 @pytest.mark.slow
@@ -412,9 +505,10 @@ def test_upright_box_is_the_projected_prism():
 
 def test_a_person_found_at_a_track_is_its_own_only_when_measured_there_and_not_detected_already():
     """track_owns against hand-placed positions (camera frame, m): within the gate of the track and nearer to it
-    than to any other track, measured, and not where a person was detected this frame (which would give one
-    person two tracks: the second dies inside the image and withholds every frame, as the fault rig found)."""
-    from rgbd_human_ssm.core.multi_recovery import SAME_PLACE, track_owns
+    than to any other track, measured, not seen through (farther from the camera than the prediction by more
+    than SEEN_THROUGH), and not where a person was detected this frame (which would give one person two tracks:
+    the second dies inside the image and withholds every frame, as the fault rig found)."""
+    from rgbd_human_ssm.core.multi_recovery import SAME_PLACE, SEEN_THROUGH, track_owns
 
     pred = np.array([[0.0, 0.0, 3.0], [1.0, 0.0, 3.0]])
     none = np.zeros((0, 3))
@@ -422,6 +516,13 @@ def test_a_person_found_at_a_track_is_its_own_only_when_measured_there_and_not_d
     assert not track_owns(np.array([0.9, 0.0, 3.0]), 0, pred, none, 0.8)  # nearer to track 1
     assert not track_owns(np.array([0.0, 0.0, 3.9]), 0, pred, none, 0.8)  # beyond the gate
     assert not track_owns(np.array([np.nan, 0.0, 3.0]), 0, pred, none, 0.8)  # not measured
+    # along the ray (track 0 is on the optical axis): behind the prediction by more than SEEN_THROUGH, the depth
+    # sees through where the track should stand (the background behind an empty box); in front is an occluder
+    assert not track_owns(np.array([0.0, 0.0, 3.0 + SEEN_THROUGH * 1.1]), 0, pred, none, 0.8)
+    assert track_owns(np.array([0.0, 0.0, 3.0 + SEEN_THROUGH * 0.9]), 0, pred, none, 0.8)
+    assert track_owns(np.array([0.0, 0.0, 3.0 - 0.7]), 0, pred, none, 0.8)
+    # off the axis the range counts, not z: 0.6 m aside at the same range is not behind
+    assert track_owns(np.array([-0.6, 0.0, np.sqrt(9.0 - 0.36)]), 0, pred, none, 0.8)
     # a person detected this frame where the track's search found someone: already someone's detection
     at = np.array([0.1, 0.0, 3.1])
     assert not track_owns(at, 0, pred, at[None] + [0.0, 0.0, SAME_PLACE * 0.9], 0.8)

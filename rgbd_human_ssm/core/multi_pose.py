@@ -512,7 +512,11 @@ class BlazePoseMulti:
         detector_tiles: str = "auto",
         tile_overlap: float = TILE_MIN_OVERLAP,
         detector_cycle: bool = True,
+        search: bool = False,
     ) -> None:
+        """``search``: load :meth:`detect_in`'s own landmark model now, not at its first call (a caller that
+        will search loads it before its first frame, not in the middle of a run: the load and its allocations
+        are tens of ms and MB)."""
         if max_people < 1:
             raise ValueError(f"max_people must be >= 1, got {max_people}")
         if detector_tiles not in TILE_MODES:
@@ -543,7 +547,7 @@ class BlazePoseMulti:
         self._cycle = 0
         self._model_paths = [str(p) for p in paths]
         self._threads = threads
-        self._lmk_boxes: Any = None  # detect_in's own landmark model, loaded at its first call
+        self._lmk_boxes: Any = None  # detect_in's own landmark model, loaded with ``search`` or at its first call
         self.last_regions: NDArray[np.int64] = np.zeros((0, 4), np.int64)
         self.anchors = ssd_anchors()
         self._tracks: list[PoseRoi] = []
@@ -552,7 +556,9 @@ class BlazePoseMulti:
         with native_stderr_filtered():
             self._det = Interpreter(model_path=str(paths[0]), num_threads=threads)
             self._lmk = Interpreter(model_path=str(paths[1]), num_threads=threads)
-            for it in (self._det, self._lmk):
+            if search:
+                self._lmk_boxes = Interpreter(model_path=str(paths[1]), num_threads=threads)
+            for it in (self._det, self._lmk, *([self._lmk_boxes] if search else [])):
                 it.allocate_tensors()
                 inp = it.get_input_details()[0]
                 it.set_tensor(inp["index"], np.zeros(inp["shape"], np.float32))

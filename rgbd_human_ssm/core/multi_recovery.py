@@ -28,8 +28,8 @@ Per frame:
    unknown foreground near a person's mesh is that person's, and every person point is attributed to the
    nearest person (``SceneSegmentation.person_track``).
 6. The frame is withheld (nothing may go out: the monitor's human data goes stale and it stops) when any live
-   track is withheld, or when a track died inside the image and has not been re-identified (a person hidden
-   or missed, not seen leaving), or in skeleton mode with anyone in view.
+   track is withheld, or when a track died inside the image and has not been re-identified or accounted for
+   (a person hidden or missed, not seen leaving: :mod:`.tracking`), or in skeleton mode with anyone in view.
 
 Frames: camera optical frame (x right, y down, z forward) and ``world``; metres, seconds, nanosecond stamps.
 """
@@ -66,6 +66,8 @@ __all__ = [
     "MultiPoseNetwork",
     "detection_anchor",
     "standing_box",
+    "SAME_PLACE",
+    "SEEN_THROUGH",
     "track_owns",
     "upright_box",
 ]
@@ -94,6 +96,7 @@ class FrameEstimate:
         found_at_tracks: of the detections, those found where a placed track that no other detection matched
             was predicted (not by the detector, nor in the foreground).
         born, died, reidentified: track ids that started, ended, or came back this frame.
+        accounted: (ghost id, track id): people lost inside the image that a track born since can be.
         timings_ms: network, search_tracks (the landmark passes at unmatched tracks), scene, fit (all people),
             total.
     """
@@ -109,6 +112,7 @@ class FrameEstimate:
     born: list[int] = field(default_factory=list)
     died: list[int] = field(default_factory=list)
     reidentified: list[int] = field(default_factory=list)
+    accounted: list[tuple[int, int]] = field(default_factory=list)
     timings_ms: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -208,6 +212,14 @@ def standing_box(
 #: Two people's measured positions (the median of their keypoints' depth points) are never closer than this, m: a
 #: torso is ~0.25 m deep, and people side by side or one behind the other are ~0.5 m apart.
 SAME_PLACE = 0.3
+#: A person found at a track's predicted place whose measured position is farther from the camera than the
+#: prediction by more than this (m, along the ray) is not there: the depth sees through where the track should
+#: stand. A landmark pass in a box with nobody in it can still return a pose (its presence over
+#: ``search_tracks_presence``); its keypoints' depth is then the background behind (measured on the fault rig:
+#: 0.7 m behind, after the person jumped away; taken, it kept a phantom track alive that then died inside the
+#: image and withheld every frame). The people found in the multi-person scenes were at most 0.30 m behind
+#: (almost all in front: an occluder's surface, or the person's own, nearer than the pelvis).
+SEEN_THROUGH = 0.35
 
 
 def track_owns(
@@ -219,13 +231,17 @@ def track_owns(
 ) -> bool:
     """Whether a person found at a track's predicted place is that track's: the found ``position`` (3,) is measured
     (finite), within ``gate`` of the track's ``predicted[track]`` and nearer to it than to any other track's
-    prediction (``predicted`` (T, 3)), and at least :data:`SAME_PLACE` from every person ``detected`` (D, 3) this
-    frame (that person is already someone's detection). Camera frame, m."""
+    prediction (``predicted`` (T, 3)), not more than :data:`SEEN_THROUGH` farther from the camera than that
+    prediction (the depth would see through the place), and at least :data:`SAME_PLACE` from every person
+    ``detected`` (D, 3) this frame (that person is already someone's detection). Camera frame, m."""
     p = np.asarray(position, dtype=np.float64)
     if not np.isfinite(p).all():
         return False
-    dist = np.linalg.norm(np.asarray(predicted, dtype=np.float64).reshape(-1, 3) - p, axis=1)
+    pred = np.asarray(predicted, dtype=np.float64).reshape(-1, 3)
+    dist = np.linalg.norm(pred - p, axis=1)
     if not (np.isfinite(dist[track]) and dist[track] <= gate and int(np.nanargmin(dist)) == track):
+        return False
+    if np.linalg.norm(p) - np.linalg.norm(pred[track]) > SEEN_THROUGH:
         return False
     d = np.linalg.norm(np.asarray(detected, dtype=np.float64).reshape(-1, 3) - p, axis=1)
     return not bool((d < SAME_PLACE).any())
@@ -452,6 +468,7 @@ class MultiMeshRecovery:
                 out.died.append(track.id)
             else:
                 ests[track.id] = est  # coasting (predicted)
+        reg.detected_together([track for track, det, _ in work if det is not None])  # (these are different people)
         t_fit = (time.perf_counter() - t2) * 1e3
         t3 = time.perf_counter()
         people = sorted(ests.items())
@@ -467,7 +484,8 @@ class MultiMeshRecovery:
                     rec_of[i]._estimate_girth(e, out.scene.person_points[mine], out.scene.person_rays[mine])
                 e.scene = out.scene
         t_scene += (time.perf_counter() - t3) * 1e3
-        reg.account_for_ghosts(stamp_ns)  # a person who vanished may be a track born since, within walking reach
+        # a person who vanished may be a track not known to be someone else, within walking reach
+        out.accounted = reg.account_for_ghosts(stamp_ns)
         reasons = []
         for i, e in people:
             e.withheld = rec_of[i]._unaccounted(e)

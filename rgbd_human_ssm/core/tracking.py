@@ -21,10 +21,14 @@ The rules of a track's life (:class:`TrackRegistry`, tested in test/test_trackin
   filters decide, :meth:`TrackRegistry.kill`); then it dies and becomes a ghost. A ghost last placed clear
   of the image border is *unaccounted* (the person vanished inside the image: hidden or missed): while any
   such ghost exists the frame's people cannot all be accounted for, and the caller withholds the frame (the
-  monitor's human data goes stale and it stops), until the ghost is re-identified, or until a track born
-  after the ghost was last seen is within the ghost's walking reach (``reid_gate + reid_speed * dt``: the
-  vanished person may be that new track; :meth:`TrackRegistry.account_for_ghosts`). A ghost seen leaving
-  (last placed at the border) is accounted for and forgotten after ``reid_window`` s.
+  monitor's human data goes stale and it stops), until the ghost is re-identified, or until a live track that
+  is not known to be someone else is within the ghost's walking reach (``reid_gate + reid_speed * dt``: the
+  vanished person may be that track; :meth:`TrackRegistry.account_for_ghosts`). Not known to be someone
+  else: born or re-identified after the ghost was last seen, or never detected in one frame with the ghost's
+  track (:meth:`TrackRegistry.detected_together`): two tracks never detected together may be one person (who
+  jumped between two places while the track at the old one coasted; withholding every frame for the one
+  that died would stop the robot for good). A ghost seen leaving (last placed at the border) is accounted
+  for and forgotten after ``reid_window`` s.
 * a clock that goes back (a bag loop) ends every track and ghost.
 """
 
@@ -169,12 +173,14 @@ class Track(Generic[S]):
     position: NDArray[np.float64]
     last_seen_ns: int
     born_ns: int
+    seen_with: set[int] = field(default_factory=set)  # ids of the tracks detected in a frame with this one
 
 
 @dataclass
 class Ghost(Generic[S]):
     """A track that died: its id and state (to be taken back on re-identification), last box and position,
-    when last seen (ns) and whether it is unaccounted for (died inside the image)."""
+    when last seen (ns), whether it is unaccounted for (died inside the image) and the tracks it was detected
+    with."""
 
     id: int
     state: S
@@ -182,6 +188,7 @@ class Ghost(Generic[S]):
     position: NDArray[np.float64]
     last_seen_ns: int
     unaccounted: bool
+    seen_with: set[int] = field(default_factory=set)
 
 
 @dataclass
@@ -208,6 +215,9 @@ class TrackRegistry(Generic[S]):
         self.ghosts = [
             g for g in self.ghosts if g.unaccounted or (stamp_ns - g.last_seen_ns) * 1e-9 <= self.cfg.reid_window
         ]
+        known = {t.id for t in self.tracks} | {g.id for g in self.ghosts}
+        for x in (*self.tracks, *self.ghosts):  # (bounded by the tracks and ghosts that exist)
+            x.seen_with &= known
         return reset
 
     def match(
@@ -250,7 +260,7 @@ class TrackRegistry(Generic[S]):
         self, ghost: Ghost[S], position: NDArray[np.float64], box: NDArray[np.float64], stamp_ns: int
     ) -> Track[S]:
         """The ghost live again, with its id and state."""
-        t = Track(ghost.id, ghost.state, box, position, stamp_ns, stamp_ns)
+        t = Track(ghost.id, ghost.state, box, position, stamp_ns, stamp_ns, ghost.seen_with)
         self.tracks.append(t)
         return t
 
@@ -260,10 +270,16 @@ class TrackRegistry(Generic[S]):
         if np.isfinite(position).all():
             track.position = position
 
+    def detected_together(self, tracks: list[Track[S]]) -> None:
+        """The ``tracks`` were all detected in one frame: they are different people."""
+        ids = {t.id for t in tracks}
+        for t in tracks:
+            t.seen_with |= ids - {t.id}
+
     def kill(self, track: Track[S], unaccounted: bool) -> Ghost[S]:
         """``track`` dies (its filters gave up: ``max_gap`` without a detection) and becomes a ghost."""
         self.tracks.remove(track)
-        g = Ghost(track.id, track.state, track.box, track.position, track.last_seen_ns, unaccounted)
+        g = Ghost(track.id, track.state, track.box, track.position, track.last_seen_ns, unaccounted, track.seen_with)
         self.ghosts.append(g)
         return g
 
@@ -272,17 +288,19 @@ class TrackRegistry(Generic[S]):
         self.tracks.remove(track)
 
     def account_for_ghosts(self, stamp_ns: int) -> list[tuple[int, int]]:
-        """Unaccounted ghosts that a track born after they were last seen can be: within ``reid_gate +
-        reid_speed * (stamp_ns - last seen)`` of that track's position (the vanished person could have walked
-        there, and was then detected as a new person). Such a ghost is accounted for (kept for
-        re-identification until ``reid_window``). Returns (ghost id, track id) pairs."""
+        """Unaccounted ghosts that a live track not known to be someone else can be: (re)born after the ghost
+        was last seen, or never detected in a frame with it (:meth:`detected_together`), and within
+        ``reid_gate + reid_speed * (stamp_ns - last seen)`` of the ghost's last position (the vanished person
+        could have walked there). Such a ghost is accounted for (kept for re-identification until
+        ``reid_window``). Returns (ghost id, track id) pairs."""
         out = []
         for g in self.unaccounted:
             dt = max(0.0, (stamp_ns - g.last_seen_ns) * 1e-9)
             reach = self.cfg.reid_gate + self.cfg.reid_speed * dt
             for t in self.tracks:
                 d = float(np.linalg.norm(t.position - g.position))
-                if t.born_ns > g.last_seen_ns and np.isfinite(d) and d <= reach:
+                maybe = t.born_ns > g.last_seen_ns or t.id not in g.seen_with
+                if maybe and np.isfinite(d) and d <= reach:
                     g.unaccounted = False
                     g.last_seen_ns = stamp_ns  # (forgotten reid_window from now)
                     out.append((g.id, t.id))

@@ -293,7 +293,8 @@ class MeshRecoveryNode(Node):
             else:
                 from ..core.multi_pose import BlazePoseMulti
 
-                self.network = BlazePoseMulti(max_people=p["max_people"], tracking=True)
+                search = p["search_foreground"] or p["search_tracks"]  # (detect_in's model loaded before a frame)
+                self.network = BlazePoseMulti(max_people=p["max_people"], tracking=True, search=search)
         except NetworkUnavailable as exc:  # one line and exit 1, as a bad parameter
             raise ParameterError(str(exc)) from exc
         self.recovery: MultiMeshRecovery | None = None
@@ -546,6 +547,30 @@ class MeshRecoveryNode(Node):
             return
         self._fit(frame, det)
 
+    def _log_tracks(self, est: FrameEstimate) -> None:
+        """One info line per track event (birth, re-identification, death: where, and whether it is unaccounted
+        for, which withholds the frames until it is re-identified or accounted for)."""
+        reg = self.recovery.registry if self.recovery is not None else None
+        if reg is None:
+            return
+        where = {t.id: t.position for t in reg.tracks}
+        ghosts = {g.id: g for g in reg.ghosts}
+        for kind, ids in (("born", est.born), ("re-identified", est.reidentified)):
+            for i in ids:
+                self.get_logger().info(f"person {i} {kind} at {_fmt_xyz(where.get(i))} (camera frame)")
+        accounted = dict(est.accounted)
+        for i in est.died:
+            g = ghosts.get(i)
+            if g is not None and g.unaccounted:
+                how = "was lost inside the image (unaccounted for: no output until re-identified or accounted for)"
+            elif i in accounted:
+                how = f"was lost inside the image, accounted for: may be person {accounted.pop(i)}"
+            else:
+                how = "left the view"
+            self.get_logger().info(f"person {i} {how}; last at {_fmt_xyz(None if g is None else g.position)}")
+        for g_id, t in accounted.items():
+            self.get_logger().info(f"person {g_id} (lost inside the image) accounted for: may be person {t}")
+
     def _detect(self, frame: _Frame) -> tuple[list[PoseDetection], float]:
         """Stage 1: the pose network on the frame's colour image; (every person's detection, its time in ms)."""
         t0 = time.perf_counter()
@@ -575,6 +600,7 @@ class MeshRecoveryNode(Node):
         self.found_in_foreground += est.found_in_foreground
         self.found_at_tracks += est.found_at_tracks
         self.last = est
+        self._log_tracks(est)
         self.floor.add_people(
             stamp * 1e-9, {i: e.keypoints for i, e in est.placed if e.keypoints is not None and e.status == "tracked"}
         )
@@ -737,6 +763,13 @@ class MeshRecoveryNode(Node):
             self.pipeline.close()
         self.network.close()
         super().destroy_node()
+
+
+def _fmt_xyz(p: Any) -> str:
+    """A camera-frame position (3,) in m as ``(x, y, z) m``, or ``?``."""
+    if p is None or not np.isfinite(np.asarray(p, float)).all():
+        return "?"
+    return "(" + ", ".join(f"{v:.2f}" for v in np.asarray(p, float)) + ") m"
 
 
 def _ray_cloud(points: np.ndarray, rays: np.ndarray, header: Header, person: np.ndarray | None = None) -> PointCloud2:

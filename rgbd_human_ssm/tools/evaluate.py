@@ -646,7 +646,7 @@ def run_bag(
     else:
         from ..core.multi_pose import BlazePoseMulti
 
-        net = BlazePoseMulti(max_people=cfg.max_people, tracking=True)
+        net = BlazePoseMulti(max_people=cfg.max_people, tracking=True, search=True)  # (the default tracker searches)
     skel_m = MeshRecovery(
         cam, calib.T_world_camera, net, body, MeshRecoveryConfig(**{**cfg.mesh.__dict__, "mode": "skeleton"})
     )
