@@ -78,7 +78,11 @@ def prepare(name: str, seed: int, fps: float, resolution: str, work: Path, body:
 
 
 def generate_with_background(cfg: Any, bag: Path, body: Any) -> Path:
-    """``cfg``'s bag at ``bag``, with ``background.npz`` beside it learned from 3 s of the same cell empty."""
+    """``cfg``'s bag at ``bag``, with ``background.npz`` beside it learned from the same cell empty, over the
+    scenario's whole duration (at least 3 s): the robot runs the same trajectory, so every cell it stands in
+    front of during the scenario is seen past it at some time, as an integrator records the empty cell while the
+    robot runs through its whole program (3 s left the cells behind where the robot was then unknown: unknown
+    occupancy next to the robot for the rest of the run, three_people stopped 100 % of the time)."""
     from rgbd_human_ssm.simulation.synth import generate
     from rgbd_human_ssm.tools.background import learn_from_bag
 
@@ -88,7 +92,7 @@ def generate_with_background(cfg: Any, bag: Path, body: Any) -> Path:
     empty = bag.with_name(bag.name + "_empty")
     if empty.exists():
         shutil.rmtree(empty)
-    generate(replace(cfg, scenario="empty", duration=3.0, people=None), empty, body=body)
+    generate(replace(cfg, scenario="empty", duration=max(3.0, float(cfg.duration)), people=None), empty, body=body)
     learn_from_bag(empty, out=bag / "background.npz")
     shutil.rmtree(empty)
     return bag

@@ -6,7 +6,9 @@ The bag's depth frames (``/camera/aligned_depth_to_color/image_raw``, the first 
 sampled on the analysis grid; at each depth stamp the robot is posed from the latest ``/joint_states`` (as
 ``rgbd-ssm evaluate`` poses it, :class:`RobotTwin` on calibration.yaml's robot and base) and its collision
 geometry is rendered, so the cells where the robot was (dilated by ``mask_dilation`` grid cells, for the
-joint-state lag) are left out of that frame: a moving robot does not become background. The per-cell median
+joint-state lag) are left out of that frame: a moving robot does not become background. A cell measured more
+than :data:`IN_FRONT_OF_ROBOT` in front of the rendered robot is kept: what stands between the robot and the
+camera (the render does not know what hides the robot). The per-cell median
 over the frames is the background (:meth:`BackgroundModel.learn`); cells never observed fall back to the
 floor plane (world z = ``floor_height``) or stay unknown. The model is written as ``background.npz`` beside
 the bag's ``calibration.yaml`` unless ``out`` is given.
@@ -24,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.camera import CameraIntrinsics
-from ..core.depth_scene import AnalysisGrid, BackgroundModel, RobotDepthRenderer
+from ..core.depth_scene import SOURCE_UNKNOWN, AnalysisGrid, BackgroundModel, RobotDepthRenderer
 from ..core.joint_state import JointStateRejected
 from ..core.robot_model import load_robot_model
 from ..core.robot_twin import RobotTwin
@@ -32,6 +34,11 @@ from .bag_frames import decode_part
 from .bag_io import BagError, BagSkip, bag_info, read_bag, read_calibration
 
 DEPTH, INFO, JOINTS = "/camera/aligned_depth_to_color/image_raw", "/camera/color/camera_info", "/joint_states"
+#: m: a cell measured this much in front of the robot's rendered collision geometry is not the robot but what
+#: stands between it and the camera (a table edge from a low camera, a fixture): learned, not masked out. The
+#: render does not know what hides the robot; masked in every frame, such a cell stayed unknown, and at run time
+#: it was unknown occupancy in front of the robot (three_people's table face below the robot: a stop all along)
+IN_FRONT_OF_ROBOT = 0.1
 
 
 def learn_from_bag(
@@ -135,6 +142,7 @@ def learn_from_bag(
         t0 = st if t0 is None else t0
         if seconds is not None and st - t0 > seconds * 1e9:
             break
+        zg = grid.sample(np.asarray(depth)).astype(np.float32)
         mask = None
         if twin is not None and renderer is not None:
             while ji < len(joints) and joints[ji][0] <= st:
@@ -146,13 +154,16 @@ def learn_from_bag(
             if state is None:
                 no_pose += 1
                 continue
-            mask = np.isfinite(renderer.render(state.shape_poses, T_wc)[0])
+            rd = renderer.render(state.shape_poses, T_wc)[0]
+            mask = np.isfinite(rd)
             if kernel is not None:
                 import cv2
 
                 mask = cv2.dilate(mask.view(np.uint8), kernel).view(bool)
+            with np.errstate(invalid="ignore"):  # (no rendered robot there, the dilated ring: NaN, masked)
+                mask &= ~(zg < rd - IN_FRONT_OF_ROBOT)
             robot_cells += int(mask.sum())
-        frames.append(grid.sample(np.asarray(depth)).astype(np.float32))
+        frames.append(zg)
         masks.append(mask)
     if not frames:
         raise BagError(f"{bag}: no depth frame could be used ({no_pose} before the first joint state, {bad} bad)")
@@ -177,5 +188,20 @@ def learn_from_bag(
         f"  cells learned {f['learned'] * 100:.1f} %, floor plane {f['floor'] * 100:.1f} %, "
         f"unknown {f['unknown'] * 100:.1f} % (anything measured there is foreground)"
     )
+    behind = robot_hidden_cells(model_bg, masks)
+    if behind:
+        report(
+            f"  {behind} cells ({behind / (grid.w * grid.h) * 100:.1f} %) were behind the robot in every frame (its "
+            "base, and wherever it stood all along): if its program moves it off them, what the camera sees there "
+            "is unknown occupancy next to the robot (a stop); record the empty cell over the robot's whole program"
+        )
     report(f"wrote {path}")
     return path
+
+
+def robot_hidden_cells(model: BackgroundModel, masks: list[np.ndarray | None]) -> int:
+    """The grid cells left unknown (never observed, not floor) that the robot's mask covered in every frame:
+    the empty cell behind them was never seen."""
+    if not masks or any(m is None for m in masks):
+        return 0
+    return int(np.count_nonzero(np.logical_and.reduce(masks) & (model.source == SOURCE_UNKNOWN)))
