@@ -44,8 +44,8 @@ def test_what_stands_in_front_of_the_robot_is_learned_not_masked(low_camera_empt
     both = old.source == SOURCE_LEARNED  # the same surfaces (the cells the robot was in front of for some frames
     # have more of them now: their median moves within the depth noise)
     np.testing.assert_allclose(new.depth[both], old.depth[both], atol=0.03)
-    # each gained cell is the table's face, below its top (0.75 m; its edge within the depth noise) and in front of the robot's base (x, y = 0):
-    # back-projected from the learned depth on the analysis grid, in world
+    # each gained cell is the table's face, below its top (0.75 m; its edge within the depth noise) and in front
+    # of the robot's base (x, y = 0): back-projected from the learned depth on the analysis grid, in world
     from rgbd_human_ssm.core.depth_scene import AnalysisGrid
 
     grid = AnalysisGrid(new.camera, new.decimation)
