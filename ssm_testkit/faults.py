@@ -548,14 +548,16 @@ class FaultRig:
     def _clear_period(self, since: float) -> float | None:
         """The clear period the restart rule waited, s, on the statuses' DDS source timestamps (the monitor's
         publication times): from the first "stopped, awaiting restart" status of the last clear run to the first
-        status with the stop released. Not on the robot-state stamps the statuses carry: the monitor's rule runs
-        on its own clock, and a stall of this process's joint-state thread holds those stamps while that clock
-        goes on (a 0.5 s clear once read as 0.13 s on those stamps, in a loaded CI run)."""
+        status with the stop released, after the first status since ``since`` that stops for a cause (a clear run
+        already going at ``since`` belongs to an earlier stop: its release once read as a 0.12 s clear period).
+        Not on the robot-state stamps the statuses carry: the monitor's rule runs on its own clock, and a stall of
+        this process's joint-state thread holds those stamps while that clock goes on (a 0.5 s clear once read as
+        0.13 s on those stamps, in a loaded CI run)."""
         stopped, start = False, None
         for _, published, s in self.driver.statuses_published(since):
             stop = s.get("protective_stop")
-            if not stopped:
-                stopped = stop == "True"
+            if not stopped:  # a stop for a cause; not the clear run of an earlier one, still going at ``since``
+                stopped = stop == "True" and not s.get("reason", "").startswith("stopped, awaiting")
                 continue
             if stop == "False":
                 return None if start is None or not published else (published - start) * 1e-9

@@ -7,6 +7,9 @@ multi-person recovery's tracks on a depth image of two people (core/multi_recove
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
 
 import numpy as np
 import pytest
@@ -321,6 +324,26 @@ def test_two_tracks_never_detected_together_may_be_one_person():
     assert not reg.ghosts and a.seen_with == set()
 
 
+@contextmanager
+def _fault_rig_recovery(views: Any) -> Iterator[tuple[MultiMeshRecovery, Callable[[Any], Any]]]:
+    """The fault rig's rendered ``views`` through MultiMeshRecovery with the real network and the robot's depth
+    scene (no background): (the recovery, ``frame(view)``, which runs one noisy frame 100 ms after the last)."""
+    from rgbd_human_ssm.core.depth_scene import DepthScene
+    from rgbd_human_ssm.core.multi_pose import BlazePoseMulti
+
+    rng = np.random.default_rng(0)
+    scene = DepthScene(views.r.model.collision_shapes, views.camera, views.T_world_camera)
+    with BlazePoseMulti() as net:
+        mr = MultiMeshRecovery(views.camera, views.T_world_camera, net, config=MeshRecoveryConfig(), scene=scene)
+        t = [0]
+
+        def frame(view: Any) -> Any:
+            t[0] += 100_000_000
+            return mr.process(view.rgb, views.noisy_depth(view, rng), t[0], robot_poses=views.T_shapes)
+
+        yield mr, frame
+
+
 @pytest.mark.slow
 def test_a_person_who_jumps_away_and_back_is_not_withheld_for_good():
     """Rendered views (the fault rig's), the real network: the person jumps from the far spot to the one near
@@ -328,22 +351,11 @@ def test_a_person_who_jumps_away_and_back_is_not_withheld_for_good():
     before the far track's max_gap ends (the far track is detected again, the near one coasts and dies inside
     the image). The two tracks were never detected in one frame, so the far one may be the near one's person:
     the near ghost is accounted for and the frames go out again within a second, with that one person."""
-    from rgbd_human_ssm.core.depth_scene import DepthScene
-    from rgbd_human_ssm.core.multi_pose import BlazePoseMulti
     from ssm_testkit.faults import Views
 
     views = Views()
     far, near = views.render("far", (1.7, 0.9)), views.render("near", (0.9, -0.2))
-    rng = np.random.default_rng(0)
-    scene = DepthScene(views.r.model.collision_shapes, views.camera, views.T_world_camera)
-    with BlazePoseMulti() as net:
-        mr = MultiMeshRecovery(views.camera, views.T_world_camera, net, config=MeshRecoveryConfig(), scene=scene)
-        t = [0]
-
-        def frame(view):
-            t[0] += 100_000_000
-            return mr.process(view.rgb, views.noisy_depth(view, rng), t[0], robot_poses=views.T_shapes)
-
+    with _fault_rig_recovery(views) as (mr, frame):
         out = [frame(far) for _ in range(5)] + [frame(near) for _ in range(5)]
         assert len(out[-1].placed) == 2 and not out[-1].withheld  # the far track coasting, the near one born
         out = [frame(far) for _ in range(15)]
@@ -364,8 +376,6 @@ def test_depth_dropout_is_bridged_but_a_revived_person_without_depth_is_not_plac
     ("cannot be placed"), and once the person is gone again nothing is held back (before, the revived track was
     placed from 2D and a remembered scale, then lost inside the image: withheld for good, the fault rig's
     no-depth fault never recovered)."""
-    from rgbd_human_ssm.core.depth_scene import DepthScene
-    from rgbd_human_ssm.core.multi_pose import BlazePoseMulti
     from ssm_testkit.faults import Views
 
     views = Views()
@@ -373,16 +383,7 @@ def test_depth_dropout_is_bridged_but_a_revived_person_without_depth_is_not_plac
     far_dropout = views.render("far_dropout", (1.7, 0.9), person_depth=False)
     empty = views.render("empty", None)
     near_no_depth = views.render("near_no_depth", (0.9, -0.2), person_depth=False)
-    rng = np.random.default_rng(0)
-    scene = DepthScene(views.r.model.collision_shapes, views.camera, views.T_world_camera)
-    with BlazePoseMulti() as net:
-        mr = MultiMeshRecovery(views.camera, views.T_world_camera, net, config=MeshRecoveryConfig(), scene=scene)
-        t = [0]
-
-        def frame(view):
-            t[0] += 100_000_000
-            return mr.process(view.rgb, views.noisy_depth(view, rng), t[0], robot_poses=views.T_shapes)
-
+    with _fault_rig_recovery(views) as (mr, frame):
         for _ in range(6):
             f = frame(far)
         assert [e.status for _, e in f.people] == ["tracked"] and not f.withheld
