@@ -556,9 +556,7 @@ class BlazePoseMulti:
         with native_stderr_filtered():
             self._det = Interpreter(model_path=str(paths[0]), num_threads=threads)
             self._lmk = Interpreter(model_path=str(paths[1]), num_threads=threads)
-            if search:
-                self._lmk_boxes = Interpreter(model_path=str(paths[1]), num_threads=threads)
-            for it in (self._det, self._lmk, *([self._lmk_boxes] if search else [])):
+            for it in (self._det, self._lmk):
                 it.allocate_tensors()
                 inp = it.get_input_details()[0]
                 it.set_tensor(inp["index"], np.zeros(inp["shape"], np.float32))
@@ -573,6 +571,21 @@ class BlazePoseMulti:
         self._seg_idx = by_shape[(1, LANDMARK_SIZE, LANDMARK_SIZE, 1)]
         self._hm_idx = by_shape[(1, 64, 64, N_LANDMARKS)]
         self._world_idx = by_shape[(1, N_LANDMARKS * 3)]
+        if search:
+            self._load_box_model()
+
+    def _load_box_model(self) -> None:
+        """:meth:`detect_in`'s own instance of the landmark model, allocated and run once (XNNPACK prepares it
+        then, inside the stderr filter)."""
+        from ai_edge_litert.interpreter import Interpreter
+
+        with native_stderr_filtered():
+            it = Interpreter(model_path=self._model_paths[1], num_threads=self._threads)
+            it.allocate_tensors()
+            inp = it.get_input_details()[0]
+            it.set_tensor(inp["index"], np.zeros(inp["shape"], np.float32))
+            it.invoke()
+        self._lmk_boxes = it
 
     # ------------------------------------------------------------------------------------------ stages
     def detect_region(
@@ -711,11 +724,7 @@ class BlazePoseMulti:
         if not boxes:
             return []
         if self._lmk_boxes is None:
-            from ai_edge_litert.interpreter import Interpreter
-
-            with native_stderr_filtered():
-                self._lmk_boxes = Interpreter(model_path=self._model_paths[1], num_threads=self._threads)
-                self._lmk_boxes.allocate_tensors()
+            self._load_box_model()
         found = []
         for box in boxes:
             roi = roi_from_box(box, scale)

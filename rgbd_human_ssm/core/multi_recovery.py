@@ -343,10 +343,10 @@ class MultiMeshRecovery:
         self,
         rgb: NDArray[np.uint8],
         depth_m: NDArray[np.float32],
-        stamp_ns: int,
         dets: list[PoseDetection],
         det_pos: NDArray[np.float64],
         det_box: NDArray[np.float64],
+        predicted: NDArray[np.float64],
     ) -> list[tuple[PoseDetection, NDArray[np.float64], NDArray[np.float64]]]:
         """People looked for where the placed tracks that none of ``dets`` matches are predicted to stand (module
         docstring, step 2): one landmark pass (``detect_in``) in the upright box at the predicted position
@@ -354,14 +354,16 @@ class MultiMeshRecovery:
         tracks. A result is kept when it is none of ``dets`` (:func:`same_person`) and :func:`track_owns` its
         measured position: a neighbour found in the box is not taken for the track, nor is a person already
         detected (a second track on one person would die inside the image and withhold every frame).
-        ``det_pos`` (D, 3) / ``det_box`` (D, 4): the detections' :func:`detection_anchor`. Each person found comes
+        ``det_pos`` (D, 3) / ``det_box`` (D, 4): the detections' :func:`detection_anchor`; ``predicted`` (T, 3):
+        every live track's :meth:`_predicted` position, in ``registry.tracks`` order. Each person found comes
         with their own anchor (position, box)."""
         tc = self.tracker
-        live = [t for t in self.registry.tracks if t.state.kf_pos.initialized]
+        placed = [k for k, t in enumerate(self.registry.tracks) if t.state.kf_pos.initialized]
+        live = [self.registry.tracks[k] for k in placed]
         if not (tc.search_tracks and tc.search_max_tracks > 0 and live and hasattr(self.network, "detect_in")):
             return []
         c = self.cfg
-        pred = np.array([self._predicted(t, stamp_ns) for t in live]).reshape(-1, 3)
+        pred = np.asarray(predicted, dtype=np.float64).reshape(-1, 3)[placed]
         cost = assignment_cost(pred, np.array([t.box for t in live]).reshape(-1, 4), det_pos, det_box, tc)
         found: list[tuple[PoseDetection, NDArray[np.float64], NDArray[np.float64]]] = []
         taken = list(det_pos)  # where people were detected this frame (camera frame, m)
@@ -415,11 +417,14 @@ class MultiMeshRecovery:
             extra = self._search_foreground(rgb, seg, dets)
         dets += extra
         t = time.perf_counter()
-        # each detection's rough position and box (step 3), once: the track search and the assignment use them
+        # each detection's rough position and box (step 3) and each track's predicted position, once: the track
+        # search and the assignment use them (no track is born or ends in between)
         anchors = [detection_anchor(d, depth_m, self.camera, c) for d in dets]
         det_pos = np.array([a[0] for a in anchors]).reshape(-1, 3)
         det_box = np.array([a[1] for a in anchors]).reshape(-1, 4)
-        at_tracks = self._search_tracks(rgb, depth_m, stamp_ns, dets, det_pos, det_box)
+        live = list(reg.tracks)
+        pred = np.array([self._predicted(t, stamp_ns) for t in live]).reshape(-1, 3)
+        at_tracks = self._search_tracks(rgb, depth_m, dets, det_pos, det_box, pred)
         t_search = (time.perf_counter() - t) * 1e3
         if at_tracks:
             dets += [d for d, _, _ in at_tracks]
@@ -431,8 +436,6 @@ class MultiMeshRecovery:
                 seg = self._scene.segment(depth_m, robot_poses, self._union_mask(dets), robot_dt)
         t_scene = (time.perf_counter() - t1) * 1e3 - t_search
         t2 = time.perf_counter()
-        live = list(reg.tracks)
-        pred = np.array([self._predicted(t, stamp_ns) for t in live]).reshape(-1, 3)
         asg = reg.match(pred, det_pos, det_box)
         work: list[tuple[Track[MeshRecovery], PoseDetection | None, int]] = [
             (live[i], dets[j], j) for i, j in asg.pairs

@@ -551,7 +551,7 @@ class MeshRecoveryNode(Node):
         """One info line per track event (birth, re-identification, death: where, and whether it is unaccounted
         for, which withholds the frames until it is re-identified or accounted for)."""
         reg = self.recovery.registry if self.recovery is not None else None
-        if reg is None:
+        if reg is None or not (est.born or est.reidentified or est.died or est.accounted):
             return
         where = {t.id: t.position for t in reg.tracks}
         ghosts = {g.id: g for g in reg.ghosts}
